@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(trunk_transition LANGUAGES C CXX)
+
+# One build for all C++ parts: the CAN protocol codecs (generated from the DBC), the firmware,
+# the Bullet twin and the SIL runner. ./trunk setup configures it into build/.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(TRUNK_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(TRUNK_BUILD_SIM "Build the Bullet twin and the SIL runner" ON)
+option(TRUNK_BUILD_ARM "Cross-compile the firmware core for Cortex-M4F (needs arm-none-eabi-gcc)" ON)
+option(TRUNK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+set(TRUNK_VENV "${CMAKE_SOURCE_DIR}/.venv" CACHE PATH "Python environment made by ./trunk setup")
+set(TRUNK_PYTHON "${TRUNK_VENV}/bin/python" CACHE FILEPATH "Python with cantools (for code generation)")
+
+if(TRUNK_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Warnings for our own code only (generated code and third-party headers are exempt where they live).
+set(TRUNK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+find_package(GTest REQUIRED)
+include(GoogleTest)
+enable_testing()
+
+add_subdirectory(can_protocol)
+add_subdirectory(firmware)
+if(TRUNK_BUILD_SIM)
+  add_subdirectory(sim)
+endif()
+add_subdirectory(tests)
