@@ -1,0 +1,19 @@
+# The firmware's hardware abstraction: CAN port and clock interfaces (header-only, part of the MCU
+# core), the in-memory bus (SIL and tests), and the Linux implementations (host runs only).
+
+add_library(trunk_fw_hal_api INTERFACE)
+target_include_directories(trunk_fw_hal_api INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+
+add_library(trunk_fw_hal STATIC in_memory_bus.cpp)
+target_link_libraries(trunk_fw_hal PUBLIC trunk_fw_hal_api)
+target_compile_options(trunk_fw_hal PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
+
+add_library(trunk_fw_hal_linux STATIC socketcan_port.cpp linux_clock.cpp)
+target_link_libraries(trunk_fw_hal_linux PUBLIC trunk_fw_hal_api)
+target_compile_options(trunk_fw_hal_linux PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
+
+add_executable(trunk_fw_hal_test
+  in_memory_bus_test.cpp socketcan_port_test.cpp can_port_conformance_test.cpp clock_test.cpp)
+target_link_libraries(trunk_fw_hal_test PRIVATE trunk_fw_hal trunk_fw_hal_linux GTest::gtest_main)
+target_compile_options(trunk_fw_hal_test PRIVATE ${TRUNK_WARNINGS})
+gtest_discover_tests(trunk_fw_hal_test PROPERTIES LABELS unit)
