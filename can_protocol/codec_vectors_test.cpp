@@ -159,3 +159,26 @@ TEST(CodecVectors, HandEncodedFrames) {
 
 }  // namespace
 }  // namespace trunk::can
+
+namespace trunk::test {
+namespace {
+
+TEST(MiniJson, ParsesTheShapesTheVectorsUse) {
+  const JsonValue v = parse_json(R"({"a": [1, -2.5e-3, "x\"y"], "b": {"c": true, "d": null}})");
+  EXPECT_DOUBLE_EQ(v.at("a").array[1].number, -2.5e-3);
+  EXPECT_EQ(v.at("a").array[2].string, "x\"y");
+  EXPECT_TRUE(v.at("b").at("c").boolean);
+  EXPECT_EQ(v.at("b").at("d").type, JsonValue::Type::Null);
+  EXPECT_EQ(v.find("zz"), nullptr);
+}
+
+TEST(MiniJson, MalformedInputIsAClearError) {
+  for (const char* bad : {"", "{", "{\"a\" 1}", "[1,]", "[1 2]", "\"open", "{\"a\": 1} x", "tru"}) {
+    EXPECT_THROW(parse_json(bad), std::runtime_error) << bad;
+  }
+  EXPECT_THROW(read_json_file("/nonexistent/vectors.json"), std::runtime_error);
+  EXPECT_THROW(parse_json("{}").at("missing"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace trunk::test
