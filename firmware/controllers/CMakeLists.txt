@@ -18,6 +18,7 @@ target_compile_options(trunk_fw_controllers PRIVATE ${TRUNK_WARNINGS} -fno-excep
 
 add_executable(trunk_fw_controllers_test
   calibration_table_test.cpp
+  duration_us_test.cpp
   hip_pd_controller_test.cpp
   hip_trajectory_test.cpp
   stiffness_schedule_test.cpp

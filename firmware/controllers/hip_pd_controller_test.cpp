@@ -68,6 +68,13 @@ TEST(HipPdController, SaturatesAtTorqueLimitOnBothSides) {
   out = pd.step({0.5f, 2.0f, 0.1f});
   EXPECT_EQ(out.torque_Nm, -100.0f);
   EXPECT_TRUE(out.saturated);
+  // Just beyond the limit on either side (±150 N·m wanted).
+  out = pd.step({0.1f, 0.0f, 0.25f});
+  EXPECT_EQ(out.torque_Nm, 100.0f);
+  EXPECT_TRUE(out.saturated);
+  out = pd.step({0.25f, 0.0f, 0.1f});
+  EXPECT_EQ(out.torque_Nm, -100.0f);
+  EXPECT_TRUE(out.saturated);
   // Inside the limit: the law, unsaturated. −1000·0.05 − 5·1 = −55 N·m.
   out = pd.step({0.15f, 1.0f, 0.1f});
   EXPECT_NEAR(out.torque_Nm, -55.0, 1e-3);
