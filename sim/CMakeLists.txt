@@ -1,1 +1,48 @@
-# placeholder: filled in by the part's own work
+# The Bullet twin of the robot (model.md): library trunk_sim, its tests, its benchmark.
+find_package(PkgConfig REQUIRED)
+# Debian's double-precision Bullet: -DBT_USE_DOUBLE_PRECISION and the *-float64 libraries.
+pkg_check_modules(BULLET_F64 REQUIRED IMPORTED_TARGET bullet-float64)
+
+add_library(trunk_sim STATIC
+  calibration_table.cpp
+  contact_model.cpp
+  robot_spec.cpp
+  run_monitor.cpp
+  sha256.cpp
+  trajectory_hash.cpp
+  twin.cpp
+  twin_config.cpp
+)
+target_include_directories(trunk_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(trunk_sim PUBLIC PkgConfig::BULLET_F64)
+target_compile_options(trunk_sim PRIVATE ${TRUNK_WARNINGS})
+target_compile_features(trunk_sim PUBLIC cxx_std_17)
+
+# Test-side reference controller (hip PD + schedules in double) for the physics tests and the benchmark.
+# Not part of the library: in the SIL the commands come from the firmware.
+add_library(trunk_sim_testing STATIC testing/reference_controller.cpp)
+target_include_directories(trunk_sim_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/testing)
+target_link_libraries(trunk_sim_testing PUBLIC trunk_sim)
+target_compile_options(trunk_sim_testing PRIVATE ${TRUNK_WARNINGS})
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+add_executable(trunk_sim_tests
+  calibration_table_test.cpp
+  contact_model_test.cpp
+  robot_spec_test.cpp
+  run_monitor_test.cpp
+  sha256_test.cpp
+  twin_config_test.cpp
+  twin_test.cpp
+  physics_test.cpp
+)
+target_link_libraries(trunk_sim_tests PRIVATE trunk_sim trunk_sim_testing GTest::gtest_main Eigen3::Eigen)
+target_compile_options(trunk_sim_tests PRIVATE ${TRUNK_WARNINGS})
+gtest_discover_tests(trunk_sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
+
+if(TRUNK_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(trunk_sim_bench bench/twin_bench.cpp)
+  target_link_libraries(trunk_sim_bench PRIVATE trunk_sim trunk_sim_testing benchmark::benchmark)
+  target_compile_options(trunk_sim_bench PRIVATE ${TRUNK_WARNINGS})
+endif()

@@ -1,0 +1,64 @@
+// Every number of shared/spec/model.md that the twin uses, in one place, SI units.
+// Names say the unit. Values marked [choice] are model.md's named choices (their defaults); the twin's
+// config structs take their defaults from here, so each choice can be varied per run.
+#pragma once
+
+namespace trunk::sim {
+
+// ---- Frame -------------------------------------------------------------------------------------
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kGravity_m_s2 = 9.81;
+
+// ---- Lower body: foot + leg, one rigid body (the ankle does not rotate) ------------------------
+inline constexpr double kFootLength_m = 0.5;  // uniform rod along x at ground level [choice: shape]
+inline constexpr double kFootMass_kg = 5.0;
+inline constexpr double kLegLength_m = 1.0;   // uniform rod along y, foot's middle up to the hip [choice: shape]
+inline constexpr double kLegMass_kg = 40.0;
+// The ankle is at the middle of the foot: heel and toe are half a foot length behind and ahead of it.
+
+// ---- Trunk and head ------------------------------------------------------------------------------
+inline constexpr double kTrunkLength_m = 1.0;           // presets: 1.0 m in total
+inline constexpr double kTrunkMassPerLength_kg_m = 40.0;  // presets: each link's mass proportional to its length
+inline constexpr double kHeadMass_kg = 5.0;               // point mass at the trunk's tip
+
+// ---- Trunk joints: rubber-disc spring-dampers tau_i = -Kp(t)*theta_i - Kd*theta_i_dot -----------
+inline constexpr double kTrunkDamping_Nms_rad = 10.0;  // Kd (the article also studies 1 and 50)
+
+// ---- Contacts: penalty model applied at named points ----------------------------------------------
+inline constexpr double kContactStiffness_N_m = 1.0e4;      // Ktp
+inline constexpr double kContactDamping_Ns_m = 1.0e3;       // Ktd
+inline constexpr double kFrictionCoefficient = 0.4;         // mu
+inline constexpr double kFrictionViscous_Ns_m = 1.0e3;      // K^td
+inline constexpr double kSupportAheadOfToe_m = 0.5;         // l_a: the support is 0.5 m ahead of the toe
+inline constexpr double kArmAttachDistance_m = 0.75;        // [choice] arm on the link holding the trunk
+                                                            // point 0.75 m from the hip (link below a joint)
+
+// ---- Run protocol ---------------------------------------------------------------------------------
+inline constexpr double kSettle_s = 1.0;              // [choice] T_settle
+inline constexpr double kUprightHeadFraction = 0.8;   // [choice] upright: head >= 0.8 * trunk length above hip
+inline constexpr double kUprightToleranceAngle_rad = 5.0 * kPi / 180.0;  // t_upright: within 5 deg of upright
+inline constexpr double kDivergenceEnergy_J = 1.0e5;  // [choice] 'diverged' when the mechanical energy
+                                                      // exceeds this (about 80x the largest real one)
+
+// ---- Integration [choices] ------------------------------------------------------------------------
+inline constexpr double kDtSupport_s = 0.125e-3;  // physics step while the support is present (t < Ts),
+                                                  // and while settling: the hand's viscous friction is stiff
+inline constexpr double kDt_s = 0.5e-3;           // physics step after the support is removed (see README:
+                                                  // chosen by the halving criterion of model.md)
+
+// ---- The article's control constants --------------------------------------------------------------
+// TODO(twin): switch to firmware/controllers/article_constants.hpp (trunk::fw) once it exists; these are
+// the same values, kept here in double so that the twin does not depend on the firmware's float types.
+inline constexpr double kThetaMax_rad = kPi / 2.0;
+inline constexpr double kHipKp_Nm_rad = 1000.0;
+inline constexpr double kHipKd_Nms_rad = 5.0;
+inline constexpr double kStiffnessHigh_Nm_rad = 5000.0;  // K_high
+inline constexpr double kHold_s = 2.0;                   // [choice] T_hold
+inline constexpr double kControlPeriod_s = 1.0e-3;       // controllers at 1 kHz
+inline constexpr double kTensionMax_N = 5000.0;          // winch / sensor range
+// Default calibration table [choice]: linear, 0 N -> 100 N.m/rad, 2000 N -> 5000 N.m/rad.
+inline constexpr double kCalibrationTension_N[2] = {0.0, 2000.0};
+inline constexpr double kCalibrationStiffness_Nm_rad[2] = {100.0, 5000.0};
+inline constexpr double kTensionTau_s = 0.0;  // [choice] winch first-order lag; 0 = ideal (the article)
+
+}  // namespace trunk::sim
