@@ -5,7 +5,6 @@
 # Firmware code is built without exceptions and RTTI on the host as on the MCU.
 set(TRUNK_FIRMWARE_FLAGS -fno-exceptions -fno-rtti)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/controllers/CMakeLists.txt)
-  add_subdirectory(controllers)
-endif()
+add_subdirectory(controllers)
 add_subdirectory(hal)
+add_subdirectory(app)

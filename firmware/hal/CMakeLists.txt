@@ -4,13 +4,16 @@
 add_library(trunk_fw_hal_api INTERFACE)
 target_include_directories(trunk_fw_hal_api INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 
+# Host-side implementations: no exceptions, but with RTTI, because their classes have virtual
+# functions defined here and host users (tests, the twin) built with RTTI and UBSan's vptr check
+# need their type_info.
 add_library(trunk_fw_hal STATIC in_memory_bus.cpp)
 target_link_libraries(trunk_fw_hal PUBLIC trunk_fw_hal_api)
-target_compile_options(trunk_fw_hal PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
+target_compile_options(trunk_fw_hal PRIVATE ${TRUNK_WARNINGS} -fno-exceptions)
 
 add_library(trunk_fw_hal_linux STATIC socketcan_port.cpp linux_clock.cpp)
 target_link_libraries(trunk_fw_hal_linux PUBLIC trunk_fw_hal_api)
-target_compile_options(trunk_fw_hal_linux PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
+target_compile_options(trunk_fw_hal_linux PRIVATE ${TRUNK_WARNINGS} -fno-exceptions)
 
 add_executable(trunk_fw_hal_test
   in_memory_bus_test.cpp socketcan_port_test.cpp can_port_conformance_test.cpp clock_test.cpp)

@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <string>
 
 #include "hal/in_memory_bus.hpp"
@@ -38,6 +39,8 @@ struct Backend {
   std::string name;
   std::function<std::unique_ptr<PortPair>(std::string& skip_reason)> make;
 };
+
+void PrintTo(const Backend& backend, std::ostream* os) { *os << backend.name; }
 
 class CanPortConformance : public ::testing::TestWithParam<Backend> {
  protected:

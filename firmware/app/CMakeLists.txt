@@ -1,0 +1,24 @@
+# The firmware node (state machine, watchdog, CAN wiring) and trunk_fw_core: everything the MCU
+# runs — app + controllers + generated codec + E2E — without the Linux HAL. This is what
+# cross-compiles (firmware/arm/).
+
+set(TRUNK_FW_APP_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/firmware_config.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/firmware_node.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/transition_state_machine.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/watchdog.cpp
+  CACHE INTERNAL "Sources of the firmware app (absolute), for the ARM cross build")
+
+add_library(trunk_fw_core STATIC ${TRUNK_FW_APP_SOURCES})
+target_link_libraries(trunk_fw_core PUBLIC trunk_fw_hal_api trunk_fw_controllers trunk_can_codec trunk_can_e2e)
+target_compile_options(trunk_fw_core PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
+
+add_executable(trunk_fw_app_test
+  watchdog_test.cpp
+  transition_state_machine_test.cpp
+  firmware_config_test.cpp
+  firmware_node_test.cpp
+  firmware_node_fuzz_test.cpp)
+target_link_libraries(trunk_fw_app_test PRIVATE trunk_fw_core trunk_fw_hal GTest::gtest_main)
+target_compile_options(trunk_fw_app_test PRIVATE ${TRUNK_WARNINGS})
+gtest_discover_tests(trunk_fw_app_test PROPERTIES LABELS unit)

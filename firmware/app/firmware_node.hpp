@@ -1,0 +1,135 @@
+// The firmware node: the state machine, watchdogs and controllers wired to the CAN bus.
+//
+// Use (one control cycle per step()):
+//   FirmwareNode node(config, port);  node.init();
+//   lockstep (HIL, SIL):  node.poll(); if (node.cycle_ready()) node.step();
+//                         (and call step() also when no cycle became ready for a period or more,
+//                          so the watchdogs see the robot's silence)
+//   real time (MCU):      every control_period_us: node.poll(); node.step();
+//
+// Frames in (decoded with the cantools codec generated from trunk.dbc): every frame of the DBC
+// addressed to the firmware must have the DBC's DLC (else rejected and counted); HOST_CMD must also
+// pass the E2E check (CRC-8 + alive counter); ids not in the DBC are ignored and counted; DBC frames
+// the firmware sends itself are ignored (counted apart). Nothing a frame contains reaches undefined
+// behaviour: all fields are bounded integers, scaled to float by the codec.
+//   SYNC       starts a cycle; HIP_FB, WINCH_FB after it complete it (cycle_ready()).
+//   HIP_FB     hip angle/velocity/torque; DriveState 3 (Fault) -> kFaultHipDrive.
+//   WINCH_FB   tension; WinchState 3 (Fault) -> kFaultWinch.
+//   POSTURE_1/2 link pitches (telemetry; POSTURE_1 is watched).
+//   EMCY_HIP / EMCY_WINCH with a non-zero error code -> kFaultHipDrive / kFaultWinch.
+//   HOST_CMD   1 Start (K_low, Ts, K_high, checked by the state machine), 2 Abort, 3 ResetFaults,
+//              0 None (only asks for a status frame), others -> UnknownCommand. Applied at once;
+//              the result goes out in FW_STATUS at the next step().
+//
+// Frames out, at step(), in identifier (= arbitration) order: EMCY_FW, FW_STATUS, HIP_CMD,
+// WINCH_CMD, HB_FW.
+//   EMCY_FW    when a fault appears (error code of fault_flags.hpp, FaultFlags = all latched,
+//              Detail = the new flags) and 0x0000 after ResetFaults; at most one per
+//              emcy_inhibit_cycles (later news waits, it is not lost).
+//   HIP_CMD    τ = HipPdController(θ, θ̇, θd), Enable 1 — in Fault/Boot τ = 0, Enable 0.
+//   WINCH_CMD  T = TensionLoop(calibration⁻¹(Kp), measured) — in Fault/Boot, or before any
+//              WINCH_FB, the set-point itself (open loop). Enable 1 always: the trunk stays stiff.
+//   FW_STATUS  every status_period_cycles, and at the first step() after a host command or a new fault.
+//   HB_FW      every cycle: NmtState 5 (Operational; 0 BootUp before init()), Fault bit in Fault.
+// HIP_CMD and WINCH_CMD carry E2E protection with their own alive counters (0, 1, ... 15, 0, ...).
+//
+// Set-points by state: Idle θd = 0, Kp = K_high; Running/Hold θd = HipTrajectory(t),
+// Kp = StiffnessSchedule(t); Done θd = θmax, Kp = K_high; Fault: Kp = K_high (safe state).
+//
+// No heap, no exceptions, no RTTI; every buffer is a member.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "app/firmware_config.hpp"
+#include "app/firmware_telemetry.hpp"
+#include "app/transition_state_machine.hpp"
+#include "app/watchdog.hpp"
+#include "controllers/calibration_table.hpp"
+#include "controllers/hip_pd_controller.hpp"
+#include "controllers/hip_trajectory.hpp"
+#include "controllers/stiffness_schedule.hpp"
+#include "controllers/tension_loop.hpp"
+#include "e2e/e2e.hpp"
+#include "hal/can_port.hpp"
+
+namespace trunk::fw {
+
+class FirmwareNode {
+ public:
+  // Most frames one poll() takes, so a port that never runs dry cannot stall the loop.
+  static constexpr size_t kMaxFramesPerPoll = 256;
+
+  FirmwareNode(const FirmwareConfig& config, CanPort& port);
+  FirmwareNode(const FirmwareNode&) = delete;
+  FirmwareNode& operator=(const FirmwareNode&) = delete;
+
+  // Checks the configuration (check_config): Boot -> Idle, or Fault with kFaultConfigInvalid.
+  // Returns true when Idle. Only the first call has an effect.
+  bool init();
+
+  // Takes every frame the port has (at most kMaxFramesPerPoll) into on_frame(); counts the
+  // port's BusError and InvalidFrame reports. Returns the number of frames handed to on_frame().
+  size_t poll();
+  void on_frame(const CanFrame& frame);
+
+  // The lockstep trigger: a SYNC not yet stepped, and HIP_FB and WINCH_FB received after it.
+  bool cycle_ready() const { return sync_pending_ && hip_fb_since_sync_ && winch_fb_since_sync_; }
+
+  // One control cycle (see above).
+  void step();
+
+  const FirmwareTelemetry& telemetry() const { return telemetry_; }
+  const FirmwareConfig& config() const { return config_; }
+  NodeState state() const { return sm_.state(); }
+
+ private:
+  void handle_host_command(const CanFrame& frame);
+  void raise(FaultFlags flags);
+  void send(const CanFrame& frame);
+  void send_emcy();
+  void send_hip_cmd(float torque_Nm, bool enable);
+  void send_winch_cmd(float tension_N, bool enable);
+  void send_status();
+  void send_heartbeat();
+
+  FirmwareConfig config_;
+  CanPort& port_;
+  bool initialized_ = false;
+
+  CalibrationTable calibration_{};
+  TransitionStateMachine sm_{};
+  Watchdog watchdog_;
+  HipTrajectory trajectory_;
+  HipPdController hip_pd_;
+  StiffnessSchedule schedule_{};
+  TensionLoop tension_loop_;
+  can::E2EReceiver host_cmd_e2e_;
+
+  // Frames seen since the previous step() (watchdog inputs).
+  bool sync_seen_ = false;
+  bool hip_fb_seen_ = false;
+  bool winch_fb_seen_ = false;
+  bool posture_seen_ = false;
+  // Lockstep bookkeeping of the cycle being assembled.
+  bool sync_pending_ = false;
+  bool hip_fb_since_sync_ = false;
+  bool winch_fb_since_sync_ = false;
+  bool sync_after_start_ = false;
+  bool have_sync_counter_ = false;
+  bool have_winch_fb_ = false;
+
+  uint8_t hip_cmd_counter_ = 0;
+  uint8_t winch_cmd_counter_ = 0;
+  uint8_t status_counter_ = 0;
+  bool status_due_ = false;
+  FaultFlags emcy_pending_flags_ = 0;
+  bool emcy_reset_pending_ = false;
+  bool emcy_ever_sent_ = false;
+  uint64_t last_emcy_cycle_ = 0;
+
+  FirmwareTelemetry telemetry_{};
+};
+
+}  // namespace trunk::fw

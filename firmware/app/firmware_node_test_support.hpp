@@ -1,0 +1,184 @@
+// Test support for FirmwareNode tests: the robot's and the host's side of the bus, written with the
+// generated codec (the protocol's, not the node's code) so the tests check the node from outside.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "e2e/e2e.hpp"
+#include "hal/in_memory_bus.hpp"
+#include "trunk_can.h"
+#include "trunk_can_meta.hpp"
+
+namespace trunk::fw::testing {
+
+namespace meta = can::meta;
+
+inline CanFrame frame_of(const can::MessageMeta& m) {
+  CanFrame f;
+  f.id = m.frame_id;
+  f.dlc = m.dlc;
+  return f;
+}
+
+// The firmware's frames of one cycle, decoded.
+struct FirmwareOutputs {
+  bool have_hip = false, have_winch = false, have_hb = false, have_status = false, have_emcy = false;
+  float hip_torque_Nm = 0.0f;
+  uint8_t hip_enable = 0;
+  uint8_t hip_counter = 0;
+  can::E2EStatus hip_e2e = can::E2EStatus::Initial;
+  float winch_tension_N = 0.0f;
+  uint8_t winch_enable = 0;
+  uint8_t winch_counter = 0;
+  can::E2EStatus winch_e2e = can::E2EStatus::Initial;
+  trunk_can_hb_fw_t hb{};
+  trunk_can_fw_status_t status{};
+  trunk_can_emcy_fw_t emcy{};
+  std::vector<uint32_t> ids;  // in arrival order
+};
+
+// Plays the hip drive, the winch and the posture sensors (and the host, for commands).
+class FakeRobot {
+ public:
+  explicit FakeRobot(InMemoryBus::Port& port) : port_(port) {}
+
+  // What the robot will report at the next SYNC.
+  double hip_angle_rad = 0.0;
+  double hip_velocity_rad_s = 0.0;
+  uint8_t drive_state = TRUNK_CAN_HIP_FB_DRIVE_STATE_ENABLED_CHOICE;
+  uint8_t winch_state = TRUNK_CAN_WINCH_FB_WINCH_STATE_ENABLED_CHOICE;
+  bool ideal_winch = true;        // reports the last tension command as measured
+  double tension_N = 0.0;         // reported when !ideal_winch
+  bool send_sync = true, send_hip = true, send_winch = true, send_posture = true;
+
+  // Raw values last put on the wire (what the firmware decodes).
+  int32_t last_angle_raw = 0;
+  int16_t last_velocity_raw = 0;
+
+  void send_cycle() {
+    if (send_sync) {
+      trunk_can_sync_t s{sync_counter_++};
+      CanFrame f = frame_of(meta::kSync);
+      trunk_can_sync_pack(f.data, &s, 8);
+      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+    }
+    if (send_hip) {
+      trunk_can_hip_fb_t h{};
+      h.angle = trunk_can_hip_fb_angle_encode(static_cast<float>(hip_angle_rad));
+      h.velocity = trunk_can_hip_fb_velocity_encode(static_cast<float>(hip_velocity_rad_s));
+      h.drive_state = drive_state;
+      h.alive_counter = static_cast<uint8_t>(hip_alive_++ & 0xF);
+      last_angle_raw = h.angle;
+      last_velocity_raw = h.velocity;
+      CanFrame f = frame_of(meta::kHipFb);
+      trunk_can_hip_fb_pack(f.data, &h, 8);
+      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+    }
+    if (send_winch) {
+      trunk_can_winch_fb_t w{};
+      const double t = ideal_winch ? last_tension_cmd_N_ : tension_N;
+      w.tension = trunk_can_winch_fb_tension_encode(static_cast<float>(t));
+      w.winch_state = winch_state;
+      w.alive_counter = static_cast<uint8_t>(winch_alive_++ & 0xF);
+      CanFrame f = frame_of(meta::kWinchFb);
+      trunk_can_winch_fb_pack(f.data, &w, 8);
+      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+    }
+    if (send_posture && cycle_ % 10 == 0) {
+      trunk_can_posture_1_t p{};
+      CanFrame f = frame_of(meta::kPosture1);
+      trunk_can_posture_1_pack(f.data, &p, 8);
+      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+    }
+    ++cycle_;
+  }
+
+  // The hip angle/velocity as the firmware decodes them.
+  float decoded_angle() const { return trunk_can_hip_fb_angle_decode(last_angle_raw); }
+  float decoded_velocity() const { return trunk_can_hip_fb_velocity_decode(last_velocity_raw); }
+
+  // A host command with valid E2E protection (counter of the host's own stream).
+  void host_command(uint8_t command, uint16_t k_low_raw = 0, uint16_t ts_raw = 0, uint16_t k_high_raw = 0) {
+    ASSERT_EQ(port_.send(host_frame(command, k_low_raw, ts_raw, k_high_raw)), CanStatus::Ok);
+  }
+  CanFrame host_frame(uint8_t command, uint16_t k_low_raw, uint16_t ts_raw, uint16_t k_high_raw) {
+    trunk_can_host_cmd_t c{};
+    c.command = command;
+    c.k_low = k_low_raw;
+    c.ts = ts_raw;
+    c.k_high = k_high_raw;
+    c.alive_counter = host_counter_;
+    CanFrame f = frame_of(meta::kHostCmd);
+    trunk_can_host_cmd_pack(f.data, &c, 8);
+    can::e2e_protect(meta::kHostCmd.e2e_data_id, f.data, f.dlc, host_counter_);
+    host_counter_ = static_cast<uint8_t>((host_counter_ + 1) & 0xF);
+    return f;
+  }
+  void start(double k_low, double ts_s, double k_high) {
+    host_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, static_cast<uint16_t>(std::lround(k_low * 10)),
+                 static_cast<uint16_t>(std::lround(ts_s * 1000)), static_cast<uint16_t>(std::lround(k_high * 10)));
+  }
+
+  // Reads everything the firmware sent since the last call.
+  FirmwareOutputs read_outputs() {
+    FirmwareOutputs o;
+    CanFrame f;
+    while (port_.receive(f) == CanStatus::Ok) {
+      o.ids.push_back(f.id);
+      if (f.id == meta::kHipCmd.frame_id) {
+        trunk_can_hip_cmd_t h;
+        EXPECT_EQ(f.dlc, meta::kHipCmd.dlc);
+        trunk_can_hip_cmd_unpack(&h, f.data, f.dlc);
+        o.have_hip = true;
+        o.hip_torque_Nm = trunk_can_hip_cmd_torque_cmd_decode(h.torque_cmd);
+        o.hip_enable = h.enable;
+        o.hip_counter = h.alive_counter;
+        o.hip_e2e = hip_rx_.check(f.data, f.dlc);
+      } else if (f.id == meta::kWinchCmd.frame_id) {
+        trunk_can_winch_cmd_t w;
+        EXPECT_EQ(f.dlc, meta::kWinchCmd.dlc);
+        trunk_can_winch_cmd_unpack(&w, f.data, f.dlc);
+        o.have_winch = true;
+        o.winch_tension_N = trunk_can_winch_cmd_tension_cmd_decode(w.tension_cmd);
+        o.winch_enable = w.enable;
+        o.winch_counter = w.alive_counter;
+        o.winch_e2e = winch_rx_.check(f.data, f.dlc);
+        last_tension_cmd_N_ = o.winch_tension_N;
+      } else if (f.id == meta::kHbFw.frame_id) {
+        EXPECT_EQ(f.dlc, meta::kHbFw.dlc);
+        trunk_can_hb_fw_unpack(&o.hb, f.data, f.dlc);
+        o.have_hb = true;
+      } else if (f.id == meta::kFwStatus.frame_id) {
+        EXPECT_EQ(f.dlc, meta::kFwStatus.dlc);
+        trunk_can_fw_status_unpack(&o.status, f.data, f.dlc);
+        o.have_status = true;
+      } else if (f.id == meta::kEmcyFw.frame_id) {
+        EXPECT_EQ(f.dlc, meta::kEmcyFw.dlc);
+        trunk_can_emcy_fw_unpack(&o.emcy, f.data, f.dlc);
+        o.have_emcy = true;
+      } else {
+        ADD_FAILURE() << "unexpected frame id 0x" << std::hex << f.id;
+      }
+    }
+    return o;
+  }
+
+  uint64_t cycle() const { return cycle_; }
+
+ private:
+  InMemoryBus::Port& port_;
+  uint8_t sync_counter_ = 0;
+  uint32_t hip_alive_ = 0;
+  uint32_t winch_alive_ = 0;
+  uint8_t host_counter_ = 0;
+  uint64_t cycle_ = 0;
+  double last_tension_cmd_N_ = 2000.0;  // the robot starts stiff (K_high), as the twin does
+  can::E2EReceiver hip_rx_{meta::kHipCmd.e2e_data_id, meta::kHipCmd.dlc, 1};
+  can::E2EReceiver winch_rx_{meta::kWinchCmd.e2e_data_id, meta::kWinchCmd.dlc, 1};
+};
+
+}  // namespace trunk::fw::testing
