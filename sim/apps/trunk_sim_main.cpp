@@ -1,0 +1,325 @@
+// trunk-sim: one SIL transition (firmware core + twin over the in-memory CAN bus), from the command line.
+//   trunk-sim run --model A --kp 200 --ts 0.15 [--json] [--trace FILE.csv] [options]
+// Every model.md parameter is an option (trunk-sim run --help). Bad parameters: one error line on
+// stderr, exit status 2. ./trunk sim wraps this program and adds --plot and --animate.
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sil/sil_runner.hpp"
+
+namespace {
+
+using trunk::sim::SilConfig;
+
+const char* kUsage = R"(usage: trunk-sim run [options]
+
+One transition of model.md in SIL: the firmware core and the Bullet twin exchanging the real CAN
+frames. Times in seconds, stiffness in N.m/rad.
+
+robot:
+  --model NAME            trunk preset A, B, C or rigid (default A)
+  --links L1,L2,...       a user trunk: link lengths in m from the hip (replaces --model)
+  --masses M1,M2,...      its link masses in kg (default: 40 kg/m times each length)
+  --head-mass KG          head point mass (default 5)
+  --point-mass-links      trunk links without rotational inertia (point masses at their centres)
+transition (sent to the firmware in the host's START command):
+  --kp K_LOW              trunk stiffness during the transition (required unless --model rigid)
+  --ts TS                 transition time Ts (required), 0.01..60
+  --k-high K_HIGH         stiffness before and after (default 5000)
+trunk and actuators:
+  --kd KD                 trunk joint damping, N.m.s/rad (default 10)
+  --tension-tau TAU       winch first-order lag time constant (default 0: ideal)
+  --hip-torque-limit NM   firmware hip torque saturation (default: none)
+contacts:
+  --support MODE          arm+ground (default), arm, ground, trunk, both, none
+  --keep-support          never remove the support (default: removed at t = Ts)
+  --friction LAW          two-branch (default) or regularised
+run protocol:
+  --settle S              settling time before t = 0 (default 1.0)
+  --hold S                simulated time after 8*Ts (default 2.0)
+  --pitch-limit-deg DEG   lower-body pitch beyond which the run is a fall (default: off)
+  --upright-fraction F    head at least F*trunk length above the hip counts as upright (default 0.8)
+  --no-stop-at-failure    keep simulating after a failure (the outcome stays the first failure's)
+integration:
+  --dt S                  physics step after the support is removed (default 0.0005)
+  --dt-support S          physics step while the support is present (default 0.000125)
+  --control-hz HZ         controller rate (default 1000); its period must be a multiple of both steps
+output:
+  --json                  print one JSON object with the outcome and metrics
+  --trace FILE.csv        write the time series, one row per control cycle
+)";
+
+[[noreturn]] void fail(const std::string& message) {
+  std::fprintf(stderr, "trunk-sim: error: %s\n", message.c_str());
+  std::exit(2);
+}
+
+double parse_number(const std::string& option, const std::string& text) {
+  const char* s = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (text.empty() || end == s || *end != '\0' || errno == ERANGE) {
+    fail(option + " needs a number, got '" + text + "'");
+  }
+  if (!std::isfinite(v)) fail(option + " must be finite, got '" + text + "'");
+  return v;
+}
+
+std::vector<double> parse_list(const std::string& option, const std::string& text) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(parse_number(option, item));
+  if (out.empty()) fail(option + " needs a comma-separated list of numbers");
+  return out;
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream os;
+  os << std::setprecision(17) << v;
+  return os.str();
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+struct Options {
+  SilConfig sil;
+  bool json = false;
+  std::string trace_path;
+  bool have_kp = false, have_ts = false;
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    std::fputs(kUsage, stdout);
+    std::exit(0);
+  }
+  if (args[0] != "run") fail("unknown command '" + args[0] + "' (try: trunk-sim run --help)");
+  std::string model = "A";
+  std::vector<double> links, masses;
+  double head_mass = trunk::sim::kHeadMass_kg;
+  double control_hz = 1000.0;
+  bool point_mass = false;
+  auto& tw = o.sil.twin;
+  for (size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) fail(a + " needs a value");
+      return args[++i];
+    };
+    auto number = [&]() { return parse_number(a, value()); };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (a == "--model") {
+      model = value();
+    } else if (a == "--links") {
+      links = parse_list(a, value());
+    } else if (a == "--masses") {
+      masses = parse_list(a, value());
+    } else if (a == "--head-mass") {
+      head_mass = number();
+    } else if (a == "--point-mass-links") {
+      point_mass = true;
+    } else if (a == "--kp") {
+      o.sil.k_low_Nm_rad = number();
+      o.have_kp = true;
+    } else if (a == "--ts") {
+      tw.ts_s = number();
+      o.have_ts = true;
+    } else if (a == "--k-high") {
+      o.sil.k_high_Nm_rad = number();
+    } else if (a == "--kd") {
+      tw.trunk_damping_Nms_rad = number();
+    } else if (a == "--tension-tau") {
+      tw.tension_tau_s = number();
+    } else if (a == "--hip-torque-limit") {
+      const double limit = number();
+      if (!(limit > 0.0)) fail("--hip-torque-limit must be > 0 N.m (leave it out for no limit)");
+      o.sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(limit);
+    } else if (a == "--support") {
+      try {
+        tw.support = trunk::sim::parse_support_mode(value());
+      } catch (const std::exception& e) {
+        fail(e.what());
+      }
+    } else if (a == "--keep-support") {
+      tw.remove_support_at_ts = false;
+    } else if (a == "--friction") {
+      const std::string law = value();
+      if (law == "two-branch") {
+        tw.contact.friction_law = trunk::sim::FrictionLaw::TwoBranch;
+      } else if (law == "regularised" || law == "regularized") {
+        tw.contact.friction_law = trunk::sim::FrictionLaw::Regularised;
+      } else {
+        fail("--friction must be two-branch or regularised, got '" + law + "'");
+      }
+    } else if (a == "--settle") {
+      tw.settle_s = number();
+    } else if (a == "--hold") {
+      tw.hold_s = number();
+    } else if (a == "--pitch-limit-deg") {
+      const double deg = number();
+      if (!(deg > 0.0 && deg < 90.0)) fail("--pitch-limit-deg must be in (0, 90)");
+      tw.lower_body_pitch_limit_rad = deg * trunk::sim::kPi / 180.0;
+    } else if (a == "--upright-fraction") {
+      tw.upright_head_fraction = number();
+    } else if (a == "--no-stop-at-failure") {
+      tw.stop_at_failure = false;
+    } else if (a == "--dt") {
+      tw.dt_s = number();
+    } else if (a == "--dt-support") {
+      tw.dt_support_s = number();
+    } else if (a == "--control-hz") {
+      control_hz = number();
+    } else if (a == "--json") {
+      o.json = true;
+    } else if (a == "--trace") {
+      o.trace_path = value();
+    } else {
+      fail("unknown option '" + a + "' (try: trunk-sim run --help)");
+    }
+  }
+  try {
+    if (!links.empty()) {
+      if (masses.empty()) {
+        for (double l : links) masses.push_back(l * trunk::sim::kTrunkMassPerLength_kg_m);
+      }
+      tw.robot.trunk.name = "custom";
+      tw.robot.trunk.link_length_m = links;
+      tw.robot.trunk.link_mass_kg = masses;
+    } else {
+      if (!masses.empty()) fail("--masses goes with --links");
+      tw.robot.trunk = trunk::sim::TrunkSpec::preset(model);
+    }
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  }
+  tw.robot.head_mass_kg = head_mass;
+  tw.robot.trunk_links_point_masses = point_mass;
+  if (!o.have_ts) fail("--ts is required (the transition time Ts in s)");
+  if (!o.have_kp) {
+    if (tw.robot.trunk.link_count() > 1) fail("--kp is required for a trunk with joints (K_low in N.m/rad)");
+    o.sil.k_low_Nm_rad = o.sil.k_high_Nm_rad;  // rigid: no trunk joint, the stiffness is irrelevant
+  }
+  if (!(control_hz > 0.0)) fail("--control-hz must be > 0");
+  const double period_us = 1e6 / control_hz;
+  if (std::fabs(period_us - std::round(period_us)) > 1e-9) fail("--control-hz must give a whole number of us");
+  o.sil.firmware.control_period_us = static_cast<int64_t>(std::llround(period_us));
+  tw.control_period_s = std::round(period_us) * 1e-6;
+  return o;
+}
+
+void write_trace_header(std::ofstream& f, const trunk::sim::Twin& twin) {
+  f << "t_s,phase,hip_angle_rad,hip_target_rad,hip_velocity_rad_s,hip_torque_Nm,hip_torque_cmd_Nm";
+  for (size_t j = 1; j <= twin.trunk_joints(); ++j) f << ",joint" << j << "_angle_rad";
+  for (size_t j = 1; j <= twin.trunk_joints(); ++j) f << ",joint" << j << "_torque_Nm";
+  f << ",stiffness_Nm_rad,kp_setpoint_Nm_rad,tension_N,tension_setpoint_N,tension_command_N";
+  f << ",com_x_m,com_y_m,lower_body_pitch_rad,support_active";
+  const auto gt = twin.ground_truth();
+  for (const auto& c : gt.contacts) f << "," << c.name << "_x_m," << c.name << "_y_m," << c.name << "_fx_N," << c.name << "_fy_N";
+  f << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o = parse(argc, argv);
+  std::ofstream trace;
+  bool header_written = false;
+  std::function<void(const trunk::sim::SilCycleView&)> on_cycle;
+  if (!o.trace_path.empty()) {
+    trace.open(o.trace_path);
+    if (!trace) fail("cannot write the trace file '" + o.trace_path + "'");
+    trace << std::setprecision(9);
+    on_cycle = [&](const trunk::sim::SilCycleView& v) {
+      if (!header_written) {
+        write_trace_header(trace, v.twin);
+        header_written = true;
+      }
+      const auto gt = v.twin.ground_truth();
+      const auto& fw = v.firmware;
+      trace << gt.t_s << ',' << trunk::fw::to_string(fw.state) << ',' << gt.joints.hip_angle_rad << ','
+            << fw.theta_d_rad << ',' << gt.joints.hip_velocity_rad_s << ',' << v.applied.hip_torque_Nm << ','
+            << fw.hip_torque_cmd_Nm;
+      for (double a : gt.joints.trunk_joint_angle_rad) trace << ',' << a;
+      for (double t : gt.trunk_joint_torque_Nm) trace << ',' << t;
+      trace << ',' << gt.stiffness_Nm_rad << ',' << fw.kp_setpoint_Nm_per_rad << ',' << gt.tension_N << ','
+            << fw.tension_setpoint_N << ',' << gt.tension_command_N << ',' << gt.com_x_m << ',' << gt.com_y_m << ','
+            << gt.joints.lower_body_pitch_rad << ',' << (gt.support_active ? 1 : 0);
+      for (const auto& c : gt.contacts) trace << ',' << c.x_m << ',' << c.y_m << ',' << c.fx_N << ',' << c.fy_N;
+      trace << '\n';
+    };
+  }
+  trunk::sim::SilResult r;
+  try {
+    r = trunk::sim::run_sil(o.sil, on_cycle);
+  } catch (const std::invalid_argument& e) {
+    fail(e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trunk-sim: run failed: %s\n", e.what());
+    return 1;
+  }
+  if (trace.is_open()) {
+    trace.close();
+    if (!trace) fail("writing the trace file '" + o.trace_path + "' failed");
+  }
+  const auto& run = r.run;
+  if (o.json) {
+    std::ostringstream js;
+    js << "{\"outcome\": " << json_string(trunk::sim::outcome_name(run.outcome))
+       << ", \"success\": " << (run.success ? "true" : "false")
+       << ", \"failure_detail\": " << json_string(run.failure_detail)
+       << ", \"t_failure_s\": " << (run.t_failure_s ? json_number(*run.t_failure_s) : "null")
+       << ", \"peak_hip_torque_Nm\": " << json_number(run.peak_hip_torque_Nm)
+       << ", \"peak_hip_torque_t_s\": " << json_number(run.peak_hip_torque_t_s) << ", \"peak_trunk_torque_Nm\": [";
+    for (size_t i = 0; i < run.peak_trunk_torque_Nm.size(); ++i) js << (i ? ", " : "") << json_number(run.peak_trunk_torque_Nm[i]);
+    js << "], \"static\": " << (run.is_static ? "true" : "false")
+       << ", \"t_upright_s\": " << (run.t_upright_s ? json_number(*run.t_upright_s) : "null")
+       << ", \"t_end_s\": " << json_number(run.t_end_s) << ", \"steps\": " << run.physics_steps
+       << ", \"cycles\": " << r.cycles << ", \"wall_s\": " << json_number(r.wall_s)
+       << ", \"total_mass_kg\": " << json_number(run.total_mass_kg)
+       << ", \"settled_vertical_force_N\": " << json_number(run.settled_vertical_force_N)
+       << ", \"trajectory_sha256\": " << json_string(run.trajectory_sha256)
+       << ", \"firmware_state\": " << json_string(r.firmware_state) << ", \"firmware_faults\": " << r.firmware_faults
+       << ", \"firmware_rx_rejected\": " << r.firmware_rx.rejected
+       << ", \"params\": {\"model\": " << json_string(o.sil.twin.robot.trunk.name)
+       << ", \"k_low\": " << json_number(o.sil.k_low_Nm_rad) << ", \"ts\": " << json_number(o.sil.twin.ts_s)
+       << ", \"k_high\": " << json_number(o.sil.k_high_Nm_rad) << ", \"kd\": " << json_number(o.sil.twin.trunk_damping_Nms_rad)
+       << ", \"tension_tau\": " << json_number(o.sil.twin.tension_tau_s)
+       << ", \"support\": " << json_string(trunk::sim::support_mode_name(o.sil.twin.support))
+       << ", \"dt\": " << json_number(o.sil.twin.dt_s) << ", \"dt_support\": " << json_number(o.sil.twin.dt_support_s)
+       << ", \"control_period_us\": " << o.sil.firmware.control_period_us << "}}";
+    std::cout << js.str() << std::endl;
+  } else {
+    std::cout << "outcome " << trunk::sim::outcome_name(run.outcome)
+              << (run.failure_detail.empty() ? "" : " (" + run.failure_detail + ")") << "\n"
+              << "peak hip torque " << run.peak_hip_torque_Nm << " N.m at t = " << run.peak_hip_torque_t_s << " s\n"
+              << (run.is_static ? "static" : "dynamic") << " transition, t_end " << run.t_end_s << " s, "
+              << run.physics_steps << " physics steps, " << r.cycles << " cycles, wall " << r.wall_s << " s\n"
+              << "trajectory_sha256 " << run.trajectory_sha256 << "\n";
+  }
+  return 0;
+}

@@ -1,0 +1,92 @@
+// The robot's CAN nodes, played by the twin: the hip drive (SYNC producer, hip feedback, hip torque
+// command), the winch with its tension sensor (tension feedback, tension command) and the trunk-link
+// posture sensors. Used unchanged by the SIL runner (in-memory bus) and the HIL twin node (SocketCAN).
+//
+// Per control cycle, at its boundary (the SYNC instant):
+//   send_cycle_frames(sample): SYNC, HIP_FB, WINCH_FB, POSTURE_1/2 (every posture period), heartbeats
+//     (every heartbeat period), all encoded by the codec generated from the DBC.
+//   poll(): takes HIP_CMD / WINCH_CMD off the bus; DLC and E2E (CRC, alive counter) checked; a rejected
+//     frame is counted and leaves the previous command in force.
+//   inputs(): the commands for the coming cycle, zero-order hold of the last accepted ones, as a drive
+//     does. A drive that has heard no valid command for command_timeout_cycles goes to zero torque
+//     (DriveState = CommandTimeout) until commands come back; the winch holds its last tension (its
+//     brake) and reports CommandTimeout. A drive told Enable = 0 applies zero torque.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "e2e/e2e.hpp"
+#include "hal/can_port.hpp"
+
+namespace trunk::sim {
+
+struct RobotNodesConfig {
+  size_t trunk_links = 4;                  // posture sensors: POSTURE_1 carries links 1..4, POSTURE_2 5..8
+  uint32_t command_timeout_cycles = 5;     // drive/winch: cycles without a valid command -> timeout
+  uint32_t posture_period_cycles = 10;     // DBC: POSTURE_x every 10 ms at 1 kHz
+  uint32_t heartbeat_period_cycles = 100;  // DBC: HB_HIP/WINCH/POSTURE every 100 ms
+  double initial_tension_command_N = 0.0;  // what the winch holds before its first command
+};
+
+// What the nodes measure at the cycle boundary (SI units; quantised by the codec on the way out).
+struct RobotMeasurement {
+  double hip_angle_rad = 0.0;
+  double hip_velocity_rad_s = 0.0;
+  double hip_torque_Nm = 0.0;
+  double tension_N = 0.0;
+  const double* link_pitch_rad = nullptr;  // trunk_links values
+};
+
+struct RobotCommands {
+  double hip_torque_Nm = 0.0;
+  double tension_command_N = 0.0;
+};
+
+struct RobotNodesCounters {
+  uint64_t cycles = 0;
+  uint64_t hip_cmd_accepted = 0, winch_cmd_accepted = 0;
+  uint64_t rejected_dlc = 0, rejected_e2e = 0;
+  uint64_t other_frames = 0;      // frames for other nodes (status, heartbeats, host commands)
+  uint64_t send_failures = 0;     // CanPort::send did not return Ok
+  uint64_t cycles_without_hip_cmd = 0, cycles_without_winch_cmd = 0;  // counted at each SYNC
+};
+
+enum class DriveState : uint8_t { Disabled = 0, Enabled = 1, CommandTimeout = 2, Fault = 3 };
+
+class RobotNodes {
+ public:
+  RobotNodes(const RobotNodesConfig& config, fw::CanPort& port);
+
+  void send_cycle_frames(const RobotMeasurement& m);
+  void poll();
+  // Both commands of the current cycle (accepted since the last SYNC): the lockstep condition.
+  bool commands_complete() const { return hip_cmd_this_cycle_ && winch_cmd_this_cycle_; }
+  RobotCommands inputs() const;
+
+  DriveState hip_state() const;
+  DriveState winch_state() const;
+  const RobotNodesCounters& counters() const { return counters_; }
+
+ private:
+  void on_frame(const fw::CanFrame& frame);
+  void send(uint32_t id, const uint8_t* data, uint8_t dlc);
+
+  RobotNodesConfig config_;
+  fw::CanPort& port_;
+  can::E2EReceiver hip_cmd_rx_;
+  can::E2EReceiver winch_cmd_rx_;
+  RobotNodesCounters counters_{};
+  uint64_t cycle_ = 0;
+  uint8_t sync_counter_ = 0;
+  uint8_t hip_fb_counter_ = 0, winch_fb_counter_ = 0;
+  bool hip_enabled_ = false;
+  double hip_torque_cmd_Nm_ = 0.0;
+  double tension_cmd_N_ = 0.0;
+  uint32_t hip_silent_cycles_ = 0, winch_silent_cycles_ = 0;
+  bool hip_ever_ = false, winch_ever_ = false;
+  bool hip_cmd_this_cycle_ = false, winch_cmd_this_cycle_ = false;
+};
+
+}  // namespace trunk::sim

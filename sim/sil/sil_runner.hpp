@@ -1,0 +1,56 @@
+// SIL: the firmware's node and the twin in one process, exchanging the real CAN frames (encoded and
+// decoded by the codec generated from the DBC, so with the protocol's quantisation) over the in-memory
+// bus, in the SYNC-driven cycle of architecture.md:
+//
+//   for each control cycle k (t_k = (k - settle_cycles) * period):
+//     host:     at k = settle_cycles (t = 0), HOST_CMD Start(K_low, Ts, K_high) before the SYNC
+//     twin:     SYNC, HIP_FB, WINCH_FB, POSTURE (sampled at t_k)           -> bus
+//     firmware: poll; step() once the cycle's frames are in                 -> HIP_CMD, WINCH_CMD, HB, ...
+//     twin:     poll the commands; zero-order hold over [t_k, t_k+1); physics at dt between cycles
+//
+// The firmware is the unchanged firmware core; it is configured as the board would be (its
+// FirmwareConfig) and told the transition only over CAN.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "app/firmware_config.hpp"
+#include "app/firmware_telemetry.hpp"
+#include "nodes/robot_nodes.hpp"
+#include "twin.hpp"
+
+namespace trunk::sim {
+
+struct SilConfig {
+  TwinConfig twin{};                 // robot, contacts, run protocol (twin.ts_s is the Ts sent), integration
+  fw::FirmwareConfig firmware{};     // the board's configuration
+  double k_low_Nm_rad = 0.0;         // sent in the START command (rigid trunk: any value inside the table)
+  double k_high_Nm_rad = fw::kStiffnessHigh_Nm_per_rad;
+  uint32_t drive_command_timeout_cycles = 5;
+};
+
+// Everything one cycle produced, for traces (called after the cycle's physics).
+struct SilCycleView {
+  const Twin& twin;
+  const fw::FirmwareTelemetry& firmware;
+  const RobotCommands& applied;  // what the drive and the winch applied over the cycle
+};
+
+struct SilResult {
+  RunResult run;
+  int64_t cycles = 0;
+  double wall_s = 0.0;
+  std::string firmware_state;      // at the end
+  uint16_t firmware_faults = 0;
+  fw::RxCounters firmware_rx{};
+  RobotNodesCounters nodes{};
+  uint64_t cycles_not_ready = 0;   // cycles whose frames the firmware did not have complete (should be 0)
+};
+
+// Validates the configuration (std::invalid_argument, one line), runs one transition.
+// on_cycle, if given, sees every cycle (settling included).
+SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle = {});
+
+}  // namespace trunk::sim
