@@ -3,3 +3,8 @@ add_library(trunk_robot_nodes STATIC robot_nodes.cpp)
 target_include_directories(trunk_robot_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(trunk_robot_nodes PUBLIC trunk_fw_hal_api trunk_can_codec trunk_can_meta trunk_can_e2e)
 target_compile_options(trunk_robot_nodes PRIVATE ${TRUNK_WARNINGS})
+
+add_executable(trunk_robot_nodes_test robot_nodes_test.cpp)
+target_link_libraries(trunk_robot_nodes_test PRIVATE trunk_robot_nodes trunk_fw_hal GTest::gtest_main)
+target_compile_options(trunk_robot_nodes_test PRIVATE ${TRUNK_WARNINGS})
+gtest_discover_tests(trunk_robot_nodes_test PROPERTIES LABELS sim)

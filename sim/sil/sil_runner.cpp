@@ -8,6 +8,7 @@
 #include "app/firmware_node.hpp"
 #include "hal/in_memory_bus.hpp"
 #include "sil/host_command.hpp"
+#include "trunk_can_reflect.hpp"
 
 namespace trunk::sim {
 namespace {
@@ -15,6 +16,13 @@ namespace {
 constexpr size_t kFirmwarePort = 0;
 constexpr size_t kRobotPort = 1;
 constexpr size_t kHostPort = 2;
+
+// Resolution of a HOST_CMD signal, from the DBC (through the generated reflection table).
+double host_cmd_resolution(const char* signal) {
+  const can::reflect::MessageInfo* m = can::reflect::find_message("HOST_CMD");
+  const can::reflect::SignalInfo* s = m ? can::reflect::find_signal(*m, signal) : nullptr;
+  return s ? s->scale : 1.0;
+}
 
 void validate(const SilConfig& c) {
   c.twin.validate();
@@ -27,6 +35,28 @@ void validate(const SilConfig& c) {
                                 " us) differs from the twin's (" + std::to_string(period_us) + " us)");
   }
   if (c.drive_command_timeout_cycles == 0) throw std::invalid_argument("drive command timeout must be >= 1 cycle");
+  // The transition reaches the firmware in HOST_CMD: values it cannot carry exactly would make the
+  // firmware run another schedule than the twin's, so they are refused rather than rounded.
+  auto on_grid = [](double v, double resolution) {
+    const double steps = v / resolution;
+    return std::fabs(steps - std::round(steps)) < 1e-6;
+  };
+  if (!(c.twin.ts_s >= fw::kTsMin_s && c.twin.ts_s <= fw::kTsMax_s)) {
+    throw std::invalid_argument("Ts = " + std::to_string(c.twin.ts_s) + " s is outside the firmware's 0.01..60 s");
+  }
+  if (!on_grid(c.twin.ts_s, host_cmd_resolution("Ts"))) {
+    throw std::invalid_argument("Ts must be a multiple of 0.001 s (HOST_CMD's resolution)");
+  }
+  if (!on_grid(c.k_low_Nm_rad, host_cmd_resolution("KLow")) || !on_grid(c.k_high_Nm_rad, host_cmd_resolution("KHigh"))) {
+    throw std::invalid_argument("K_low and K_high must be multiples of 0.1 N.m/rad (HOST_CMD's resolution)");
+  }
+  for (double k : {c.k_low_Nm_rad, c.k_high_Nm_rad}) {
+    if (k < c.twin.calibration.min_stiffness_Nm_rad() || k > c.twin.calibration.max_stiffness_Nm_rad()) {
+      throw std::invalid_argument("stiffness " + std::to_string(k) + " N.m/rad is outside the calibration table (" +
+                                  std::to_string(c.twin.calibration.min_stiffness_Nm_rad()) + ".." +
+                                  std::to_string(c.twin.calibration.max_stiffness_Nm_rad()) + ")");
+    }
+  }
 }
 
 }  // namespace
