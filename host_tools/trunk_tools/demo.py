@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  outcome {result['outcome']} ({'static' if result['static'] else 'dynamic'}), "
           f"peak hip torque {result['peak_hip_torque_Nm']:.1f} N·m at t = {result['peak_hip_torque_t_s']:.3f} s")
     print(f"  {result['steps']} physics steps, {result['t_end_s']:.2f} s simulated in {result['wall_s'] * 1e3:.1f} ms "
-          f"({result["t_end_s"] / max(result["wall_s"], 1e-9):.0f}x real time, trace recording included)")
+          f"({result['t_end_s'] / max(result['wall_s'], 1e-9):.0f}x real time, trace recording included)")
     from .bus_load import main as bus_load_main
     print("\nbus load of the protocol (worst case, from the DBC):")
     bus_load_main(["--max-percent", "60"])
