@@ -29,7 +29,8 @@
 //   HIP_CMD    τ = HipPdController(θ, θ̇, θd), Enable 1 — in Fault/Boot τ = 0, Enable 0.
 //   WINCH_CMD  T = TensionLoop(calibration⁻¹(Kp), measured) — in Fault/Boot, or before any
 //              WINCH_FB, the set-point itself (open loop). Enable 1 always: the trunk stays stiff.
-//   FW_STATUS  every status_period_cycles, and at the first step() after a host command or a new fault.
+//   FW_STATUS  every status_period_cycles, and at the first step() after a host command or a new
+//              fault. RxRejected/RxUnknown saturate at 65535 on the wire (telemetry keeps 32 bits).
 //   HB_FW      every cycle: NmtState 5 (Operational; 0 BootUp before init()), Fault bit in Fault.
 // HIP_CMD and WINCH_CMD carry E2E protection with their own alive counters (0, 1, ... 15, 0, ...).
 //
