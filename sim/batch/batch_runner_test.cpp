@@ -1,0 +1,104 @@
+// The batch runner against independent single runs: a batch result must equal run_sil on the config
+// trunk-sim would build, whatever the settle-once mechanism does; bad points fail alone.
+#include "batch/batch_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace trunk::sim {
+namespace {
+
+SweepPoint short_point(const std::string& model, double k_low, double ts) {
+  SweepPoint p = default_sweep_point();
+  p.model = model;
+  p.k_low = k_low;
+  p.ts = ts;
+  p.hold = 0.1;    // short runs: the test compares trajectories, not outcomes
+  p.settle = 0.2;
+  return p;
+}
+
+TEST(SweepPoint, DefaultsAreTrunkSimDefaults) {
+  const SweepPoint p = default_sweep_point();
+  EXPECT_EQ(p.model, "A");
+  EXPECT_TRUE(std::isnan(p.k_low));
+  EXPECT_TRUE(std::isnan(p.ts));
+  EXPECT_EQ(p.k_high, 5000.0);
+  EXPECT_EQ(p.kd, 10.0);
+  EXPECT_EQ(p.tension_tau, 0.0);
+  EXPECT_EQ(p.hip_torque_limit, 0.0);
+  EXPECT_EQ(p.support, "arm+ground");
+  EXPECT_EQ(p.friction, "two-branch");
+  EXPECT_EQ(p.settle, 1.0);
+  EXPECT_EQ(p.hold, 2.0);
+  EXPECT_EQ(p.dt, 0.5e-3);
+  EXPECT_EQ(p.dt_support, 0.125e-3);
+  EXPECT_EQ(p.control_period_us, 1000);
+}
+
+TEST(SweepPoint, RigidWithoutKLowUsesKHigh) {
+  SweepPoint p = short_point("rigid", std::nan(""), 0.1);
+  EXPECT_EQ(make_sil_config(p).k_low_Nm_rad, 5000.0);
+  p.model = "A";
+  EXPECT_THROW(make_sil_config(p), std::invalid_argument);
+}
+
+TEST(SweepPoint, RefusesWhatTrunkSimRefuses) {
+  SweepPoint p = short_point("Z", 200.0, 0.1);
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  p = short_point("A", 200.0, 0.0);
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);  // Ts <= 0
+  p = short_point("A", 200.0, 0.1);
+  p.hip_torque_limit = -1.0;
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  p = short_point("A", 200.0, 0.1);
+  p.dt = -1e-4;
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  p = short_point("A", 200.0, 0.1);
+  p.friction = "sticky";
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  p = short_point("A", 1e5, 0.1);  // beyond HOST_CMD's K_low range (6553.5)
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  EXPECT_NO_THROW(validate_sweep_point(short_point("A", 200.0, 0.1)));
+}
+
+TEST(SweepPoint, SettlingKeyIgnoresOnlyKLowAndTs) {
+  const SweepPoint a = short_point("A", 200.0, 0.1);
+  EXPECT_TRUE(same_settling(a, short_point("A", 1500.0, 2.0)));
+  SweepPoint b = a;
+  b.kd = 50.0;
+  EXPECT_FALSE(same_settling(a, b));
+  b = a;
+  b.tension_tau = 0.05;
+  EXPECT_FALSE(same_settling(a, b));
+  b = a;
+  b.model = "B";
+  EXPECT_FALSE(same_settling(a, b));
+}
+
+TEST(BatchRunner, EqualsIndependentRunsAndIsolatesBadPoints) {
+  std::vector<SweepPoint> pts = {short_point("A", 200.0, 0.1), short_point("A", 1200.0, 0.06),
+                                 short_point("A", 200.0, -1.0),  // invalid: Ts < 0
+                                 short_point("rigid", std::nan(""), 0.08), short_point("A", 200.0, 0.1)};
+  const std::vector<PointResult> got = run_batch(pts);
+  ASSERT_EQ(got.size(), pts.size());
+  EXPECT_TRUE(got[2].invalid);
+  EXPECT_FALSE(got[2].error.empty());
+  for (size_t i : {0u, 1u, 3u, 4u}) {
+    ASSERT_TRUE(got[i].error.empty()) << got[i].error;
+    const SilResult fresh = run_sil(make_sil_config(pts[i]));
+    EXPECT_EQ(got[i].sil.run.trajectory_sha256, fresh.run.trajectory_sha256) << i;
+    EXPECT_EQ(got[i].sil.run.outcome, fresh.run.outcome) << i;
+    EXPECT_EQ(got[i].sil.run.peak_hip_torque_Nm, fresh.run.peak_hip_torque_Nm) << i;
+    EXPECT_EQ(got[i].sil.run.physics_steps, fresh.run.physics_steps) << i;
+    EXPECT_EQ(got[i].sil.cycles, fresh.cycles) << i;
+  }
+  // Different parameters, different trajectories; the repeated point, the same one.
+  EXPECT_NE(got[0].sil.run.trajectory_sha256, got[1].sil.run.trajectory_sha256);
+  EXPECT_EQ(got[0].sil.run.trajectory_sha256, got[4].sil.run.trajectory_sha256);
+}
+
+}  // namespace
+}  // namespace trunk::sim

@@ -1,0 +1,126 @@
+#include "batch/sweep_point.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "sil/host_command.hpp"
+
+namespace trunk::sim {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void require_finite(const char* option, double v) {
+  if (!std::isfinite(v)) throw std::invalid_argument(std::string(option) + " must be finite");
+}
+
+}  // namespace
+
+SweepPoint default_sweep_point() {
+  const SilConfig sil{};
+  const TwinConfig& tw = sil.twin;
+  SweepPoint p;
+  p.model = tw.robot.trunk.name;
+  p.k_low = kNaN;
+  p.ts = kNaN;
+  p.k_high = sil.k_high_Nm_rad;
+  p.kd = tw.trunk_damping_Nms_rad;
+  p.tension_tau = tw.tension_tau_s;
+  p.hip_torque_limit = static_cast<double>(sil.firmware.hip_pd.torque_limit_Nm);
+  p.support = support_mode_name(tw.support);
+  p.friction = tw.contact.friction_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised";
+  p.settle = tw.settle_s;
+  p.hold = tw.hold_s;
+  p.pitch_limit_deg = tw.lower_body_pitch_limit_rad * 180.0 / kPi;
+  p.upright_fraction = tw.upright_head_fraction;
+  p.dt = tw.dt_s;
+  p.dt_support = tw.dt_support_s;
+  p.control_period_us = sil.firmware.control_period_us;
+  return p;
+}
+
+SilConfig make_sil_config(const SweepPoint& p) {
+  SilConfig sil{};
+  TwinConfig& tw = sil.twin;
+  tw.robot.trunk = TrunkSpec::preset(p.model);  // throws on an unknown name
+  if (std::isnan(p.ts)) throw std::invalid_argument("ts is required (the transition time Ts in s)");
+  require_finite("ts", p.ts);
+  tw.ts_s = p.ts;
+  require_finite("k_high", p.k_high);
+  sil.k_high_Nm_rad = p.k_high;
+  if (std::isnan(p.k_low)) {
+    if (tw.robot.trunk.link_count() > 1) {
+      throw std::invalid_argument("k_low is required for a trunk with joints (K_low in N.m/rad)");
+    }
+    sil.k_low_Nm_rad = sil.k_high_Nm_rad;  // as trunk-sim: the rigid trunk's stiffness is irrelevant
+  } else {
+    require_finite("k_low", p.k_low);
+    sil.k_low_Nm_rad = p.k_low;
+  }
+  require_finite("kd", p.kd);
+  tw.trunk_damping_Nms_rad = p.kd;
+  require_finite("tension_tau", p.tension_tau);
+  tw.tension_tau_s = p.tension_tau;
+  require_finite("hip_torque_limit", p.hip_torque_limit);
+  if (p.hip_torque_limit < 0.0) throw std::invalid_argument("hip_torque_limit must be > 0 N.m (0 = no limit)");
+  if (p.hip_torque_limit > 0.0) sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(p.hip_torque_limit);
+  tw.support = parse_support_mode(p.support);
+  if (p.friction == "two-branch") {
+    tw.contact.friction_law = FrictionLaw::TwoBranch;
+  } else if (p.friction == "regularised" || p.friction == "regularized") {
+    tw.contact.friction_law = FrictionLaw::Regularised;
+  } else {
+    throw std::invalid_argument("friction must be two-branch or regularised, got '" + p.friction + "'");
+  }
+  require_finite("settle", p.settle);
+  tw.settle_s = p.settle;
+  require_finite("hold", p.hold);
+  tw.hold_s = p.hold;
+  require_finite("pitch_limit_deg", p.pitch_limit_deg);
+  if (p.pitch_limit_deg != 0.0) {
+    if (!(p.pitch_limit_deg > 0.0 && p.pitch_limit_deg < 90.0)) {
+      throw std::invalid_argument("pitch_limit_deg must be in (0, 90) (0 = off)");
+    }
+    tw.lower_body_pitch_limit_rad = p.pitch_limit_deg * kPi / 180.0;
+  }
+  require_finite("upright_fraction", p.upright_fraction);
+  tw.upright_head_fraction = p.upright_fraction;
+  require_finite("dt", p.dt);
+  tw.dt_s = p.dt;
+  require_finite("dt_support", p.dt_support);
+  tw.dt_support_s = p.dt_support;
+  if (p.control_period_us <= 0) throw std::invalid_argument("control_period_us must be > 0");
+  sil.firmware.control_period_us = p.control_period_us;
+  tw.control_period_s = static_cast<double>(p.control_period_us) * 1e-6;  // as trunk-sim: round(period_us)*1e-6
+  return sil;
+}
+
+void validate_sweep_point(const SweepPoint& point) {
+  const SilConfig sil = make_sil_config(point);
+  sil.twin.validate();
+  const double period_us = sil.twin.control_period_s * 1e6;
+  if (std::fabs(period_us - static_cast<double>(sil.firmware.control_period_us)) > 1e-6) {
+    throw std::invalid_argument("the firmware's control period differs from the twin's");
+  }
+  HostCommandArgs start{HostCommand::Start, sil.k_low_Nm_rad, sil.twin.ts_s, sil.k_high_Nm_rad};
+  fw::CanFrame frame{};
+  if (!make_host_command(start, 0, frame)) {
+    throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
+  }
+  fw::CalibrationStatus calibration{};
+  if (fw::check_config(sil.firmware, calibration) != fw::ConfigError::None) {
+    throw std::invalid_argument("the firmware refuses this configuration");
+  }
+}
+
+bool same_settling(const SweepPoint& a, const SweepPoint& b) {
+  auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+  return a.model == b.model && same(a.k_high, b.k_high) && same(a.kd, b.kd) && same(a.tension_tau, b.tension_tau) &&
+         same(a.hip_torque_limit, b.hip_torque_limit) && a.support == b.support && a.friction == b.friction &&
+         same(a.settle, b.settle) && same(a.hold, b.hold) && same(a.pitch_limit_deg, b.pitch_limit_deg) &&
+         same(a.upright_fraction, b.upright_fraction) && same(a.dt, b.dt) && same(a.dt_support, b.dt_support) &&
+         a.control_period_us == b.control_period_us;
+}
+
+}  // namespace trunk::sim

@@ -1,0 +1,179 @@
+// Python binding of the SIL runner for the sweep tools: module trunk_sil_native.
+//
+//   default_point() -> dict           the parameters of `trunk-sim run` by default (k_low, ts: None)
+//   validate(point: dict) -> None     ValueError with trunk-sim's message if the point would not run
+//   run_batch(points: list[dict]) -> list[dict]
+//       one transition per point, in order, in native code with the GIL released; each result has the
+//       fields of `trunk-sim run --json` under the same names (params included), or {"error": message,
+//       "invalid": bool} for a point that could not run
+//   uses_settle_snapshot() -> bool    whether runs start from a settled snapshot (see settled_start.hpp)
+//
+// A point dict holds any of SweepPoint's fields (sweep_point.hpp); missing ones take the defaults; an
+// unknown key is a ValueError (a misspelt parameter must not silently run the default).
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "batch/batch_runner.hpp"
+#include "batch/sweep_point.hpp"
+
+namespace py = pybind11;
+using trunk::sim::PointResult;
+using trunk::sim::SweepPoint;
+
+namespace {
+
+py::object number_or_none(double v) {
+  if (!std::isfinite(v)) return py::none();
+  return py::float_(v);
+}
+
+SweepPoint point_from_dict(const py::dict& d) {
+  SweepPoint p = trunk::sim::default_sweep_point();
+  for (const auto& item : d) {
+    const std::string key = py::cast<std::string>(item.first);
+    const py::handle v = item.second;
+    auto number = [&]() -> double {
+      if (v.is_none()) return std::numeric_limits<double>::quiet_NaN();
+      if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v))) {
+        throw std::invalid_argument(key + " needs a number, got " + py::cast<std::string>(py::repr(v)));
+      }
+      return py::cast<double>(v);
+    };
+    auto text = [&]() -> std::string {
+      if (!py::isinstance<py::str>(v)) throw std::invalid_argument(key + " needs a string");
+      return py::cast<std::string>(v);
+    };
+    if (key == "model") p.model = text();
+    else if (key == "k_low") p.k_low = number();
+    else if (key == "ts") p.ts = number();
+    else if (key == "k_high") p.k_high = number();
+    else if (key == "kd") p.kd = number();
+    else if (key == "tension_tau") p.tension_tau = number();
+    else if (key == "hip_torque_limit") p.hip_torque_limit = number();
+    else if (key == "support") p.support = text();
+    else if (key == "friction") p.friction = text();
+    else if (key == "settle") p.settle = number();
+    else if (key == "hold") p.hold = number();
+    else if (key == "pitch_limit_deg") p.pitch_limit_deg = number();
+    else if (key == "upright_fraction") p.upright_fraction = number();
+    else if (key == "dt") p.dt = number();
+    else if (key == "dt_support") p.dt_support = number();
+    else if (key == "control_period_us") {
+      if (!py::isinstance<py::int_>(v) || py::isinstance<py::bool_>(v)) {
+        throw std::invalid_argument("control_period_us needs an integer");
+      }
+      p.control_period_us = py::cast<int64_t>(v);
+    } else {
+      throw std::invalid_argument("unknown sweep parameter '" + key + "'");
+    }
+  }
+  return p;
+}
+
+py::dict point_to_dict(const SweepPoint& p) {
+  py::dict d;
+  d["model"] = p.model;
+  d["k_low"] = number_or_none(p.k_low);
+  d["ts"] = number_or_none(p.ts);
+  d["k_high"] = p.k_high;
+  d["kd"] = p.kd;
+  d["tension_tau"] = p.tension_tau;
+  d["hip_torque_limit"] = p.hip_torque_limit;
+  d["support"] = p.support;
+  d["friction"] = p.friction;
+  d["settle"] = p.settle;
+  d["hold"] = p.hold;
+  d["pitch_limit_deg"] = p.pitch_limit_deg;
+  d["upright_fraction"] = p.upright_fraction;
+  d["dt"] = p.dt;
+  d["dt_support"] = p.dt_support;
+  d["control_period_us"] = p.control_period_us;
+  return d;
+}
+
+// The object `trunk-sim run --json` prints, field for field (sim/apps/trunk_sim_main.cpp).
+py::dict result_to_dict(const PointResult& r) {
+  py::dict d;
+  if (!r.error.empty()) {
+    d["error"] = r.error;
+    d["invalid"] = r.invalid;
+    return d;
+  }
+  const auto& run = r.sil.run;
+  const auto& c = r.config;
+  d["outcome"] = trunk::sim::outcome_name(run.outcome);
+  d["success"] = run.success;
+  d["failure_detail"] = run.failure_detail;
+  d["t_failure_s"] = run.t_failure_s ? number_or_none(*run.t_failure_s) : py::none();
+  d["peak_hip_torque_Nm"] = number_or_none(run.peak_hip_torque_Nm);
+  d["peak_hip_torque_t_s"] = number_or_none(run.peak_hip_torque_t_s);
+  py::list trunk;
+  for (double v : run.peak_trunk_torque_Nm) trunk.append(number_or_none(v));
+  d["peak_trunk_torque_Nm"] = trunk;
+  d["static"] = run.is_static;
+  d["t_upright_s"] = run.t_upright_s ? number_or_none(*run.t_upright_s) : py::none();
+  d["t_end_s"] = number_or_none(run.t_end_s);
+  d["steps"] = run.physics_steps;
+  d["cycles"] = r.sil.cycles;
+  d["wall_s"] = number_or_none(r.sil.wall_s);
+  d["total_mass_kg"] = number_or_none(run.total_mass_kg);
+  d["settled_vertical_force_N"] = number_or_none(run.settled_vertical_force_N);
+  d["trajectory_sha256"] = run.trajectory_sha256;
+  d["firmware_state"] = r.sil.firmware_state;
+  d["firmware_faults"] = r.sil.firmware_faults;
+  d["firmware_rx_rejected"] = r.sil.firmware_rx.rejected;
+  py::dict params;
+  params["model"] = c.twin.robot.trunk.name;
+  params["k_low"] = number_or_none(c.k_low_Nm_rad);
+  params["ts"] = number_or_none(c.twin.ts_s);
+  params["k_high"] = number_or_none(c.k_high_Nm_rad);
+  params["kd"] = number_or_none(c.twin.trunk_damping_Nms_rad);
+  params["tension_tau"] = number_or_none(c.twin.tension_tau_s);
+  params["support"] = trunk::sim::support_mode_name(c.twin.support);
+  params["dt"] = number_or_none(c.twin.dt_s);
+  params["dt_support"] = number_or_none(c.twin.dt_support_s);
+  params["control_period_us"] = c.firmware.control_period_us;
+  d["params"] = params;
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(trunk_sil_native, m) {
+  m.doc() = "SIL runs of the trunk-transition firmware against the Bullet twin, in batches (sweeps)";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const std::invalid_argument& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+  m.def("default_point", []() { return point_to_dict(trunk::sim::default_sweep_point()); });
+  m.def("validate", [](const py::dict& d) { trunk::sim::validate_sweep_point(point_from_dict(d)); }, py::arg("point"));
+  m.def(
+      "run_batch",
+      [](const py::list& dicts) {
+        std::vector<SweepPoint> points;
+        points.reserve(dicts.size());
+        for (const auto& d : dicts) {
+          if (!py::isinstance<py::dict>(d)) throw std::invalid_argument("run_batch needs a list of dicts");
+          points.push_back(point_from_dict(py::reinterpret_borrow<py::dict>(d)));
+        }
+        std::vector<PointResult> results;
+        {
+          py::gil_scoped_release release;
+          results = trunk::sim::run_batch(points);
+        }
+        py::list out;
+        for (const auto& r : results) out.append(result_to_dict(r));
+        return out;
+      },
+      py::arg("points"));
+  m.def("uses_settle_snapshot", []() { return trunk::sim::SettledStart::uses_snapshot(); });
+}
