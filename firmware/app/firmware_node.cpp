@@ -70,7 +70,7 @@ TransitionStateMachine::Config sm_config(const FirmwareConfig& c, const Calibrat
 
 FirmwareNode::FirmwareNode(const FirmwareConfig& config, CanPort& port)
     : config_(config),
-      port_(port),
+      port_(&port),
       watchdog_(config.watchdog),
       trajectory_(config.trajectory),
       hip_pd_(config.hip_pd),
@@ -78,6 +78,8 @@ FirmwareNode::FirmwareNode(const FirmwareConfig& config, CanPort& port)
       host_cmd_e2e_(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta) {
   telemetry_.params = sm_.params();
 }
+
+FirmwareNode::FirmwareNode(const FirmwareNode& other, CanPort& port) : FirmwareNode(other) { port_ = &port; }
 
 bool FirmwareNode::init() {
   if (initialized_) return sm_.state() == NodeState::Idle;
@@ -110,7 +112,7 @@ size_t FirmwareNode::poll() {
   size_t handled = 0;
   for (size_t i = 0; i < kMaxFramesPerPoll; ++i) {
     CanFrame frame;
-    const CanStatus status = port_.receive(frame);
+    const CanStatus status = port_->receive(frame);
     if (status == CanStatus::Ok) {
       on_frame(frame);
       ++handled;
@@ -413,7 +415,7 @@ void FirmwareNode::step() {
 }
 
 void FirmwareNode::send(const CanFrame& frame) {
-  const CanStatus status = port_.send(frame);
+  const CanStatus status = port_->send(frame);
   if (status == CanStatus::Ok) {
     ++telemetry_.tx.frames;
   } else {

@@ -63,7 +63,9 @@ class FirmwareNode {
   static constexpr size_t kMaxFramesPerPoll = 256;
 
   FirmwareNode(const FirmwareConfig& config, CanPort& port);
-  FirmwareNode(const FirmwareNode&) = delete;
+  // A node in exactly `other`'s state that talks on `port` from now on (settle once, run many: the
+  // SIL's snapshot at t = 0). Everything but the port is plain data, so this is a memberwise copy.
+  FirmwareNode(const FirmwareNode& other, CanPort& port);
   FirmwareNode& operator=(const FirmwareNode&) = delete;
 
   // Checks the configuration (check_config): Boot -> Idle, or Fault with kFaultConfigInvalid.
@@ -96,7 +98,9 @@ class FirmwareNode {
   void send_heartbeat();
 
   FirmwareConfig config_;
-  CanPort& port_;
+  FirmwareNode(const FirmwareNode&) = default;  // only through the port-taking copy above
+
+  CanPort* port_;
   bool initialized_ = false;
 
   CalibrationTable calibration_{};

@@ -29,7 +29,7 @@ constexpr uint8_t kNmtOperational = 5;
 
 RobotNodes::RobotNodes(const RobotNodesConfig& config, fw::CanPort& port)
     : config_(config),
-      port_(port),
+      port_(&port),
       hip_cmd_rx_(meta::kHipCmd.e2e_data_id, meta::kHipCmd.dlc, meta::kHipCmd.e2e_max_delta),
       winch_cmd_rx_(meta::kWinchCmd.e2e_data_id, meta::kWinchCmd.dlc, meta::kWinchCmd.e2e_max_delta),
       tension_cmd_N_(config.initial_tension_command_N) {}
@@ -39,7 +39,7 @@ void RobotNodes::send(uint32_t id, const uint8_t* data, uint8_t dlc) {
   f.id = id;
   f.dlc = dlc;
   std::memcpy(f.data, data, dlc);
-  if (port_.send(f) != fw::CanStatus::Ok) ++counters_.send_failures;
+  if (port_->send(f) != fw::CanStatus::Ok) ++counters_.send_failures;
 }
 
 void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
@@ -121,7 +121,7 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
 
 void RobotNodes::poll() {
   fw::CanFrame f{};
-  while (port_.receive(f) == fw::CanStatus::Ok) on_frame(f);
+  while (port_->receive(f) == fw::CanStatus::Ok) on_frame(f);
 }
 
 void RobotNodes::on_frame(const fw::CanFrame& f) {

@@ -58,6 +58,9 @@ enum class DriveState : uint8_t { Disabled = 0, Enabled = 1, CommandTimeout = 2,
 class RobotNodes {
  public:
   RobotNodes(const RobotNodesConfig& config, fw::CanPort& port);
+  // A copy of `other`'s state on another port (the SIL's snapshot at t = 0).
+  RobotNodes(const RobotNodes& other, fw::CanPort& port) : RobotNodes(other) { port_ = &port; }
+  RobotNodes& operator=(const RobotNodes&) = delete;
 
   void send_cycle_frames(const RobotMeasurement& m);
   void poll();
@@ -70,11 +73,12 @@ class RobotNodes {
   const RobotNodesCounters& counters() const { return counters_; }
 
  private:
+  RobotNodes(const RobotNodes&) = default;
   void on_frame(const fw::CanFrame& frame);
   void send(uint32_t id, const uint8_t* data, uint8_t dlc);
 
   RobotNodesConfig config_;
-  fw::CanPort& port_;
+  fw::CanPort* port_;
   can::E2EReceiver hip_cmd_rx_;
   can::E2EReceiver winch_cmd_rx_;
   RobotNodesCounters counters_{};
