@@ -8,6 +8,7 @@
 #include "app/firmware_node.hpp"
 #include "hal/in_memory_bus.hpp"
 #include "sil/host_command.hpp"
+#include "sil/twin_cycle.hpp"
 #include "trunk_can_reflect.hpp"
 
 namespace trunk::sim {
@@ -65,26 +66,19 @@ SilResult run_sil(const SilConfig& config, const std::function<void(const SilCyc
   validate(config);
   const auto wall_start = std::chrono::steady_clock::now();
 
-  Twin twin(config.twin);
   fw::InMemoryBus bus(fw::InMemoryBus::Config{3, 64, 0});
   fw::FirmwareNode firmware(config.firmware, bus.port(kFirmwarePort));
   if (!firmware.init()) {
     throw std::invalid_argument(std::string("the firmware refused its configuration: ") +
                                 fw::to_string(firmware.telemetry().config_error));
   }
-  RobotNodesConfig nodes_config;
-  nodes_config.trunk_links = twin.trunk_links();
-  nodes_config.command_timeout_cycles = config.drive_command_timeout_cycles;
-  nodes_config.initial_tension_command_N = twin.ground_truth().tension_command_N;
-  RobotNodes nodes(nodes_config, bus.port(kRobotPort));
+  TwinCycle robot(config.twin, config.drive_command_timeout_cycles, bus.port(kRobotPort));
   fw::InMemoryBus::Port& host = bus.port(kHostPort);
 
   const int64_t start_cycle = config.twin.settle_cycles();
   SilResult out;
-  RobotCommands applied{};
-  std::vector<double> pitch;
-  while (!twin.finished()) {
-    if (twin.cycle() == start_cycle) {
+  while (!robot.finished()) {
+    if (robot.cycle() == start_cycle) {
       HostCommandArgs start{HostCommand::Start, config.k_low_Nm_rad, config.twin.ts_s, config.k_high_Nm_rad};
       fw::CanFrame frame{};
       if (!make_host_command(start, 0, frame)) {
@@ -92,19 +86,12 @@ SilResult run_sil(const SilConfig& config, const std::function<void(const SilCyc
       }
       host.send(frame);
     }
-    const SensorSample& s = twin.sensors();
-    RobotMeasurement m;
-    m.hip_angle_rad = s.hip_angle_rad;
-    m.hip_velocity_rad_s = s.hip_velocity_rad_s;
-    m.hip_torque_Nm = s.hip_torque_Nm;
-    m.tension_N = s.tension_N;
-    m.link_pitch_rad = s.link_pitch_rad.data();
-    nodes.send_cycle_frames(m);
+    robot.send_cycle_frames();
 
     firmware.poll();
     if (!firmware.cycle_ready()) ++out.cycles_not_ready;
     firmware.step();
-    if (twin.cycle() == start_cycle) {
+    if (robot.cycle() == start_cycle) {
       const fw::FirmwareTelemetry& t = firmware.telemetry();
       if (t.last_cmd_result != fw::CmdResult::Accepted || t.state != fw::NodeState::Running) {
         throw std::invalid_argument(std::string("the firmware refused the START command: ") +
@@ -112,21 +99,20 @@ SilResult run_sil(const SilConfig& config, const std::function<void(const SilCyc
       }
     }
 
-    nodes.poll();
+    robot.poll();
     fw::CanFrame discard{};
     while (host.receive(discard) == fw::CanStatus::Ok) {
     }
-    applied = nodes.inputs();
-    twin.step_cycle(CycleInputs{applied.hip_torque_Nm, applied.tension_command_N});
-    if (on_cycle) on_cycle(SilCycleView{twin, firmware.telemetry(), applied});
+    const RobotCommands& applied = robot.step();
+    if (on_cycle) on_cycle(SilCycleView{robot.twin(), firmware.telemetry(), applied});
   }
 
-  out.run = twin.result();
-  out.cycles = twin.cycle();
+  out.run = robot.twin().result();
+  out.cycles = robot.cycle();
   out.firmware_state = fw::to_string(firmware.state());
   out.firmware_faults = firmware.telemetry().fault_flags;
   out.firmware_rx = firmware.telemetry().rx;
-  out.nodes = nodes.counters();
+  out.nodes = robot.nodes().counters();
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return out;
 }

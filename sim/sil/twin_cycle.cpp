@@ -1,0 +1,33 @@
+#include "sil/twin_cycle.hpp"
+
+namespace trunk::sim {
+
+RobotNodesConfig TwinCycle::nodes_config(const Twin& twin, uint32_t timeout_cycles) {
+  RobotNodesConfig c;
+  c.trunk_links = twin.trunk_links();
+  c.command_timeout_cycles = timeout_cycles;
+  c.initial_tension_command_N = twin.ground_truth().tension_command_N;
+  return c;
+}
+
+TwinCycle::TwinCycle(const TwinConfig& config, uint32_t drive_command_timeout_cycles, fw::CanPort& port)
+    : twin_(config), nodes_(nodes_config(twin_, drive_command_timeout_cycles), port) {}
+
+void TwinCycle::send_cycle_frames() {
+  const SensorSample& s = twin_.sensors();
+  RobotMeasurement m;
+  m.hip_angle_rad = s.hip_angle_rad;
+  m.hip_velocity_rad_s = s.hip_velocity_rad_s;
+  m.hip_torque_Nm = s.hip_torque_Nm;
+  m.tension_N = s.tension_N;
+  m.link_pitch_rad = s.link_pitch_rad.data();
+  nodes_.send_cycle_frames(m);
+}
+
+const RobotCommands& TwinCycle::step() {
+  applied_ = nodes_.inputs();
+  twin_.step_cycle(CycleInputs{applied_.hip_torque_Nm, applied_.tension_command_N});
+  return applied_;
+}
+
+}  // namespace trunk::sim

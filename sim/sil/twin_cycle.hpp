@@ -1,0 +1,49 @@
+// The twin's side of one control cycle, shared by the SIL runner (in-memory bus) and the HIL twin
+// node (SocketCAN): the Bullet twin and the robot's CAN nodes on one port.
+//
+//   send_cycle_frames()  SYNC, HIP_FB, WINCH_FB, POSTURE, heartbeats, sampled at the current boundary
+//   poll()               the firmware's HIP_CMD / WINCH_CMD off the port (RobotNodes checks E2E)
+//   step()               one control period of physics with what the drive and the winch apply
+//                        (zero-order hold of the last accepted commands; zero torque after the
+//                        drive's command timeout)
+//
+// The order of these calls is the caller's: it is what makes a run lockstep or real time.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "hal/can_port.hpp"
+#include "nodes/robot_nodes.hpp"
+#include "twin.hpp"
+
+namespace trunk::sim {
+
+class TwinCycle {
+ public:
+  // Builds the twin (throws std::invalid_argument on a bad config) and its nodes on `port`.
+  TwinCycle(const TwinConfig& config, uint32_t drive_command_timeout_cycles, fw::CanPort& port);
+  TwinCycle(const TwinCycle&) = delete;
+  TwinCycle& operator=(const TwinCycle&) = delete;
+
+  void send_cycle_frames();
+  void poll() { nodes_.poll(); }
+  bool commands_complete() const { return nodes_.commands_complete(); }
+  // Steps the physics one control period; returns what was applied over it.
+  const RobotCommands& step();
+
+  const Twin& twin() const { return twin_; }
+  const RobotNodes& nodes() const { return nodes_; }
+  const RobotCommands& applied() const { return applied_; }  // over the last step()
+  bool finished() const { return twin_.finished(); }
+  int64_t cycle() const { return twin_.cycle(); }
+
+ private:
+  static RobotNodesConfig nodes_config(const Twin& twin, uint32_t timeout_cycles);
+
+  Twin twin_;
+  RobotNodes nodes_;
+  RobotCommands applied_{};
+};
+
+}  // namespace trunk::sim
