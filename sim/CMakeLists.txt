@@ -13,7 +13,9 @@ add_library(trunk_sim STATIC
   twin.cpp
   twin_config.cpp
 )
-target_include_directories(trunk_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# ../firmware: the include root of "controllers/article_constants.hpp" (header-only constants shared with
+# the firmware; the twin does not link the firmware).
+target_include_directories(trunk_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../firmware)
 target_link_libraries(trunk_sim PUBLIC PkgConfig::BULLET_F64)
 target_compile_options(trunk_sim PRIVATE ${TRUNK_WARNINGS})
 target_compile_features(trunk_sim PUBLIC cxx_std_17)
@@ -45,4 +47,8 @@ if(TRUNK_BUILD_BENCH)
   add_executable(trunk_sim_bench bench/twin_bench.cpp)
   target_link_libraries(trunk_sim_bench PRIVATE trunk_sim trunk_sim_testing benchmark::benchmark)
   target_compile_options(trunk_sim_bench PRIVATE ${TRUNK_WARNINGS})
+  # The integration-step study behind the dt defaults (README, performance and integration).
+  add_executable(trunk_sim_dt_study bench/dt_study.cpp)
+  target_link_libraries(trunk_sim_dt_study PRIVATE trunk_sim trunk_sim_testing)
+  target_compile_options(trunk_sim_dt_study PRIVATE ${TRUNK_WARNINGS})
 endif()

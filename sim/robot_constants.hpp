@@ -3,10 +3,12 @@
 // config structs take their defaults from here, so each choice can be varied per run.
 #pragma once
 
+#include "controllers/article_constants.hpp"  // the article's control constants (firmware/, shared)
+
 namespace trunk::sim {
 
 // ---- Frame -------------------------------------------------------------------------------------
-inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kPi = fw::kPi;
 inline constexpr double kGravity_m_s2 = 9.81;
 
 // ---- Lower body: foot + leg, one rigid body (the ankle does not rotate) ------------------------
@@ -43,22 +45,25 @@ inline constexpr double kDivergenceEnergy_J = 1.0e5;  // [choice] 'diverged' whe
 // ---- Integration [choices] ------------------------------------------------------------------------
 inline constexpr double kDtSupport_s = 0.125e-3;  // physics step while the support is present (t < Ts),
                                                   // and while settling: the hand's viscous friction is stiff
-inline constexpr double kDt_s = 0.5e-3;           // physics step after the support is removed (see README:
-                                                  // chosen by the halving criterion of model.md)
+inline constexpr double kDt_s = 0.5e-3;           // physics step after the support is removed: the largest
+                                                  // whose halving changes < 1 % of outcomes and the peak hip
+                                                  // torque by < 1 % (README: 1 ms diverges with Kd = 50)
 
-// ---- The article's control constants --------------------------------------------------------------
-// TODO(twin): switch to firmware/controllers/article_constants.hpp (trunk::fw) once it exists; these are
-// the same values, kept here in double so that the twin does not depend on the firmware's float types.
-inline constexpr double kThetaMax_rad = kPi / 2.0;
-inline constexpr double kHipKp_Nm_rad = 1000.0;
-inline constexpr double kHipKd_Nms_rad = 5.0;
-inline constexpr double kStiffnessHigh_Nm_rad = 5000.0;  // K_high
-inline constexpr double kHold_s = 2.0;                   // [choice] T_hold
-inline constexpr double kControlPeriod_s = 1.0e-3;       // controllers at 1 kHz
-inline constexpr double kTensionMax_N = 5000.0;          // winch / sensor range
-// Default calibration table [choice]: linear, 0 N -> 100 N.m/rad, 2000 N -> 5000 N.m/rad.
-inline constexpr double kCalibrationTension_N[2] = {0.0, 2000.0};
-inline constexpr double kCalibrationStiffness_Nm_rad[2] = {100.0, 5000.0};
+// ---- The article's control constants: one place for the firmware and the twin ----------------------
+inline constexpr double kThetaMax_rad = fw::kThetaMax_rad;
+inline constexpr double kHipKp_Nm_rad = fw::kHipKp_Nm_per_rad;
+inline constexpr double kHipKd_Nms_rad = fw::kHipKd_Nms_per_rad;
+inline constexpr double kStiffnessHigh_Nm_rad = fw::kStiffnessHigh_Nm_per_rad;  // K_high
+inline constexpr double kHold_s = fw::kHold_s;                                   // [choice] T_hold
+inline constexpr double kControlPeriod_s = static_cast<double>(fw::kControlPeriod_us) * 1e-6;  // 1 kHz
+inline constexpr double kTensionMax_N = fw::kTensionMax_N;  // winch / sensor range
+// Default calibration table [choice]: linear, 0 N -> 100 N.m/rad, 2000 N -> 5000 N.m/rad (exact in float).
+static_assert(fw::kDefaultCalibrationPoints == 2, "the twin's default table mirrors the firmware's 2 points");
+inline constexpr double kCalibrationTension_N[2] = {static_cast<double>(fw::kDefaultCalibrationTension_N[0]),
+                                                    static_cast<double>(fw::kDefaultCalibrationTension_N[1])};
+inline constexpr double kCalibrationStiffness_Nm_rad[2] = {
+    static_cast<double>(fw::kDefaultCalibrationStiffness_Nm_per_rad[0]),
+    static_cast<double>(fw::kDefaultCalibrationStiffness_Nm_per_rad[1])};
 inline constexpr double kTensionTau_s = 0.0;  // [choice] winch first-order lag; 0 = ideal (the article)
 
 }  // namespace trunk::sim

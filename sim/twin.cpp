@@ -112,6 +112,7 @@ Twin::Twin(TwinConfig config) : config_(std::move(config)) {
   cycle_fx_sum_.assign(points_.size(), 0.0);
   cycle_fy_sum_.assign(points_.size(), 0.0);
   sensors_.link_pitch_rad.assign(n_links_, 0.0);
+  sample_.reserve(trajectory_sample_size(n_links_));
   scratch_ = std::make_unique<Scratch>();
 
   MonitorConfig mc;
@@ -222,13 +223,23 @@ void Twin::set_joint_state(const JointState& s) {
   update_sensors();
 }
 
+void Twin::joint_cos_sin(int link, double& c, double& s) const {
+  // Bullet caches each joint's rotation as the quaternion of a rotation by -q about +z,
+  // (0, 0, sin(-q/2), cos(-q/2)) (its zero rotation is the identity), from which
+  // cos q = w^2 - z^2 and sin q = -2 z w: no trigonometric call per step.
+  const btQuaternion& r = mb_->getLink(link).m_cachedRotParentToThis;
+  c = r.w() * r.w() - r.z() * r.z();
+  s = -2.0 * r.z() * r.w();
+}
+
 void Twin::read_kinematics(Kinematics& k) const {
   const auto& lb = inertia_.lower_body;
   const double* q0 = mb_->getLink(0).m_jointPos;
   const btScalar* v = mb_->getVelocityVector() + 6;  // joint velocities
   // lower body
   const double a0 = q0[0];
-  const double c0 = std::cos(a0), s0 = std::sin(a0);
+  double c0, s0;
+  joint_cos_sin(0, c0, s0);
   const double w0 = v[0];
   k.angle[0] = a0;
   k.cos_a[0] = c0;
@@ -252,7 +263,10 @@ void Twin::read_kinematics(Kinematics& k) const {
   for (size_t b = 1; b <= n_links_; ++b) {
     angle += mb_->getLink(static_cast<int>(b)).m_jointPos[0];
     omega += v[2 + b];
-    const double c = std::cos(angle), s = std::sin(angle);
+    double cq, sq;
+    joint_cos_sin(static_cast<int>(b), cq, sq);
+    const double c = k.cos_a[b - 1] * cq - k.sin_a[b - 1] * sq;  // angle sum, without another sin/cos
+    const double s = k.sin_a[b - 1] * cq + k.cos_a[b - 1] * sq;
     k.angle[b] = angle;
     k.cos_a[b] = c;
     k.sin_a[b] = s;
@@ -414,13 +428,13 @@ void Twin::step_cycle(const CycleInputs& in) {
     monitor_.record_settled_vertical_force(fy / n);
   }
 
-  std::vector<double> sample = trajectory_sample_values();
-  hasher_.add_sample(sample);
+  read_kinematics(*kin_);
+  fill_trajectory_sample(*kin_, sample_);
+  hasher_.add_sample(sample_);
 
   if (!monitor_.finished()) {
-    read_kinematics(*kin_);
     bool finite = true;
-    for (double x : sample) finite = finite && std::isfinite(x);
+    for (double x : sample_) finite = finite && std::isfinite(x);
     monitor_.observe_cycle(time_s(), finite, mechanical_energy_J(*kin_, stiffness_now_));
     if (!monitor_.finished() && cycle_ >= end_cycle_) {
       const GroundTruth gt = ground_truth();
@@ -454,34 +468,39 @@ void Twin::update_sensors() {
   }
 }
 
-std::vector<double> Twin::trajectory_sample_values() const {
-  const JointState js = joint_state();
-  std::vector<double> s;
-  s.reserve(trajectory_sample_size(n_links_));
+void Twin::fill_trajectory_sample(const Kinematics& k, std::vector<double>& s) const {
+  // Order and meaning: trajectory_hash.hpp.
+  s.clear();
   s.push_back(time_s());
-  s.push_back(js.ankle_x_m);
-  s.push_back(js.ankle_y_m);
-  s.push_back(js.lower_body_pitch_rad);
-  s.push_back(js.hip_angle_rad);
-  for (double a : js.trunk_joint_angle_rad) s.push_back(a);
-  s.push_back(js.ankle_vx_m_s);
-  s.push_back(js.ankle_vy_m_s);
-  s.push_back(js.lower_body_pitch_rate_rad_s);
-  s.push_back(js.hip_velocity_rad_s);
-  for (double a : js.trunk_joint_velocity_rad_s) s.push_back(a);
+  s.push_back(k.ox[0]);
+  s.push_back(k.oy[0]);
+  s.push_back(k.angle[0]);
+  for (size_t b = 1; b <= n_links_; ++b) s.push_back(mb_->getLink(static_cast<int>(b)).m_jointPos[0]);
+  s.push_back(k.ovx[0]);
+  s.push_back(k.ovy[0]);
+  s.push_back(k.omega[0]);
+  const btScalar* v = mb_->getVelocityVector() + 6;
+  for (size_t b = 1; b <= n_links_; ++b) s.push_back(v[2 + b]);
   s.push_back(tension_N_);
   s.push_back(cycle_ == 0 ? 0.0 : hip_torque_Nm_);
-  return s;
 }
 
 void Twin::maybe_hash_initial() {
-  if (hasher_.samples() == 0) hasher_.add_sample(trajectory_sample_values());
+  if (hasher_.samples() != 0) return;
+  read_kinematics(*kin_);
+  fill_trajectory_sample(*kin_, sample_);
+  hasher_.add_sample(sample_);
 }
 
 std::string Twin::trajectory_sha256() const {
   if (hasher_.samples() == 0) {
+    Kinematics k;
+    k.resize(n_links_ + 1);
+    read_kinematics(k);
+    std::vector<double> s;
+    fill_trajectory_sample(k, s);
     TrajectoryHasher h = hasher_;
-    h.add_sample(trajectory_sample_values());
+    h.add_sample(s);
     return h.hex_digest();
   }
   return hasher_.hex_digest();

@@ -185,9 +185,10 @@ class Twin {
   void build_multibody();
   void place_initial_posture();
   void read_kinematics(Kinematics& k) const;
+  void joint_cos_sin(int bullet_link, double& c, double& s) const;
   void physics_step(double t_s, double dt_s, double stiffness_Nm_rad);
   void update_sensors();
-  std::vector<double> trajectory_sample_values() const;
+  void fill_trajectory_sample(const Kinematics& k, std::vector<double>& out) const;
   double mechanical_energy_J(const Kinematics& k, double stiffness_Nm_rad) const;
   void maybe_hash_initial();
 
@@ -217,6 +218,7 @@ class Twin {
   RunMonitor monitor_;
   TrajectoryHasher hasher_;
   SensorSample sensors_;
+  std::vector<double> sample_;  // the trajectory-hash sample of the current cycle boundary
 };
 
 }  // namespace trunk::sim
