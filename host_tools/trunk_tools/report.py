@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from . import report_figures as figs
-from .report_data import LABEL_TEXT, LABELS, Map, _default_fixed, is_base, load_maps
+from .report_data import LABEL_TEXT, LABELS, Map, is_base, load_maps, reference_fixed
 from .sweep_native import default_build_dir
 from .trace import read_trace
 
@@ -86,7 +86,7 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
     if not maps:
         raise ValueError(f"{db} holds no runs")
     out.mkdir(parents=True, exist_ok=True)
-    fixed = _default_fixed()
+    fixed = reference_fixed(maps)
     base = {m.model: m for m in maps if is_base(m, fixed)}
     rigid = base.get("rigid")
     jointed = [base[k] for k in ("A", "B", "C") if k in base] + \
@@ -222,6 +222,7 @@ figcaption{{font-size:0.9em;color:#555}}.note{{color:#a50}}</style></head><body>
 made {time.strftime('%Y-%m-%d %H:%M')}. Colours: {legend}. <em>Static</em>: the centre of mass stayed over
 the foot whenever the support carried no load.</p>
 {''.join(f'<p class="note">{html.escape(n)}</p>' for n in notes)}
+<p>Conditions of the main maps: {html.escape(', '.join(f'{k} {v:g}' if isinstance(v, float) else f'{k} {v}' for k, v in fixed.items()))}.</p>
 <h2>Summary</h2><table>{head}{body}</table>
 <p>Quickest Ts and peak torques come from run points only (never inferred ones).</p>
 {''.join(sections)}

@@ -118,6 +118,21 @@ def load_maps(db) -> list[Map]:
     return maps
 
 
+def reference_fixed(maps: list[Map]) -> dict:
+    """The fixed parameters the report's main sections compare under: trunk-sim's defaults when some
+    map has them, else those of the maps holding the most runs."""
+    default = _default_fixed()
+    names = list(default)
+    if any(all(m.group[n] == default[n] for n in names) for m in maps):
+        return default
+    count: dict[tuple, int] = {}
+    for m in maps:
+        key = tuple(m.group[n] for n in names)
+        count[key] = count.get(key, 0) + len(m.rows)
+    best = max(count, key=count.get)
+    return dict(zip(names, best))
+
+
 def is_base(m: Map, fixed: dict, kd: float | None = 10.0) -> bool:
     """The article's conditions: default fixed parameters, ideal winch, no hip limit (and Kd if given)."""
     g = m.group
