@@ -41,6 +41,8 @@ if(TRUNK_BUILD_SIM)
     add_subdirectory(sim/nodes)
     add_subdirectory(sim/sil)
     add_subdirectory(sim/apps)
+    add_subdirectory(sim/lcm)  # HIL: LCM types (lcm-gen) and trunk-twin
+    add_subdirectory(sim/hil)
     add_subdirectory(sim/batch)
   endif()
 endif()
