@@ -48,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--build", type=Path, default=Path("build"), help="CMake build directory (default: build)")
     ap.add_argument("--repetitions", type=int, default=5, help="repetitions per benchmark (median quoted)")
     ap.add_argument("--filter", default=None, help="Google Benchmark regex filter")
+    ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
+                    "(sweep_bench.py)")
     args = ap.parse_args(argv)
     if args.repetitions < 1:
         ap.error("--repetitions must be >= 1")
@@ -68,6 +70,12 @@ def main(argv: list[str] | None = None) -> int:
                                          "real_time", "cpu_time", "time_unit", "iterations")
                             and isinstance(v, (int, float)))
             print(f"  {name:50s} {b['real_time']:12.3f} {b['time_unit']}{extra}")
+    if args.sweep:
+        from .sweep_bench import main as sweep_bench
+        print()
+        if sweep_bench(["--build", str(args.build)]) != 0:
+            return 1
+        found = True
     if not found:
         print("trunk bench: no benchmark programs in the build (TRUNK_BUILD_BENCH off?)", file=sys.stderr)
         return 1
