@@ -88,6 +88,11 @@ class RunMonitor {
   void count_step() { ++result_.physics_steps; }
   void count_cycle() { ++result_.cycles; }
 
+  // The run's judging rules, changed while keeping what was observed so far (a settled state continued
+  // under another run's end time: settling never depends on them).
+  void reconfigure(const MonitorConfig& config) { config_ = config; }
+  const MonitorConfig& config() const { return config_; }
+
   bool failed() const { return failed_; }
   bool finished() const { return result_.outcome != RunOutcome::Running; }
   const RunResult& result() const { return result_; }

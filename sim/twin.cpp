@@ -115,16 +115,7 @@ Twin::Twin(TwinConfig config) : config_(std::move(config)) {
   sample_.reserve(trajectory_sample_size(n_links_));
   scratch_ = std::make_unique<Scratch>();
 
-  MonitorConfig mc;
-  mc.t_end_s = config_.t_end_s();
-  mc.trunk_length_m = trunk.total_length_m();
-  mc.trunk_joints = n_links_ - 1;
-  mc.upright_head_fraction = config_.upright_head_fraction;
-  mc.upright_tolerance_rad = config_.upright_tolerance_rad;
-  mc.lower_body_pitch_limit_rad = config_.lower_body_pitch_limit_rad;
-  mc.divergence_energy_J = config_.divergence_energy_J;
-  mc.total_mass_kg = inertia_.total_mass_kg;
-  monitor_ = RunMonitor(mc);
+  monitor_ = RunMonitor(monitor_config());
 
   tension_N_ = config_.initial_tension_or_default_N();
   tension_command_N_ = tension_N_;
@@ -672,6 +663,27 @@ void Twin::restore_state(const TwinState& s) {
   monitor_ = s.monitor;
   hasher_ = s.hasher;
   update_sensors();
+}
+
+MonitorConfig Twin::monitor_config() const {
+  MonitorConfig mc;
+  mc.t_end_s = config_.t_end_s();
+  mc.trunk_length_m = config_.robot.trunk.total_length_m();
+  mc.trunk_joints = n_links_ - 1;
+  mc.upright_head_fraction = config_.upright_head_fraction;
+  mc.upright_tolerance_rad = config_.upright_tolerance_rad;
+  mc.lower_body_pitch_limit_rad = config_.lower_body_pitch_limit_rad;
+  mc.divergence_energy_J = config_.divergence_energy_J;
+  mc.total_mass_kg = inertia_.total_mass_kg;
+  return mc;
+}
+
+void Twin::continue_settled_state(const TwinState& s) {
+  if (s.cycle > settle_cycles_) {
+    throw std::invalid_argument("twin state: only a state from before the transition (t <= 0) can be continued");
+  }
+  restore_state(s);
+  monitor_.reconfigure(monitor_config());
 }
 
 void Twin::physics_step_for_benchmark() {

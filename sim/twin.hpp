@@ -171,6 +171,10 @@ class Twin {
   // ---- State ----
   TwinState save_state() const;
   void restore_state(const TwinState& state);  // throws std::invalid_argument if the shapes differ
+  // Settle once, run many: continue a state saved before t = 0 by a twin whose config differs from this
+  // one only in the transition (ts_s, hold_s and the outcome rules), under this twin's config. Throws
+  // std::invalid_argument if the state is not from before t = 0 or its shape differs.
+  void continue_settled_state(const TwinState& state);
   // Test fixtures: put the robot in any state at the current time (before the first step_cycle, the
   // trajectory hash then starts from this state).
   void set_joint_state(const JointState& state);
@@ -191,6 +195,7 @@ class Twin {
   void fill_trajectory_sample(const Kinematics& k, std::vector<double>& out) const;
   double mechanical_energy_J(const Kinematics& k, double stiffness_Nm_rad) const;
   void maybe_hash_initial();
+  MonitorConfig monitor_config() const;
 
   TwinConfig config_;
   RobotInertia inertia_;

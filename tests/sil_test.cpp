@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 #include "sil/sil_runner.hpp"
+#include "sil/sil_session.hpp"
 
 namespace trunk::sim {
 namespace {
@@ -88,6 +90,34 @@ TEST(Sil, HipTargetIsTheArticleTrajectory) {
     ++checked;
   });
   EXPECT_GT(checked, 1000);
+}
+
+// Settle once, run many: a transition run from a copy of the settled session is bit-identical to the
+// same transition settled afresh, for transitions that differ in K_low, Ts and hold.
+TEST(Sil, RunsFromASettledSnapshotEqualFreshRuns) {
+  SilSession settled(model_a(200, 0.15));
+  settled.settle();
+  ASSERT_TRUE(settled.settled());
+  for (auto [k_low, ts, hold] : {std::tuple{200.0, 0.15, 0.5}, {800.0, 0.3, 0.2}, {1500.0, 0.05, 1.0}}) {
+    SilConfig c = model_a(k_low, ts);
+    c.twin.hold_s = hold;
+    const SilResult fresh = run_sil(c);
+    SilSession copy(settled, c);
+    const SilResult from_snapshot = copy.run();
+    EXPECT_EQ(from_snapshot.run.trajectory_sha256, fresh.run.trajectory_sha256) << "K_low " << k_low << ", Ts " << ts;
+    EXPECT_EQ(from_snapshot.run.outcome, fresh.run.outcome);
+    EXPECT_EQ(from_snapshot.run.peak_hip_torque_Nm, fresh.run.peak_hip_torque_Nm);
+    EXPECT_EQ(from_snapshot.run.t_end_s, fresh.run.t_end_s);
+    EXPECT_EQ(from_snapshot.run.settled_vertical_force_N, fresh.run.settled_vertical_force_N);
+    EXPECT_EQ(from_snapshot.cycles, fresh.cycles);
+  }
+  // The settled session itself is untouched by its copies: it still runs its own transition.
+  EXPECT_EQ(settled.run().run.trajectory_sha256, run_sil(model_a(200, 0.15)).run.trajectory_sha256);
+}
+
+TEST(Sil, ASessionThatHasNotSettledCannotBeCopied) {
+  SilSession fresh(model_a(200, 0.15));
+  EXPECT_THROW(SilSession(fresh, model_a(300, 0.2)), std::invalid_argument);
 }
 
 TEST(Sil, ParametersTheProtocolCannotCarryAreRefused) {

@@ -5,18 +5,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "app/firmware_node.hpp"
-#include "hal/in_memory_bus.hpp"
-#include "sil/host_command.hpp"
-#include "sil/twin_cycle.hpp"
+#include "sil/sil_session.hpp"
 #include "trunk_can_reflect.hpp"
 
 namespace trunk::sim {
 namespace {
-
-constexpr size_t kFirmwarePort = 0;
-constexpr size_t kRobotPort = 1;
-constexpr size_t kHostPort = 2;
 
 // Resolution of a HOST_CMD signal, from the DBC (through the generated reflection table).
 double host_cmd_resolution(const char* signal) {
@@ -25,7 +18,9 @@ double host_cmd_resolution(const char* signal) {
   return s ? s->scale : 1.0;
 }
 
-void validate(const SilConfig& c) {
+}  // namespace
+
+void validate_sil_config(const SilConfig& c) {
   c.twin.validate();
   if (!std::isfinite(c.k_low_Nm_rad) || !std::isfinite(c.k_high_Nm_rad)) {
     throw std::invalid_argument("K_low and K_high must be finite numbers");
@@ -60,59 +55,10 @@ void validate(const SilConfig& c) {
   }
 }
 
-}  // namespace
-
 SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle) {
-  validate(config);
   const auto wall_start = std::chrono::steady_clock::now();
-
-  fw::InMemoryBus bus(fw::InMemoryBus::Config{3, 64, 0});
-  fw::FirmwareNode firmware(config.firmware, bus.port(kFirmwarePort));
-  if (!firmware.init()) {
-    throw std::invalid_argument(std::string("the firmware refused its configuration: ") +
-                                fw::to_string(firmware.telemetry().config_error));
-  }
-  TwinCycle robot(config.twin, config.drive_command_timeout_cycles, bus.port(kRobotPort));
-  fw::InMemoryBus::Port& host = bus.port(kHostPort);
-
-  const int64_t start_cycle = config.twin.settle_cycles();
-  SilResult out;
-  while (!robot.finished()) {
-    if (robot.cycle() == start_cycle) {
-      HostCommandArgs start{HostCommand::Start, config.k_low_Nm_rad, config.twin.ts_s, config.k_high_Nm_rad};
-      fw::CanFrame frame{};
-      if (!make_host_command(start, 0, frame)) {
-        throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
-      }
-      host.send(frame);
-    }
-    robot.send_cycle_frames();
-
-    firmware.poll();
-    if (!firmware.cycle_ready()) ++out.cycles_not_ready;
-    firmware.step();
-    if (robot.cycle() == start_cycle) {
-      const fw::FirmwareTelemetry& t = firmware.telemetry();
-      if (t.last_cmd_result != fw::CmdResult::Accepted || t.state != fw::NodeState::Running) {
-        throw std::invalid_argument(std::string("the firmware refused the START command: ") +
-                                    fw::to_string(t.last_cmd_result));
-      }
-    }
-
-    robot.poll();
-    fw::CanFrame discard{};
-    while (host.receive(discard) == fw::CanStatus::Ok) {
-    }
-    const RobotCommands& applied = robot.step();
-    if (on_cycle) on_cycle(SilCycleView{robot.twin(), firmware.telemetry(), applied});
-  }
-
-  out.run = robot.twin().result();
-  out.cycles = robot.cycle();
-  out.firmware_state = fw::to_string(firmware.state());
-  out.firmware_faults = firmware.telemetry().fault_flags;
-  out.firmware_rx = firmware.telemetry().rx;
-  out.nodes = robot.nodes().counters();
+  SilSession session(config);
+  SilResult out = session.run(on_cycle);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return out;
 }

@@ -49,6 +49,9 @@ struct SilResult {
   uint64_t cycles_not_ready = 0;   // cycles whose frames the firmware did not have complete (should be 0)
 };
 
+// The one entry check of a SIL configuration: std::invalid_argument with a one-line message.
+void validate_sil_config(const SilConfig& config);
+
 // Validates the configuration (std::invalid_argument, one line), runs one transition.
 // on_cycle, if given, sees every cycle (settling included).
 SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle = {});

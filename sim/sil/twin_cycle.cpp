@@ -13,6 +13,11 @@ RobotNodesConfig TwinCycle::nodes_config(const Twin& twin, uint32_t timeout_cycl
 TwinCycle::TwinCycle(const TwinConfig& config, uint32_t drive_command_timeout_cycles, fw::CanPort& port)
     : twin_(config), nodes_(nodes_config(twin_, drive_command_timeout_cycles), port) {}
 
+TwinCycle::TwinCycle(const TwinCycle& other, const TwinConfig& config, fw::CanPort& port)
+    : twin_(config), nodes_(other.nodes_, port), applied_(other.applied_) {
+  twin_.continue_settled_state(other.twin_.save_state());
+}
+
 void TwinCycle::send_cycle_frames() {
   const SensorSample& s = twin_.sensors();
   RobotMeasurement m;

@@ -23,6 +23,9 @@ class TwinCycle {
  public:
   // Builds the twin (throws std::invalid_argument on a bad config) and its nodes on `port`.
   TwinCycle(const TwinConfig& config, uint32_t drive_command_timeout_cycles, fw::CanPort& port);
+  // A copy of a settled `other` (before t = 0) continued under `config` — which may differ from other's
+  // only in the transition (Ts, hold, outcome rules) — with its nodes on `port` (SIL snapshots).
+  TwinCycle(const TwinCycle& other, const TwinConfig& config, fw::CanPort& port);
   TwinCycle(const TwinCycle&) = delete;
   TwinCycle& operator=(const TwinCycle&) = delete;
 

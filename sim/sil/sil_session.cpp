@@ -1,0 +1,122 @@
+#include "sil/sil_session.hpp"
+
+#include <chrono>
+#include <stdexcept>
+#include <string>
+
+#include "app/firmware_node.hpp"
+#include "hal/in_memory_bus.hpp"
+#include "sil/host_command.hpp"
+#include "sil/twin_cycle.hpp"
+
+namespace trunk::sim {
+namespace {
+
+constexpr size_t kFirmwarePort = 0;
+constexpr size_t kRobotPort = 1;
+constexpr size_t kHostPort = 2;
+
+fw::InMemoryBus::Config bus_config() { return fw::InMemoryBus::Config{3, 64, 0}; }
+
+}  // namespace
+
+struct SilSession::Parts {
+  Parts(const SilConfig& c)
+      : bus(bus_config()),
+        firmware(c.firmware, bus.port(kFirmwarePort)),
+        robot(c.twin, c.drive_command_timeout_cycles, bus.port(kRobotPort)) {}
+  Parts(const Parts& settled, const SilConfig& c)
+      : bus(bus_config()),
+        firmware(settled.firmware, bus.port(kFirmwarePort)),
+        robot(settled.robot, c.twin, bus.port(kRobotPort)),
+        cycles_not_ready(settled.cycles_not_ready) {}
+
+  fw::InMemoryBus bus;
+  fw::FirmwareNode firmware;
+  TwinCycle robot;
+  uint64_t cycles_not_ready = 0;
+};
+
+SilSession::SilSession(const SilConfig& config) : config_(config) {
+  validate_sil_config(config_);
+  const auto t0 = std::chrono::steady_clock::now();
+  parts_ = std::make_unique<Parts>(config_);
+  if (!parts_->firmware.init()) {
+    throw std::invalid_argument(std::string("the firmware refused its configuration: ") +
+                                fw::to_string(parts_->firmware.telemetry().config_error));
+  }
+  wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+SilSession::SilSession(const SilSession& settled, const SilConfig& config) : config_(config) {
+  validate_sil_config(config_);
+  if (!settled.settled()) throw std::invalid_argument("SIL snapshot: the session to copy is not settled");
+  if (settled.parts_->robot.cycle() != config_.twin.settle_cycles()) {
+    throw std::invalid_argument("SIL snapshot: the settling time differs");
+  }
+  parts_ = std::make_unique<Parts>(*settled.parts_, config_);
+}
+
+SilSession::~SilSession() = default;
+
+bool SilSession::settled() const { return parts_->robot.cycle() >= config_.twin.settle_cycles(); }
+
+void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle) {
+  Parts& p = *parts_;
+  fw::InMemoryBus::Port& host = p.bus.port(kHostPort);
+  const int64_t start_cycle = config_.twin.settle_cycles();
+  const bool starting = p.robot.cycle() == start_cycle;
+  if (starting) {
+    HostCommandArgs start{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad};
+    fw::CanFrame frame{};
+    if (!make_host_command(start, 0, frame)) {
+      throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
+    }
+    host.send(frame);
+  }
+  p.robot.send_cycle_frames();
+
+  p.firmware.poll();
+  if (!p.firmware.cycle_ready()) ++p.cycles_not_ready;
+  p.firmware.step();
+  if (starting) {
+    const fw::FirmwareTelemetry& t = p.firmware.telemetry();
+    if (t.last_cmd_result != fw::CmdResult::Accepted || t.state != fw::NodeState::Running) {
+      throw std::invalid_argument(std::string("the firmware refused the START command: ") +
+                                  fw::to_string(t.last_cmd_result));
+    }
+  }
+
+  p.robot.poll();
+  fw::CanFrame discard{};
+  while (host.receive(discard) == fw::CanStatus::Ok) {
+  }
+  const RobotCommands& applied = p.robot.step();
+  if (on_cycle) on_cycle(SilCycleView{p.robot.twin(), p.firmware.telemetry(), applied});
+}
+
+void SilSession::settle(const std::function<void(const SilCycleView&)>& on_cycle) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!settled() && !parts_->robot.finished()) cycle(on_cycle);
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+SilResult SilSession::run(const std::function<void(const SilCycleView&)>& on_cycle) {
+  settle(on_cycle);
+  const auto t0 = std::chrono::steady_clock::now();
+  SilResult out;
+  Parts& p = *parts_;
+  while (!p.robot.finished()) cycle(on_cycle);
+  out.run = p.robot.twin().result();
+  out.cycles = p.robot.cycle();
+  out.cycles_not_ready = p.cycles_not_ready;
+  out.firmware_state = fw::to_string(p.firmware.state());
+  out.firmware_faults = p.firmware.telemetry().fault_flags;
+  out.firmware_rx = p.firmware.telemetry().rx;
+  out.nodes = p.robot.nodes().counters();
+  wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.wall_s = wall_s_;
+  return out;
+}
+
+}  // namespace trunk::sim
