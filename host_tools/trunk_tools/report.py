@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from . import report_figures as figs
 from .report_data import LABEL_TEXT, LABELS, Map, is_base, load_maps, reference_fixed
 from .sweep_native import default_build_dir
@@ -176,25 +178,31 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
                     parts.append(img(f, title))
             sections.append("<h2>Torques over 0..2·Ts of chosen runs</h2>" + "".join(parts))
 
-    # beyond the article: tau_T and the hip torque limit
+    # beyond the article: tau_T and the hip torque limit, each series over the grid its maps share
     for param, label, unit in (("tension_tau", "winch time constant τT", "s"),
                                ("hip_torque_limit", "hip torque limit", "N·m")):
-        series: dict[str, list] = {}
+        other = "hip_torque_limit" if param == "tension_tau" else "tension_tau"
+        members: dict[str, list[Map]] = {}
         for m in maps:
             g = m.group
-            others = {n: v for n, v in fixed.items()}
-            if not all(g[n] == v for n, v in others.items()):
+            if all(g[n] == v for n, v in fixed.items()) and g[other] == 0.0:
+                members.setdefault(f"model {g['model']}, Kd {g['kd']:g}", []).append(m)
+        series: dict[str, list] = {}
+        for name, ms in members.items():
+            if len({m.group[param] for m in ms}) < 2:
                 continue
-            other = "hip_torque_limit" if param == "tension_tau" else "tension_tau"
-            if g[other] != 0.0:
-                continue
-            q = m.quickest()
-            series.setdefault(f"model {g['model']}, Kd {g['kd']:g}", []).append(
-                (g[param], int(m.success().sum()), m.labels.size, q[0] if q else None))
-        series = {k: v for k, v in series.items() if len({p[0] for p in v}) > 1}
+            ks = set.intersection(*(set(m.k) for m in ms))
+            tss = set.intersection(*(set(m.ts) for m in ms))
+            for m in ms:
+                ri = [r for r, k in enumerate(m.k) if k in ks]
+                ci = [j for j, t in enumerate(m.ts) if t in tss]
+                sub = m.success()[np.ix_(ri, ci)]
+                q = [m.ts[j] for j in ci if sub[:, ci.index(j)].any()]
+                series.setdefault(name, []).append((m.group[param], int(sub.sum()), sub.size, min(q) if q else None))
         if series:
-            xl = f"{label} [{unit}]" + (" (0 = none)" if param == "hip_torque_limit" else "")
-            f = figs.beyond_figure(series, xl, f"Feasible region against the {label}", out / f"beyond_{param}.png")
+            f = figs.beyond_figure(series, f"{label} [{unit}]",
+                                   f"Feasible region against the {label} (over the grid the maps share)",
+                                   out / f"beyond_{param}.png", zero_is_none=param == "hip_torque_limit")
             sections.append(f"<h2>Beyond the article: the {html.escape(label)}</h2>" + img(
                 f, f"How the feasible region shrinks with the {label}"))
 

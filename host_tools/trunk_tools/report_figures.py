@@ -201,10 +201,15 @@ def trace_figure(trace, rigid_trace, ts_s: float, title: str, out: Path) -> Path
 
 
 def beyond_figure(series: dict[str, list[tuple[float, int, int, float | None]]], xlabel: str, title: str,
-                  out: Path) -> Path:
-    """series: name -> [(parameter, successes, points, quickest Ts)] -- the feasible region's size."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+                  out: Path, zero_is_none: bool = False) -> Path:
+    """series: name -> [(parameter, successes, points, quickest Ts)] -- the feasible region's size.
+    zero_is_none: parameter 0 means "no limit", drawn at the right end."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
+    top = max((p[0] for pts in series.values() for p in pts), default=1.0) or 1.0
+    none_x = 1.25 * top
     for name, pts in series.items():
+        if zero_is_none:
+            pts = [(none_x if p[0] == 0 else p[0],) + tuple(p[1:]) for p in pts]
         pts = sorted(pts)
         x = [p[0] for p in pts]
         axes[0].plot(x, [100.0 * p[1] / p[2] for p in pts], "o-", ms=4, label=name)
@@ -217,6 +222,9 @@ def beyond_figure(series: dict[str, list[tuple[float, int, int, float | None]]],
         a.set_xlabel(xlabel)
         a.grid(True, lw=0.3)
         a.legend(fontsize=8)
+        if zero_is_none:
+            ticks = [t for t in a.get_xticks() if 0 <= t < none_x * 0.9] + [none_x]
+            a.set_xticks(ticks, [f"{t:g}" for t in ticks[:-1]] + ["none"])
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=DPI)

@@ -441,6 +441,7 @@ def main(argv: list[str] | None = None) -> int:
         return code
     el = time.monotonic() - t0
     n = sw.ran if sw else 0
+    workers = pool.workers if pool else workers
     rate = (f", {n / el:.1f} runs/s ({n / el / workers:.2f} per worker), mean run "
             f"{sw.wall_sum / max(n, 1) * 1e3:.0f} ms") if n else ""
     print(f"{PROG}: ran {n} runs in {fmt_duration(el)}" + (f" on a {pool.name} of {workers} worker(s)" if pool else "")
