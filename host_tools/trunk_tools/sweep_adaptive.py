@@ -165,9 +165,43 @@ def evaluate_map(full: list[list[str]], ts: list[float], p: AdaptiveParams) -> d
             "run_columns": [sorted(r) for r in rows]}
 
 
+def compare_databases(full_db, adaptive_db) -> int:
+    """Agreement of an adaptive sweep's maps (report_data, inference included) with full grids."""
+    from .report_data import NOT_RUN, load_maps
+    from .sweep_grid import SETTLE_NAMES
+    full = {tuple(m.group[n] for n in SETTLE_NAMES): m for m in load_maps(full_db)}
+    tot = agree = agree_ok = runs = 0
+    for m in load_maps(adaptive_db):
+        f = full.get(tuple(m.group[n] for n in SETTLE_NAMES))
+        if f is None:
+            continue
+        fr = {k: r for r, k in enumerate(f.k)}
+        fc = {t: j for j, t in enumerate(f.ts)}
+        n = a = ok = 0
+        for r, k in enumerate(m.k):
+            for j, t in enumerate(m.ts):
+                if k not in fr or t not in fc or f.labels[fr[k], fc[t]] == NOT_RUN:
+                    continue
+                x, y = m.labels[r, j], f.labels[fr[k], fc[t]]
+                n += 1
+                a += x == y
+                ok += x.startswith("success") == y.startswith("success")
+        if n == 0:
+            continue
+        print(f"{m.name()}: {n} points compared, adaptive ran {len(m.rows)}; agreement {100 * a / n:.2f} % (labels), "
+              f"{100 * ok / n:.2f} % (success/failure)")
+        tot, agree, agree_ok, runs = tot + n, agree + a, agree_ok + ok, runs + len(m.rows)
+    if not tot:
+        print("no map in common")
+        return 1
+    print(f"all: {tot} points, adaptive ran {runs} ({100 * runs / tot:.1f} %); agreement {100 * agree / tot:.2f} % "
+          f"(labels), {100 * agree_ok / tot:.2f} % (success/failure)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from . import sweep_db
-    from .sweep_grid import SETTLE_NAMES, predicted_work
+    from .sweep_grid import SETTLE_NAMES
     ap = argparse.ArgumentParser(prog="python -m trunk_tools.sweep_adaptive",
                                  description="Replay --adaptive against a database holding full grids.")
     ap.add_argument("--db", required=True)
@@ -175,7 +209,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--zoom-stride", type=int, default=AdaptiveParams.zoom_stride)
     ap.add_argument("--zoom-ts", type=float, default=AdaptiveParams.zoom_ts)
     ap.add_argument("--no-neighbours", action="store_true")
+    ap.add_argument("--adaptive-db", default=None,
+                    help="instead of replaying: compare the maps of a real --adaptive sweep in this database "
+                         "(inferred points included) with the full grids in --db")
     args = ap.parse_args(argv)
+    if args.adaptive_db:
+        return compare_databases(args.db, args.adaptive_db)
     p = AdaptiveParams(args.coarse, args.zoom_stride, args.zoom_ts, not args.no_neighbours)
     con = sweep_db.connect(args.db, readonly=True)
     groups: dict[tuple, dict] = {}
@@ -203,7 +242,6 @@ def main(argv: list[str] | None = None) -> int:
             tot[k] += ev[k]
         tot["cost_full"] += c_full
         tot["cost_adaptive"] += c_ad
-        _ = predicted_work
     if tot["points"]:
         print(f"all: {tot['points']} points, {tot['runs']} runs ({100 * tot['runs'] / tot['points']:.1f} %), saved "
               f"{tot['points'] - tot['runs']}; agreement {100 * tot['agree_labels'] / tot['points']:.2f} % (labels), "
