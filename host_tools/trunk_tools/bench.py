@@ -15,7 +15,7 @@ from pathlib import Path
 # (program relative to the build dir, what it measures)
 BENCHMARKS = [
     ("sim/trunk_sim_bench", "Bullet twin: physics step and whole runs"),
-    ("sim/trunk_sil_bench", "SIL: firmware + codecs + twin, whole runs"),
+    ("sim/sil/trunk_sil_bench", "SIL: firmware + codecs + twin, whole runs"),
 ]
 
 
