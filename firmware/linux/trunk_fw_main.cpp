@@ -56,6 +56,8 @@ constexpr const char* kUsage =
     "  --hip-torque-limit NM  hip torque saturation (default: none)\n"
     "  --silence-ms MS        lockstep: step on the wall clock after MS without a cycle (default 1000)\n"
     "  --sync-offset-us US    realtime: put the tick US after SYNC (default: half a period; 0: free)\n"
+    "  --time-scale X         realtime: the timer runs X times slower than the wall clock (default 1;\n"
+    "                         for emulated machines that cannot keep the real rate)\n"
     "  --status-file FILE     write the summary JSON there at exit\n"
     "  --max-runtime-s S      exit by itself after S seconds (default 0: run until signalled)\n";
 
@@ -116,6 +118,7 @@ struct Options {
   double hip_torque_limit_Nm = 0.0;
   double silence_ms = 1000.0;
   double sync_offset_us = -1.0;  // < 0: half a period
+  double time_scale = 1.0;       // wall µs per firmware µs of the timer
   const char* status_file = nullptr;
   double max_runtime_s = 0.0;
 };
@@ -152,6 +155,9 @@ Options parse(int argc, char** argv) {
     } else if (std::strcmp(a, "--sync-offset-us") == 0) {
       number(o.sync_offset_us);
       if (o.sync_offset_us < 0.0) fail("--sync-offset-us", "must be >= 0");
+    } else if (std::strcmp(a, "--time-scale") == 0) {
+      number(o.time_scale);
+      if (!(o.time_scale >= 1.0 && o.time_scale <= 1000.0)) fail("--time-scale", "must be in 1..1000");
     } else if (std::strcmp(a, "--status-file") == 0) {
       o.status_file = value();
     } else if (std::strcmp(a, "--max-runtime-s") == 0) {
@@ -203,11 +209,11 @@ void write_status(const Options& o, const FirmwareNode& node, const LoopStats& s
     return;
   }
   std::fprintf(f,
-               "{\"mode\": \"%s\", \"iface\": \"%s\", \"wall_s\": %.6f, \"state\": \"%s\", \"fault_flags\": %u,"
+               "{\"mode\": \"%s\", \"iface\": \"%s\", \"time_scale\": %g, \"wall_s\": %.6f, \"state\": \"%s\", \"fault_flags\": %u,"
                " \"last_cmd_result\": \"%s\", \"host_commands\": %" PRIu32 ", \"cycles\": %" PRIu64
                ", \"t_us\": %" PRId64 ", \"sync_frames\": %" PRIu32 ", \"sync_gaps\": %" PRIu32
                ", \"status_frames\": %" PRIu32 ", \"emcy_frames\": %" PRIu32 ", \"last_emcy_code\": %u",
-               o.lockstep ? "lockstep" : "realtime", o.iface, wall_s, trunk::fw::to_string(node.state()),
+               o.lockstep ? "lockstep" : "realtime", o.iface, o.time_scale, wall_s, trunk::fw::to_string(node.state()),
                static_cast<unsigned>(t.fault_flags), trunk::fw::to_string(t.last_cmd_result), t.host_commands, t.cycle,
                t.t_us, t.sync_frames, t.sync_gaps, t.status_frames, t.emcy_frames,
                static_cast<unsigned>(t.last_emcy_code));
@@ -255,7 +261,11 @@ void run_lockstep(const Options& o, FirmwareNode& node, SocketCanPort& port, con
     if (wait > 0) port.wait_readable(static_cast<uint32_t>(wait));
     const int64_t t0 = static_cast<int64_t>(clock.now_us());
     node.poll();
-    if (sync.fresh(node)) sync_at = t0;
+    if (sync.fresh(node)) {
+      // A cycle is being assembled: no silent step may split it.
+      sync_at = t0;
+      if (next_silent_step < t0 + silence_us) next_silent_step = t0 + silence_us;
+    }
     if (node.cycle_ready()) {
       node.step();
       const int64_t t1 = static_cast<int64_t>(clock.now_us());
@@ -274,9 +284,11 @@ void run_lockstep(const Options& o, FirmwareNode& node, SocketCanPort& port, con
 }
 
 void run_realtime(const Options& o, FirmwareNode& node, SocketCanPort& port, const LinuxClock& clock,
-                  int64_t period_us, uint64_t end_us) {
+                  int64_t control_period_us, uint64_t end_us) {
+  // The timer's period on the wall clock (the control law keeps the nominal period).
+  const auto period_us = static_cast<int64_t>(std::llround(static_cast<double>(control_period_us) * o.time_scale));
   const int64_t offset_us =
-      o.sync_offset_us < 0.0 ? period_us / 2 : static_cast<int64_t>(std::llround(o.sync_offset_us));
+      o.sync_offset_us < 0.0 ? period_us / 2 : static_cast<int64_t>(std::llround(o.sync_offset_us * o.time_scale));
   const bool align = o.sync_offset_us != 0.0;
   const int64_t max_trim_us = period_us / 10;
   SyncWatch sync;
@@ -350,8 +362,8 @@ int main(int argc, char** argv) {
   const uint64_t start_us = clock.now_us();
   const uint64_t end_us =
       o.max_runtime_s > 0.0 ? start_us + static_cast<uint64_t>(std::llround(o.max_runtime_s * 1e6)) : 0;
-  std::fprintf(stderr, "trunk-fw: %s on %s, period %" PRId64 " us\n", o.lockstep ? "lockstep" : "realtime", o.iface,
-               config.control_period_us);
+  std::fprintf(stderr, "trunk-fw: %s on %s, period %" PRId64 " us, time scale %g\n",
+               o.lockstep ? "lockstep" : "realtime", o.iface, config.control_period_us, o.lockstep ? 1.0 : o.time_scale);
   if (o.lockstep) {
     run_lockstep(o, node, port, clock, config.control_period_us, end_us);
   } else {

@@ -22,6 +22,7 @@ session:
   --drive-timeout-cycles N  drive/winch command timeout: zero torque after N silent cycles (default 5)
   --wait-ms MS            lockstep: longest wait for one cycle's commands (default 500)
   --start-timeout-s S     longest wait at t = 0 for the host's START (default 60)
+  --time-scale X          realtime: pace the cycles X times slower than the wall clock (default 1)
   --start-guard-us US     lockstep: pause between seeing START and sending SYNC (default 2000)
   --lcm-url URL           LCM provider (default: LCM_DEFAULT_URL or LCM's own default)
   --no-lcm                no LCM at all
@@ -107,6 +108,9 @@ TwinOptions parse_twin_options(const std::vector<std::string>& args) {
     } else if (a == "--start-timeout-s") {
       o.start_timeout_s = number();
       if (!(o.start_timeout_s > 0.0)) throw HilOptionError("--start-timeout-s must be > 0");
+    } else if (a == "--time-scale") {
+      o.time_scale = number();
+      if (!(o.time_scale >= 1.0 && o.time_scale <= 1000.0)) throw HilOptionError("--time-scale must be in 1..1000");
     } else if (a == "--start-guard-us") {
       o.start_guard_us = number();
       if (o.start_guard_us < 0.0) throw HilOptionError("--start-guard-us must be >= 0");

@@ -31,6 +31,7 @@ struct TwinOptions {
   uint32_t drive_timeout_cycles = 5;   // the drive's and the winch's command timeout (RobotNodes)
   double wait_ms = 500.0;              // lockstep: longest wait for a cycle's commands
   double start_timeout_s = 60.0;       // longest wait at t = 0 for the host's START
+  double time_scale = 1.0;             // realtime: wall µs per simulated µs (emulated machines)
   double start_guard_us = 2000.0;      // lockstep: START seen -> SYNC, so every node has the START first
   std::string lcm_url;                 // "" = LCM's default (LCM_DEFAULT_URL or its built-in)
   bool lcm = true;

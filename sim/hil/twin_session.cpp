@@ -124,7 +124,7 @@ std::string report_json(const HilReport& r) {
      << ", \"support\": " << json_string(support_mode_name(tw.support)) << ", \"dt\": " << json_number(tw.dt_s)
      << ", \"dt_support\": " << json_number(tw.dt_support_s)
      << ", \"control_period_us\": " << std::llround(tw.control_period_s * 1e6) << "}";
-  js << ", \"mode\": " << json_string(hil_mode_name(r.mode)) << ", \"hil_ok\": " << (r.hil_ok ? "true" : "false")
+  js << ", \"mode\": " << json_string(hil_mode_name(r.mode)) << ", \"time_scale\": " << json_number(r.time_scale) << ", \"hil_ok\": " << (r.hil_ok ? "true" : "false")
      << ", \"hil_failure\": " << json_string(r.hil_failure) << ", \"stopped\": " << (r.stopped ? "true" : "false")
      << ", \"start_wait_ms\": " << r.start_wait_ms << ", \"late_frames\": " << r.late_frames
      << ", \"missing_frames\": " << r.missing_frames << ", \"lockstep_timeouts\": " << r.lockstep_timeouts
@@ -289,6 +289,7 @@ struct TwinSession::Impl {
   void begin_report(HilReport& r) {
     r = HilReport{};
     r.mode = opt.mode;
+    r.time_scale = opt.mode == HilMode::Realtime ? opt.time_scale : 1.0;
     r.model = tc->twin().config().robot.trunk.name;
     r.twin = tc->twin().config();
     observer = BusObserver{};
@@ -350,8 +351,8 @@ struct TwinSession::Impl {
     const auto wait_us = static_cast<int64_t>(opt.wait_ms * 1000.0);
     std::vector<double> cycle_times, jitter;
     const int64_t t_begin = now();
-    drain();
     status("settling");
+    drain();  // right before the first SYNC: what came before is no answer to it
     bool started = false, fw_lost = false, have_interval = false;
     int64_t last_sync = 0;
     while (!tc->finished()) {
@@ -411,11 +412,11 @@ struct TwinSession::Impl {
     HilReport r;
     begin_report(r);
     const int64_t start_cycle = tc->twin().config().settle_cycles();
-    const auto period = static_cast<int64_t>(std::llround(tc->twin().config().control_period_s * 1e6));
+    const auto period = static_cast<int64_t>(std::llround(tc->twin().config().control_period_s * 1e6 * opt.time_scale));
     std::vector<double> cycle_times, jitter;
     const int64_t t_begin = now();
-    drain();
     status("settling");
+    drain();
     bool holding = false, started = false, fw_lost = false, first = true, interval_ok = false;
     int64_t start_check_cycles = -1;  // cycles since the START's SYNC while its answer is awaited
     int64_t hold_since = 0;

@@ -41,6 +41,7 @@ Percentiles percentiles(std::vector<double> samples);  // nearest rank; all 0 fo
 struct HilReport {
   RunResult run;
   HilMode mode = HilMode::Lockstep;
+  double time_scale = 1.0;   // realtime: wall µs per simulated µs
   std::string model;
   TwinConfig twin;
   int64_t cycles = 0;
