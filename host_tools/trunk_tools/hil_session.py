@@ -1,0 +1,334 @@
+"""One HIL session on a machine whose kernel has SocketCAN (natively, or inside the micro-VM of vm.py):
+bring up vcan0 and the LCM multicast route, then for each scenario start the recorders (candump,
+lcm-logger), trunk-fw, the host script (this process: python-can + LCM) and trunk-twin; start the
+transition with a HOST_CMD over CAN when the twin waits at t = 0; apply the scenario's faults (stop a
+node mid-transition); tear everything down whatever happens; write each scenario's result.
+
+    python -m trunk_tools.hil_session SPEC.json
+
+SPEC: {"build": DIR, "iface": "vcan0", "setup_bus": true, "scenarios": [SCENARIO, ...]}
+SCENARIO: {"name": str, "out": DIR, "mode": "lockstep"|"realtime", "twin_args": [...], "fw_args": [...],
+           "start": {"k_low": .., "ts": .., "k_high": ..}, "record": bool,
+           "kill": null | {"node": "fw"|"twin", "at_t_s": t, "after_s": s}, "timeout_s": s}
+Each scenario writes OUT/result.json (the twin's JSON, the firmware's summary, the host's view, the
+measured bus load), OUT/candump.log and OUT/lcm.log when recorded, and the nodes' stderr.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+BITRATE_BPS = 1_000_000
+
+
+class SessionError(RuntimeError):
+    """The session could not be set up (no CAN, no binaries, ...)."""
+
+
+def _run(cmd: list[str]) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, capture_output=True, text=True)
+
+
+def kernel_has_can() -> bool:
+    try:
+        socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
+        return True
+    except (OSError, AttributeError):
+        return False
+
+
+def interface_exists(iface: str) -> bool:
+    return Path("/sys/class/net", iface).exists()
+
+
+def setup_bus(iface: str) -> list[str]:
+    """vcan interface up, loopback up with the multicast route LCM needs. Returns what was done."""
+    done = []
+    if not interface_exists(iface):
+        _run(["modprobe", "vcan"])
+        r = _run(["ip", "link", "add", "dev", iface, "type", "vcan"])
+        if r.returncode != 0:
+            raise SessionError(f"cannot create {iface}: {r.stderr.strip()}")
+        done.append(f"created {iface}")
+    r = _run(["ip", "link", "set", iface, "up"])
+    if r.returncode != 0:
+        raise SessionError(f"cannot bring {iface} up: {r.stderr.strip()}")
+    _run(["ip", "link", "set", "lo", "up"])
+    routes = _run(["ip", "route", "show", "table", "all"]).stdout
+    if "224.0.0.0/4" not in routes:
+        r = _run(["ip", "route", "add", "224.0.0.0/4", "dev", "lo"])
+        if r.returncode == 0:
+            done.append("multicast route on lo")
+    return done
+
+
+def binaries(build: Path) -> dict[str, Path]:
+    out = {"fw": build / "firmware" / "linux" / "trunk-fw", "twin": build / "sim" / "hil" / "trunk-twin"}
+    for name, p in out.items():
+        if not p.is_file():
+            raise SessionError(f"{p} is missing: build the project (./trunk setup)")
+    return out
+
+
+def lcm_python_path(build: Path) -> Path:
+    p = build / "sim" / "lcm" / "python"
+    if not (p / "trunk_lcm" / "__init__.py").is_file():
+        raise SessionError(f"the generated LCM types are missing under {p}: build the project (./trunk setup)")
+    return p
+
+
+def twin_state_t_s(data: bytes) -> float:
+    """t_s of an encoded lcmt_twin_state without decoding it all: the fingerprint (8 bytes), utime and cycle
+    (int64 each) come first, then t_s (double), big-endian as LCM encodes (checked in the tests)."""
+    return struct.unpack(">d", data[24:32])[0]
+
+
+class Proc:
+    """A child process with its stderr in a file; stopped by its own pid only."""
+
+    def __init__(self, name: str, cmd: list[str], out_dir: Path, stdout: Path | None = None):
+        self.name = name
+        self.cmd = cmd
+        self.err_path = out_dir / f"{name}.stderr"
+        self._err = self.err_path.open("w")
+        self._out = stdout.open("w") if stdout else subprocess.DEVNULL
+        self.p = subprocess.Popen(cmd, stdout=self._out, stderr=self._err, stdin=subprocess.DEVNULL)
+        self.killed = False
+
+    def alive(self) -> bool:
+        return self.p.poll() is None
+
+    def send_signal(self, sig: int) -> None:
+        if self.alive():
+            self.p.send_signal(sig)
+            if sig == signal.SIGKILL:
+                self.killed = True
+
+    def stop(self, sig: int = signal.SIGTERM, timeout_s: float = 5.0) -> int:
+        if self.alive():
+            self.p.send_signal(sig)
+            try:
+                self.p.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.killed = True
+                self.p.wait()
+        self.close()
+        return self.p.returncode
+
+    def close(self) -> None:
+        for f in (self._err, self._out):
+            if hasattr(f, "close"):
+                f.close()
+
+    def stderr_text(self) -> str:
+        try:
+            return self.err_path.read_text()
+        except OSError:
+            return ""
+
+
+class HostScript:
+    """The user's side: python-can on the bus, LCM for the twin's session state. Sends the START when the
+    twin reports waiting_start, then follows the run."""
+
+    def __init__(self, iface: str, build: Path, want_t: bool):
+        import can
+        import lcm
+
+        sys.path.insert(0, str(lcm_python_path(build)))
+        from trunk_lcm import lcmt_hil_status  # noqa: F401  (generated by the build)
+
+        from . import dbc as dbc_mod
+        from .host_command import HostCommander
+
+        self.db = dbc_mod.load_db()
+        ids = [self.db.get_message_by_name(n).frame_id for n in ("FW_STATUS", "HB_FW", "EMCY_FW")]
+        self.bus = can.Bus(interface="socketcan", channel=iface,
+                           can_filters=[{"can_id": i, "can_mask": 0x7FF} for i in ids])
+        self.commander = HostCommander(self.bus, self.db, counter=0)  # a fresh firmware: counter 0 is in sequence
+        self.lc = lcm.LCM()
+        self.status_cls = lcmt_hil_status
+        self.twin_state = None
+        self.twin_t_s = None
+        self.lc.subscribe("TRUNK_HIL_STATUS", self._on_status)
+        if want_t:
+            self.lc.subscribe("TRUNK_TWIN_STATE", self._on_state)
+        self.fw_status_log: list[dict] = []
+
+    def _on_status(self, channel, data):
+        self.twin_state = self.status_cls.decode(data)
+
+    def _on_state(self, channel, data):
+        self.twin_t_s = twin_state_t_s(data)
+
+    def pump(self, timeout_ms: int = 10) -> None:
+        self.lc.handle_timeout(timeout_ms)
+        while self.lc.handle_timeout(0) > 0:
+            pass
+
+    def read_fw_frames(self) -> None:
+        from .host_command import decode_status
+
+        while (m := self.bus.recv(timeout=0)) is not None:
+            if m.arbitration_id == self.db.get_message_by_name("FW_STATUS").frame_id and len(m.data) == 8:
+                self.fw_status_log.append(decode_status(self.db, m).__dict__)
+
+    def close(self) -> None:
+        self.bus.shutdown()
+
+
+def run_scenario(sc: dict, build: Path, iface: str) -> dict:
+    out = Path(sc["out"])
+    out.mkdir(parents=True, exist_ok=True)
+    bins = binaries(build)
+    mode = sc.get("mode", "lockstep")
+    record = sc.get("record", True)
+    kill = sc.get("kill")
+    timeout_s = float(sc.get("timeout_s", 120.0))
+    start = sc["start"]
+    procs: list[Proc] = []
+    host = None
+    t_session = time.monotonic()
+    result: dict = {"scenario": sc.get("name", out.name), "mode": mode}
+    notes: list[str] = []
+    try:
+        if record:
+            procs.append(Proc("candump", ["candump", "-L", iface], out, stdout=out / "candump.log"))
+            lcm_logger = Path(sys.executable).parent / "lcm-logger"
+            procs.append(Proc("lcm-logger", [str(lcm_logger), "-f", "-q", str(out / "lcm.log")], out))
+        t_host = time.monotonic()
+        host = HostScript(iface, build, want_t=kill is not None)
+        result["host_init_s"] = time.monotonic() - t_host
+        fw = Proc("trunk-fw", [str(bins["fw"]), "--iface", iface, f"--{mode}", "--status-file",
+                               str(out / "fw_status.json"), *sc.get("fw_args", [])], out)
+        procs.append(fw)
+        time.sleep(0.2)  # recorders and the firmware up before the robot
+        twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", iface, f"--{mode}", "--result",
+                                   str(out / "twin.json"), *sc.get("twin_args", [])], out)
+        procs.append(twin)
+        started = False
+        killed_at = None
+        deadline = time.monotonic() + timeout_s
+        while twin.alive():
+            if time.monotonic() > deadline:
+                notes.append(f"trunk-twin still running after {timeout_s:g} s: killed (hang)")
+                twin.send_signal(signal.SIGKILL)
+                break
+            host.pump(10)
+            host.read_fw_frames()
+            st = host.twin_state
+            if not started and st is not None and st.state == "waiting_start":
+                answer_t = time.time()
+                host.commander.send("start", k_low=start["k_low"], ts=start["ts"], k_high=start["k_high"])
+                result["host_start_sent_unix_s"] = answer_t
+                started = True
+            if kill and killed_at is None and host.twin_t_s is not None and host.twin_t_s >= kill["at_t_s"]:
+                victim = fw if kill["node"] == "fw" else twin
+                victim.send_signal(signal.SIGKILL)
+                killed_at = host.twin_t_s
+                result["killed"] = {"node": kill["node"], "at_twin_t_s": killed_at}
+                if kill["node"] == "twin":
+                    break
+            if not fw.alive() and (not kill or kill["node"] != "fw"):
+                notes.append("trunk-fw ended by itself")
+                break
+        twin.p.wait(timeout=10)
+        result["twin_exit"] = twin.p.returncode
+        if kill and kill["node"] == "twin":
+            # The robot is gone: give the firmware's watchdogs their time, watching its frames.
+            end = time.monotonic() + float(kill.get("after_s", 3.0))
+            while time.monotonic() < end:
+                host.read_fw_frames()
+                time.sleep(0.02)
+        host.read_fw_frames()
+        result["fw_exit"] = fw.stop(signal.SIGTERM) if fw.alive() else fw.p.returncode
+        if not started:
+            notes.append("the twin never reported waiting_start: no START was sent")
+    finally:
+        if host is not None:
+            host.close()
+        for p in reversed(procs):
+            p.stop(signal.SIGINT if p.name in ("candump", "lcm-logger") else signal.SIGTERM)
+    if sc.get("sil_args") is not None:
+        result["sil"] = run_sil(build, sc["sil_args"])
+    result["session_wall_s"] = time.monotonic() - t_session
+    result["notes"] = notes
+    result["twin"] = _read_json(out / "twin.json")
+    result["fw"] = _read_json(out / "fw_status.json")
+    result["fw_status_seen_by_host"] = host.fw_status_log[-20:] if host is not None else []
+    result["stderr"] = {p.name: p.stderr_text()[-4000:] for p in procs}
+    if record and (out / "candump.log").is_file():
+        result["bus"] = _bus_figures(out / "candump.log", result["twin"])
+    (out / "result.json").write_text(json.dumps(result, indent=1))
+    return result
+
+
+def run_sil(build: Path, args: list[str]) -> dict:
+    """The SIL run of the same parameters on this machine (trunk-sim), for the lockstep comparison."""
+    exe = build / "sim" / "apps" / "trunk-sim"
+    r = subprocess.run([str(exe), "run", *args, "--json"], capture_output=True, text=True)
+    if r.returncode != 0:
+        return {"error": r.stderr.strip() or f"trunk-sim exit {r.returncode}"}
+    return json.loads(r.stdout)
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _bus_figures(candump: Path, twin: dict | None) -> dict:
+    from .candump_log import CandumpError, measured_load, read_candump
+
+    try:
+        frames = read_candump(candump)
+    except CandumpError as e:
+        return {"error": str(e)}
+    if not frames:
+        return {"frames": 0}
+    wall = measured_load(frames)
+    fig = {"frames": wall.frames, "bits": wall.bits, "log_span_s": wall.duration_s,
+           "load_wall_percent": wall.percent(BITRATE_BPS)}
+    if twin and twin.get("cycles"):
+        sim_s = twin["cycles"] * twin["params"]["control_period_us"] * 1e-6
+        fig["load_nominal_percent"] = 100.0 * wall.bits / (sim_s * BITRATE_BPS)
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1:
+        print("usage: python -m trunk_tools.hil_session SPEC.json", file=sys.stderr)
+        return 2
+    spec = json.loads(Path(argv[0]).read_text())
+    iface = spec.get("iface", "vcan0")
+    build = Path(spec["build"])
+    summary = {"kernel": os.uname().release, "scenarios": []}
+    try:
+        if not kernel_has_can():
+            raise SessionError("this kernel has no SocketCAN (socket(AF_CAN) fails)")
+        if spec.get("setup_bus", True):
+            summary["bus_setup"] = setup_bus(iface)
+        for sc in spec["scenarios"]:
+            r = run_scenario(sc, build, iface)
+            summary["scenarios"].append({"name": r["scenario"], "out": sc["out"]})
+    except SessionError as e:
+        summary["error"] = str(e)
+        print(f"hil-session: error: {e}", file=sys.stderr)
+    if spec.get("summary"):
+        Path(spec["summary"]).write_text(json.dumps(summary, indent=1))
+    return 0 if "error" not in summary else 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
