@@ -61,7 +61,13 @@ TEST(SweepPoint, RefusesWhatTrunkSimRefuses) {
   EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
   p = short_point("A", 1e5, 0.1);  // beyond HOST_CMD's K_low range (6553.5)
   EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  p = short_point("A", 50.0, 0.1);  // below the calibration table's 100 N.m/rad
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
+  p = short_point("A", 200.0, 61.0);  // beyond the firmware's Ts range (60 s)
+  EXPECT_THROW(validate_sweep_point(p), std::invalid_argument);
   EXPECT_NO_THROW(validate_sweep_point(short_point("A", 200.0, 0.1)));
+  EXPECT_NO_THROW(validate_sweep_point(short_point("A", 100.0, 0.05)));
+  EXPECT_NO_THROW(validate_sweep_point(short_point("A", 2000.0, 5.0)));
 }
 
 TEST(SweepPoint, SettlingKeyIgnoresOnlyKLowAndTs) {

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "sil/host_command.hpp"
+#include "sil/sil_session.hpp"
 
 namespace trunk::sim {
 namespace {
@@ -99,6 +100,7 @@ SilConfig make_sil_config(const SweepPoint& p) {
 void validate_sweep_point(const SweepPoint& point) {
   const SilConfig sil = make_sil_config(point);
   sil.twin.validate();
+  { SilSession session(sil); }  // the SIL's own validation (throws std::invalid_argument); ~1 ms, no physics
   const double period_us = sil.twin.control_period_s * 1e6;
   if (std::fabs(period_us - static_cast<double>(sil.firmware.control_period_us)) > 1e-6) {
     throw std::invalid_argument("the firmware's control period differs from the twin's");
@@ -111,6 +113,20 @@ void validate_sweep_point(const SweepPoint& point) {
   fw::CalibrationStatus calibration{};
   if (fw::check_config(sil.firmware, calibration) != fw::ConfigError::None) {
     throw std::invalid_argument("the firmware refuses this configuration");
+  }
+  // What the firmware's START check will refuse (up to its rounding slack, which run_sil catches).
+  const fw::FirmwareConfig& f = sil.firmware;
+  if (sil.twin.ts_s < static_cast<double>(f.ts_min_s) || sil.twin.ts_s > static_cast<double>(f.ts_max_s)) {
+    throw std::invalid_argument("ts " + std::to_string(sil.twin.ts_s) + " s is outside the firmware's range [" +
+                                std::to_string(f.ts_min_s) + ", " + std::to_string(f.ts_max_s) + "] s");
+  }
+  const double k_min = static_cast<double>(f.calibration_stiffness_Nm_per_rad[0]);
+  const double k_max = static_cast<double>(f.calibration_stiffness_Nm_per_rad[f.calibration_points - 1]);
+  for (const double k : {sil.k_low_Nm_rad, sil.k_high_Nm_rad}) {
+    if (k < k_min || k > k_max) {
+      throw std::invalid_argument("stiffness " + std::to_string(k) + " N.m/rad is outside the calibration table's [" +
+                                  std::to_string(k_min) + ", " + std::to_string(k_max) + "] N.m/rad");
+    }
   }
 }
 
