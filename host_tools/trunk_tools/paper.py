@@ -32,10 +32,10 @@ BEYOND = [
     ("model A, hip torque limit", ["--model", "A", "--kp", "100:2000:100", "--ts", "0.05:2.0:0.01",
                                    "--hip-torque-limit", "400,600,800,1000"]),
 ]
-# Share of the full grid's work that --adaptive needs, measured on the real model-A map
-# (sweep_adaptive's replay; see the README's performance section); replaced by the replay of any
-# complete map the database holds.
-ADAPTIVE_WORK_SHARE = 0.2
+# Share of the full grid's run time that --adaptive needs: 9.4 % on the real model-A map at Kd 10 (replay
+# of the default refinement on the full grid: 1225 of 9920 runs, 135 s of 1434 s, every label the
+# same); replaced by the replay of any complete map the database holds.
+ADAPTIVE_WORK_SHARE = 0.10
 
 
 def adaptive_share_from_db(con, params: AdaptiveParams) -> float | None:

@@ -10,6 +10,11 @@ call) on every core; the main process alone writes the database, one transaction
 so a sweep killed at any moment and started again runs only the points still missing. Rows made by
 another binary count as present unless --rerun-stale. --adaptive refines the success/failure
 boundaries instead of running the whole grid (sweep_adaptive.py) and says how many runs it saved.
+
+On a Dask cluster: start a scheduler (`.venv/bin/dask scheduler`) and, on every machine, workers from a
+checkout with the same build at the same path, one thread each (a run is single-threaded native code):
+`PYTHONPATH=host_tools .venv/bin/dask worker tcp://HOST:8786 --nthreads 1 --nworkers N`; then
+`./trunk sweep ... --scheduler tcp://HOST:8786`. Each row records the binary its worker ran.
 """
 from __future__ import annotations
 
