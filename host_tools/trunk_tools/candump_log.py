@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .frame_bits import frame_bits
 
-_LINE = re.compile(r"^\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]{3,8})#([0-9A-Fa-f]*)\s*$")
+_LINE = re.compile(r"^\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]{3,8})#([0-9A-Fa-f]*)(?:\s+[RT])?\s*$")  # python-can adds R/T
 
 
 class CandumpError(ValueError):
