@@ -192,7 +192,7 @@ def test_two_sweeps_into_one_database(build_dir, binding, tmp_path):
     (["--ts", "0.0505"], "multiple of 0.001"),
     (["--kp", "20"], "calibration"),
     (["--ts", "0"], "> 0"),
-    (["--ts", "61"], "range"),
+    (["--ts", "61"], "outside"),
     (["--kd", "-1"], ">= 0"),
     (["--workers", "0"], "--workers"),
 ])
