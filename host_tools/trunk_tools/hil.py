@@ -33,7 +33,7 @@ TWIN_VALUE_OPTIONS = ["--model", "--links", "--masses", "--head-mass", "--kd", "
                       "--friction", "--settle", "--hold", "--pitch-limit-deg", "--upright-fraction", "--dt",
                       "--dt-support"]
 TWIN_FLAG_OPTIONS = ["--point-mass-links", "--keep-support", "--no-stop-at-failure"]
-VM_TIME_SCALE = 10.0  # software emulation runs the nodes some 50x slower than the host
+VM_TIME_SCALE = 20.0  # software emulation runs the nodes some 50x slower than the host
 
 
 def build_parser() -> argparse.ArgumentParser:

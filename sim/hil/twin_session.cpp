@@ -261,7 +261,9 @@ struct TwinSession::Impl {
   }
 
   // 1 = started, 0 = not answered yet, -1 = refused / not started (failure recorded).
-  int check_start_answer(HilReport& r) {
+  // allow_pending: real time, where the firmware may answer (Idle, start pending) before the SYNC that
+  // starts it; in lockstep its answer comes in the cycle of t = 0 and must say Running.
+  int check_start_answer(HilReport& r, bool allow_pending = false) {
     if (!observer.status_after_start()) return 0;
     const uint8_t state = observer.fw_state();
     const uint8_t result = observer.fw_cmd_result();
@@ -269,6 +271,7 @@ struct TwinSession::Impl {
       fail(r, std::string("the firmware refused the START: ") + cmd_result_name(result));
       return -1;
     }
+    if (allow_pending && state == TRUNK_CAN_FW_STATUS_STATE_IDLE_CHOICE) return 1;
     if (state != TRUNK_CAN_FW_STATUS_STATE_RUNNING_CHOICE) {
       fail(r, std::string("the firmware accepted the START but is ") + fw_state_name(state) +
                   " at the cycle of t = 0 (the START and the SYNC crossed: not in lockstep)");
@@ -471,7 +474,7 @@ struct TwinSession::Impl {
         }
       }
       if (start_check_cycles >= 0) {
-        const int a = check_start_answer(r);
+        const int a = check_start_answer(r, true);
         if (a == 1) {
           start_check_cycles = -1;
         } else if (a < 0) {

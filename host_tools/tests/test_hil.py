@@ -1,0 +1,197 @@
+"""The HIL suite: trunk-fw and trunk-twin as two processes on a SocketCAN bus (native vcan, or the micro-VM
+booted ONCE for all scenarios here), started by the host's START over CAN, with candump and lcm-logger.
+
+Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
+killed mid-transition; trunk-twin killed mid-transition; a real-time run. The checks are independent of
+the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
+timeout against its configured cycles, the firmware's documented fault bits.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import can
+import pytest
+
+from trunk_tools import hil
+from trunk_tools.can_decode import FrameDecoder
+from trunk_tools.can_log import convert, read_log
+from trunk_tools.candump_log import read_candump
+from trunk_tools.hil_trace import trace_from_lcm_log
+
+START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
+SHORT = ["--settle", "0.5", "--hold", "1.0"]
+DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
+PERIOD_S = 0.001
+SILENCE_MS = 3000
+
+
+@pytest.fixture(scope="module")
+def session(build_dir):
+    for exe in (build_dir / "firmware/linux/trunk-fw", build_dir / "sim/hil/trunk-twin"):
+        if not exe.is_file():
+            pytest.fail(f"{exe} is missing: build first (./trunk setup)")
+    try:
+        transport, why = hil.choose_transport("auto")
+    except SystemExit as e:
+        pytest.skip(f"no SocketCAN bus here: {e}")
+    scale = hil.VM_TIME_SCALE if transport == "vm" else 1.0
+    root = Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
+    fw_args = ["--silence-ms", str(SILENCE_MS)]
+    scenarios = [
+        {"name": "lockstep", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15"], "fw_args": fw_args,
+         "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15"]},
+        {"name": "fw_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", "--wait-ms", "300", *SHORT],
+         "fw_args": fw_args, "kill": {"node": "fw", "at_t_s": 0.1}},
+        {"name": "twin_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", *SHORT],
+         "fw_args": fw_args, "kill": {"node": "twin", "at_t_s": 0.1, "after_s": SILENCE_MS / 1000 + 2.0}},
+        {"name": "realtime", "mode": "realtime",
+         "twin_args": ["--model", "A", "--ts", "0.15", *SHORT, "--time-scale", str(scale)],
+         "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *SHORT]},
+    ]
+    for sc in scenarios:
+        sc.update(out=str(root / sc["name"]), start=START, record=True, timeout_s=240)
+    spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
+    facts = hil.run_session(spec, root / "spec.json", transport, 900.0, root / "console.log")
+    results = {}
+    for sc in scenarios:
+        try:
+            results[sc["name"]] = json.loads((Path(sc["out"]) / "result.json").read_text())
+        except (OSError, ValueError):
+            console = (root / "console.log").read_text()[-3000:] if (root / "console.log").exists() else ""
+            pytest.fail(f"scenario {sc['name']} left no result (session exit {facts['exit']}):\n{console}")
+    print(f"\nHIL session via {transport}: {facts['wall_s']:.1f} s for {len(scenarios)} scenarios")
+    return {"transport": transport, "root": root, "results": results, "facts": facts}
+
+
+def out_dir(session, name) -> Path:
+    return session["root"] / name
+
+
+def decoded_candump(path: Path):
+    dec = FrameDecoder()
+    return [(f, dec.decode(f.can_id, f.data)) for f in read_candump(path)]
+
+
+# ---- lockstep == SIL ---------------------------------------------------------------------------------------
+
+def test_lockstep_hil_equals_sil_bit_for_bit(session):
+    r = session["results"]["lockstep"]
+    twin, sil = r["twin"], r["sil"]
+    assert twin["hil_ok"], twin["hil_failure"]
+    assert twin["trajectory_sha256"] == sil["trajectory_sha256"]
+    assert twin["outcome"] == sil["outcome"] == "success"
+    assert twin["cycles"] == sil["cycles"] and twin["steps"] == sil["steps"]
+    assert twin["peak_hip_torque_Nm"] == sil["peak_hip_torque_Nm"]
+    assert twin["lockstep_timeouts"] == 0 and twin["missing_frames"] == 0 and twin["late_frames"] == 0
+    assert r["fw"]["state"] == sil["firmware_state"] and r["fw"]["fault_flags"] == 0
+    assert r["fw"]["rx"]["rejected"] == 0 and r["fw"]["loop"]["silent_steps"] == 0
+
+
+def test_hil_json_extends_the_sim_run_object(session):
+    r = session["results"]["lockstep"]
+    out = hil.compose(r, session["transport"], "test", session["facts"])
+    assert set(r["sil"]) <= set(out)
+    for key in ("transport", "cycles", "late_frames", "missing_frames", "cycle_jitter_us", "bus_load_percent"):
+        assert key in out
+    assert out["equals_sil"] is True and out["transport"] == session["transport"]
+    assert {"p50", "p99", "max"} <= set(out["cycle_jitter_us"])
+    assert 0.0 < out["bus_load_percent"] <= 60.0  # the DBC's worst case holds it at 60 %
+
+
+def test_monitor_decodes_what_candump_recorded(session):
+    r = session["results"]["lockstep"]
+    frames = decoded_candump(out_dir(session, "lockstep") / "candump.log")
+    assert frames and all(d.name is not None and d.error is None for _, d in frames)
+    names = [d.name for _, d in frames]
+    # One SYNC and one HIP_FB per cycle; the firmware answered each with both commands, all passing E2E.
+    assert names.count("SYNC") == r["twin"]["cycles"] == names.count("HIP_FB")
+    for name in ("HIP_CMD", "WINCH_CMD"):
+        ds = [d for d in (d for _, d in frames) if d.name == name]
+        assert len(ds) >= r["twin"]["cycles"] and all(d.e2e.accepted for d in ds)
+    starts = [d for _, d in frames if d.name == "HOST_CMD"]
+    assert len(starts) == 1 and starts[0].signals["Command"] == "Start" and starts[0].e2e.accepted
+    assert starts[0].signals["KLow"] == pytest.approx(200.0) and starts[0].signals["Ts"] == pytest.approx(0.15)
+    # The first FW_STATUS after the START says Running.
+    i = names.index("HOST_CMD")
+    status = next(d for d in names[i:] if d == "FW_STATUS")
+    assert status == "FW_STATUS"
+    first = next(d for _, d in frames[i:] if d.name == "FW_STATUS")
+    assert first.signals["State"] == "Running" and first.signals["CmdResult"] == "Accepted"
+
+
+def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
+    r = session["results"]["lockstep"]
+    d = out_dir(session, "lockstep")
+    # candump's log reads with python-can too, and converts to the Vector formats.
+    n = len(read_log(d / "candump.log"))
+    assert n == len(read_candump(d / "candump.log")) > 0
+    for suffix in (".blf", ".asc"):
+        assert convert(d / "candump.log", tmp_path / f"bus{suffix}") == n
+        assert len(read_log(tmp_path / f"bus{suffix}")) == n
+    # lcm-logger's log: one twin state per cycle, the last at the run's end.
+    tr = trace_from_lcm_log(d / "lcm.log", 0.15, build_dir / "sim" / "lcm" / "python")
+    assert len(tr.t) == r["twin"]["cycles"]
+    assert tr.t[-1] == pytest.approx(r["twin"]["t_end_s"])
+    assert (d / "result.json").is_file() and (d / "twin.json").is_file()
+
+
+# ---- faults ------------------------------------------------------------------------------------------------
+
+def test_firmware_stopped_mid_transition_drive_goes_to_zero_torque_and_run_fails_reported(session, build_dir):
+    r = session["results"]["fw_stop"]
+    twin = r["twin"]
+    assert r["killed"]["node"] == "fw" and r["killed"]["at_twin_t_s"] < 0.15
+    assert not [n for n in r["notes"] if "hang" in n]
+    assert r["twin_exit"] == 1 and twin["hil_ok"] is False and twin["hil_failure"]
+    assert twin["drive_zero_torque_t_s"] is not None and twin["last_command_t_s"] is not None
+    # Zero torque within the drive's timeout of the last command (counted at SYNCs: one cycle of slack).
+    lag = twin["drive_zero_torque_t_s"] - twin["last_command_t_s"]
+    assert 0 < lag <= (DRIVE_TIMEOUT_CYCLES + 1) * PERIOD_S + 1e-9
+    tr = trace_from_lcm_log(out_dir(session, "fw_stop") / "lcm.log", 0.15, build_dir / "sim" / "lcm" / "python")
+    after = tr["hip_torque_Nm"][tr.t > twin["drive_zero_torque_t_s"] + 1e-9]
+    assert len(after) > 0 and all(x == 0.0 for x in after)
+    # The run went on to its end (the robot without hip torque), it did not hang.
+    assert twin["outcome"] != "running"
+
+
+def test_twin_stopped_firmware_enters_fault_and_says_so(session):
+    r = session["results"]["twin_stop"]
+    assert r["killed"]["node"] == "twin"
+    fw = r["fw"]
+    assert fw["state"] == "Fault" and fw["fault_flags"] & 0x1  # bit 0: SYNC timeout (DBC comment)
+    frames = decoded_candump(out_dir(session, "twin_stop") / "candump.log")
+    # After the robot's last SYNC: FW_STATUS State Fault with the SYNC-timeout bit, and HB_FW Fault = 1.
+    last_sync = max(i for i, (_, d) in enumerate(frames) if d.name == "SYNC")
+    tail = [d for _, d in frames[last_sync:]]
+    assert any(d.name == "FW_STATUS" and d.signals["State"] == "Fault" and int(d.raw["FaultFlags"]) & 1 for d in tail)
+    assert any(d.name == "HB_FW" and d.raw["Fault"] == 1 for d in tail)
+    assert any(d.name == "EMCY_FW" and int(d.raw["ErrorCode"]) == 0x8130 for d in tail)  # heartbeat timeout
+
+
+# ---- real time ---------------------------------------------------------------------------------------------
+
+def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
+    r = session["results"]["realtime"]
+    twin, sil = r["twin"], r["sil"]
+    assert twin["hil_ok"], twin["hil_failure"]
+    assert twin["outcome"] == sil["outcome"] == "success"
+    assert twin["cycles"] == sil["cycles"]
+    for key in ("cycle_time_us", "cycle_jitter_us", "firmware_response_us"):
+        assert twin[key]["count"] > 0 and twin[key]["p50"] <= twin[key]["p99"] <= twin[key]["max"]
+    # The wall period is the scaled control period.
+    period_us = 1000.0 * twin["time_scale"]
+    assert twin["cycle_time_us"]["p50"] == pytest.approx(period_us, rel=0.2)
+    assert twin["missing_frames"] >= 0 and twin["late_frames"] >= 0
+    fw = r["fw"]
+    assert fw["loop"]["ticks"] > 0
+    if fw["state"] == "Fault":
+        # Only the watchdogs may fault a real-time run, and only if the timing really broke their window
+        # (10 cycles): the firmware's own tick came that late, or the twin's cycles did.
+        window_us = 10 * period_us
+        assert fw["fault_flags"] & ~0xF == 0, fw["fault_flags"]
+        assert fw["loop"]["tick_late_us"]["max"] >= window_us or twin["cycle_time_us"]["max"] >= window_us
