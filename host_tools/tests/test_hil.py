@@ -9,12 +9,10 @@ timeout against its configured cycles, the firmware's documented fault bits.
 from __future__ import annotations
 
 import json
-import math
-import os
+import shutil
 import tempfile
 from pathlib import Path
 
-import can
 import pytest
 
 from trunk_tools import hil
@@ -65,7 +63,8 @@ def session(build_dir):
             console = (root / "console.log").read_text()[-3000:] if (root / "console.log").exists() else ""
             pytest.fail(f"scenario {sc['name']} left no result (session exit {facts['exit']}):\n{console}")
     print(f"\nHIL session via {transport}: {facts['wall_s']:.1f} s for {len(scenarios)} scenarios")
-    return {"transport": transport, "root": root, "results": results, "facts": facts}
+    yield {"transport": transport, "root": root, "results": results, "facts": facts}
+    shutil.rmtree(root, ignore_errors=True)
 
 
 def out_dir(session, name) -> Path:
