@@ -1,8 +1,11 @@
-"""`./trunk demo`: one representative transition with its figures under out/.
+"""`./trunk demo`: one representative transition through the HIL bench, with its figures under out/.
 
-Runs model A (K_low 200 N·m/rad, Ts 0.15 s, Kd 10) with the firmware in the loop over the CAN
-protocol (SIL), writes the JSON result, the torque/angle plot and the stick-figure animation, and
-prints where they are. Also prints the bus load the DBC implies.
+Model A, K_low 200 N·m/rad, Ts 0.15 s, Kd 10:
+  1. SIL (firmware + twin in one process over the in-memory bus): the reference result, in a second.
+  2. HIL lockstep: trunk-fw and trunk-twin as two nodes on a SocketCAN bus (native vcan0, or the
+     micro-VM where the kernel has no CAN; this takes a few minutes under software emulation), with the
+     candump and LCM recordings, the plot and the stick-figure animation.
+Prints where everything is. `--sil-only` skips the HIL part.
 """
 from __future__ import annotations
 
@@ -16,43 +19,67 @@ from . import REPO_ROOT
 from .plots import animate_run, plot_run
 from .trace import read_trace
 
+CASE = ["--model", "A", "--kp", "200", "--ts", "0.15", "--kd", "10"]
+
+
+def run_sil(exe: Path, out: Path) -> dict | None:
+    trace_path = out / "sil_trace.csv"
+    proc = subprocess.run([str(exe), "run", *CASE, "--json", "--trace", str(trace_path)], capture_output=True,
+                          text=True)
+    if proc.returncode != 0:
+        sys.stderr.write(proc.stderr)
+        return None
+    result = json.loads(proc.stdout)
+    (out / "sil_result.json").write_text(json.dumps(result, indent=2) + "\n")
+    trace = read_trace(trace_path)
+    title = f"SIL, model A, K_low 200, Ts 0.15 s, Kd 10: {result['outcome']}"
+    plot_run(trace, out / "sil_plot.png", 0.15, title)
+    animate_run(trace, out / "sil_animation.gif", title)
+    return result
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="trunk demo", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", type=Path, default=REPO_ROOT / "build", help="CMake build directory")
     ap.add_argument("--out", type=Path, default=REPO_ROOT / "out", help="output folder (default: out/)")
+    ap.add_argument("--sil-only", action="store_true", help="skip the HIL run")
     args = ap.parse_args(argv)
     exe = args.build / "sim" / "apps" / "trunk-sim"
     if not exe.exists():
         print(f"trunk demo: {exe} is missing: run ./trunk setup", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    params = ["--model", "A", "--kp", "200", "--ts", "0.15", "--kd", "10"]
-    trace_path = args.out / "demo_trace.csv"
-    print("trunk demo: SIL run, model A, K_low 200 N·m/rad, Ts 0.15 s, Kd 10 (firmware + twin over CAN)")
-    proc = subprocess.run([str(exe), "run", *params, "--json", "--trace", str(trace_path)],
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        sys.stderr.write(proc.stderr)
-        return proc.returncode
-    result = json.loads(proc.stdout)
-    (args.out / "demo_result.json").write_text(json.dumps(result, indent=2) + "\n")
-    trace = read_trace(trace_path)
-    title = f"model A, K_low 200, Ts 0.15 s, Kd 10: {result['outcome']}"
-    plot = plot_run(trace, args.out / "demo_plot.png", 0.15, title)
-    gif = animate_run(trace, args.out / "demo_animation.gif", title)
-    print(f"  outcome {result['outcome']} ({'static' if result['static'] else 'dynamic'}), "
-          f"peak hip torque {result['peak_hip_torque_Nm']:.1f} N·m at t = {result['peak_hip_torque_t_s']:.3f} s")
-    print(f"  {result['steps']} physics steps, {result['t_end_s']:.2f} s simulated in {result['wall_s'] * 1e3:.1f} ms "
-          f"({result['t_end_s'] / max(result['wall_s'], 1e-9):.0f}x real time, trace recording included)")
-    from .bus_load import main as bus_load_main
-    print("\nbus load of the protocol (worst case, from the DBC):")
-    bus_load_main(["--max-percent", "60"])
+    out = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+
+    print("trunk demo 1/2: SIL, model A, K_low 200 N·m/rad, Ts 0.15 s, Kd 10 (firmware + twin over the CAN protocol)")
+    sil = run_sil(exe, out)
+    if sil is None:
+        return 1
+    print(f"  outcome {sil['outcome']} ({'static' if sil['static'] else 'dynamic'}), peak hip torque "
+          f"{sil['peak_hip_torque_Nm']:.1f} N·m at t = {sil['peak_hip_torque_t_s']:.3f} s, "
+          f"trajectory {sil['trajectory_sha256'][:16]}…")
+    written = [out / n for n in ("sil_result.json", "sil_trace.csv", "sil_plot.png", "sil_animation.gif")]
+
+    status = 0
+    if not args.sil_only:
+        hil_dir = out / "hil"
+        print("\ntrunk demo 2/2: HIL lockstep, trunk-fw and trunk-twin on a SocketCAN bus "
+              "(the micro-VM where the kernel has no CAN: a few minutes)")
+        cmd = [sys.executable, "-m", "trunk_tools.hil", "--build", str(args.build), *CASE, "--lockstep",
+               "--record", str(hil_dir), "--plot", str(hil_dir / "plot.png"),
+               "--animate", str(hil_dir / "animation.gif")]
+        status = subprocess.run(cmd).returncode
+        if status == 0:
+            written += [hil_dir / n for n in ("plot.png", "animation.gif", "candump.log", "lcm.log", "result.json")]
+        else:
+            print(f"trunk demo: the HIL run did not go as planned (exit {status}); see above", file=sys.stderr)
+
     print("\nwritten:")
-    for p in (args.out / "demo_result.json", trace_path, plot, gif):
-        print(f"  {p}")
-    return 0
+    for p in written:
+        if p.exists():
+            print(f"  {p}")
+    return status
 
 
 if __name__ == "__main__":
