@@ -64,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     status = 0
     if not args.sil_only:
         hil_dir = out / "hil"
+        hil_dir.mkdir(parents=True, exist_ok=True)
         print("\ntrunk demo 2/2: HIL lockstep, trunk-fw and trunk-twin on a SocketCAN bus "
               "(the micro-VM where the kernel has no CAN: a few minutes)")
         cmd = [sys.executable, "-m", "trunk_tools.hil", "--build", str(args.build), *CASE, "--lockstep",
