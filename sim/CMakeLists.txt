@@ -5,6 +5,7 @@ pkg_check_modules(BULLET_F64 REQUIRED IMPORTED_TARGET bullet-float64)
 
 add_library(trunk_sim STATIC
   calibration_table.cpp
+  chain_mass_matrix.cpp
   contact_model.cpp
   robot_spec.cpp
   run_monitor.cpp
@@ -30,6 +31,7 @@ target_compile_options(trunk_sim_testing PRIVATE ${TRUNK_WARNINGS})
 find_package(Eigen3 REQUIRED NO_MODULE)
 add_executable(trunk_sim_tests
   calibration_table_test.cpp
+  chain_mass_matrix_test.cpp
   contact_model_test.cpp
   robot_spec_test.cpp
   run_monitor_test.cpp

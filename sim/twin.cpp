@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "chain_mass_matrix.hpp"
+
 #ifndef BT_USE_DOUBLE_PRECISION
 #error "the twin needs Bullet's double-precision build (BT_USE_DOUBLE_PRECISION)"
 #endif
@@ -38,14 +40,42 @@ struct Twin::Kinematics {
 };
 
 struct Twin::Scratch {
+  // A contact point in contact during one step, under an implicit contact integration.
+  struct ImplicitPoint {
+    size_t index = 0;  // in points_
+    int body = 0;
+    double x = 0.0, y = 0.0, h = 0.0, vx_start = 0.0, vy_start = 0.0;
+    double vx_free = 0.0, vy_free = 0.0;  // end-of-step velocity without any implicit contact force
+    PointResponse k;
+    double fx = 0.0, fy = 0.0;
+    size_t first = 0;  // ChainMassMatrix::first_nonzero(body)
+    // Jacobian rows (chain coordinates) and L^-1 R J^T (factor space): size() values each, in `buffer`.
+    double *jx = nullptr, *jy = nullptr, *wx = nullptr, *wy = nullptr;
+  };
+
   btAlignedObjectArray<btScalar> r;
   btAlignedObjectArray<btVector3> v;
   btAlignedObjectArray<btMatrix3x3> m;
+  // Implicit contact integration (no allocation while stepping: sized at construction).
+  std::unique_ptr<ChainMassMatrix> chain;
+  std::vector<ImplicitPoint> implicit_points;  // one slot per contact point
+  std::vector<double> buffer;                  // their vectors
+  size_t implicit_count = 0;
+  std::vector<size_t> order;  // the solve order of implicit_points[0 .. implicit_count): by body, root first
+  std::vector<double> xi_free, dxi;  // generalized velocity (chain coordinates) after the ABA; its change
+  std::vector<double> z;             // dt * D^-1 sum_p w_p F_p (factor space): dxi = L^-T z
+  std::vector<btScalar> delta_qd;    // the change in Bullet's velocity vector (6 base + dofs)
 };
 
 namespace {
 
 constexpr double kTimeTolerance_s = 1e-9;
+// Projected Gauss-Seidel sweeps over the points in contact (implicit contact integration). One suffices:
+// the sweep starts from the explicit forces (the normal ones carry the weight and couple the points most)
+// and ends with the lightest body's points, which are then exactly consistent with the law; the heavy
+// lower body's points keep a residual of order (their coupling to those points) x (the correction), which
+// the next step absorbs (the settled foot moves < 0.2 mm, tests; more sweeps change the dt study < 0.1 %).
+constexpr int kImplicitContactSweeps = 1;
 
 double wrap_angle(double a) {
   double w = std::remainder(a, 2.0 * kPi);  // [-pi, pi]
@@ -114,6 +144,28 @@ Twin::Twin(TwinConfig config) : config_(std::move(config)) {
   sensors_.link_pitch_rad.assign(n_links_, 0.0);
   sample_.reserve(trajectory_sample_size(n_links_));
   scratch_ = std::make_unique<Scratch>();
+  {
+    std::vector<double> mass{inertia_.lower_body.mass_kg}, izz{inertia_.lower_body.inertia_zz_kg_m2};
+    for (const BodyInertia& b : inertia_.trunk_links) {
+      mass.push_back(b.mass_kg);
+      izz.push_back(b.inertia_zz_kg_m2);
+    }
+    scratch_->chain = std::make_unique<ChainMassMatrix>(mass, izz);
+    const size_t nq = scratch_->chain->size();
+    scratch_->implicit_points.resize(points_.size());
+    scratch_->order.assign(points_.size(), 0);
+    scratch_->buffer.assign(4 * nq * points_.size(), 0.0);
+    double* next = scratch_->buffer.data();
+    for (Scratch::ImplicitPoint& ip : scratch_->implicit_points) {
+      for (double** v : {&ip.jx, &ip.jy, &ip.wx, &ip.wy}) {
+        *v = next;
+        next += nq;
+      }
+    }
+    scratch_->xi_free.assign(nq, 0.0);
+    scratch_->dxi.assign(nq, 0.0);
+    scratch_->z.assign(nq, 0.0);
+  }
 
   monitor_ = RunMonitor(monitor_config());
 
@@ -122,6 +174,7 @@ Twin::Twin(TwinConfig config) : config_(std::move(config)) {
   support_active_ = config_.support != SupportMode::None;
 
   build_multibody();
+  scratch_->delta_qd.assign(6 + static_cast<size_t>(mb_->getNumDofs()), 0.0);
   place_initial_posture();
   update_sensors();
 }
@@ -298,6 +351,9 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
   obs.t_s = t_s;
   bool support_loaded = false;
   double heel_x = 0.0, toe_x = 0.0;
+  const bool implicit = config_.contact_integration != ContactIntegration::Explicit;
+  Scratch& sc = *scratch_;
+  sc.implicit_count = 0;
   if (config_.contacts_enabled) {
     const ContactParams& cp = config_.contact;
     for (const PointDef& p : points_) {
@@ -313,18 +369,29 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
       if (!(h < 0.0)) continue;
       const double vx = k.ovx[b] - k.omega[b] * dy;
       const double vy = k.ovy[b] + k.omega[b] * dx;
-      const ContactForce f = contact_force(cp, h, vx, vy);
       const size_t pi = static_cast<size_t>(&p - points_.data());
+      if (p.is_fall && obs.fall_point_touching == nullptr) {
+        obs.fall_point_touching = p.name.c_str();
+        obs.fall_point_x_m = x;
+      }
+      if (implicit) {  // solved after the free motion (solve_implicit_contacts)
+        Scratch::ImplicitPoint& ip = sc.implicit_points[sc.implicit_count++];
+        ip.index = pi;
+        ip.body = b;
+        ip.x = x;
+        ip.y = y;
+        ip.h = h;
+        ip.vx_start = vx;
+        ip.vy_start = vy;
+        continue;
+      }
+      const ContactForce f = contact_force(cp, h, vx, vy);
       cycle_fx_sum_[pi] += f.fx_N;
       cycle_fy_sum_[pi] += f.fy_N;
       body_fx_[b] += f.fx_N;
       body_fy_[b] += f.fy_N;
       body_tz_[b] += (x - k.cx[b]) * f.fy_N - (y - k.cy[b]) * f.fx_N;
       if (p.is_support && (f.fx_N != 0.0 || f.fy_N != 0.0)) support_loaded = true;
-      if (p.is_fall && obs.fall_point_touching == nullptr) {
-        obs.fall_point_touching = p.name.c_str();
-        obs.fall_point_x_m = x;
-      }
     }
   } else {
     const double xt = 0.5 * config_.robot.lower_body.foot_length_m;
@@ -338,6 +405,27 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
   for (size_t i = 0; i + 1 < n_links_; ++i) {
     const double theta = mb_->getLink(static_cast<int>(i) + 2).m_jointPos[0];
     joint_torque_[i] = -stiffness * theta - kd * v[4 + i];
+  }
+
+  // Hand the forces to the multibody (world frame, at each body's COM) and step its velocities.
+  for (size_t b = 0; b < nb; ++b) {
+    btMultibodyLink& link = mb_->getLink(static_cast<int>(b));
+    link.m_appliedForce.setValue(body_fx_[b], body_fy_[b], 0);
+    link.m_appliedTorque.setValue(0, 0, body_tz_[b]);
+  }
+  mb_->getLink(1).m_jointTorque[0] = hip_torque_Nm_;
+  for (size_t i = 0; i + 1 < n_links_; ++i) mb_->getLink(static_cast<int>(i) + 2).m_jointTorque[0] = joint_torque_[i];
+
+  mb_->computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt_s, scratch_->r, scratch_->v, scratch_->m, false, false,
+                                                            false);
+  if (sc.implicit_count > 0) {
+    solve_implicit_contacts(dt_s);
+    for (size_t j = 0; j < sc.implicit_count; ++j) {
+      const Scratch::ImplicitPoint& ip = sc.implicit_points[j];
+      cycle_fx_sum_[ip.index] += ip.fx;
+      cycle_fy_sum_[ip.index] += ip.fy;
+      if (points_[ip.index].is_support && (ip.fx != 0.0 || ip.fy != 0.0)) support_loaded = true;
+    }
   }
 
   // Monitor: only what it still needs (the whole-body COM is skipped once the run is known dynamic).
@@ -361,19 +449,104 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
     monitor_.observe_step(obs);
   }
 
-  // Hand the forces to the multibody (world frame, at each body's COM) and step it.
-  for (size_t b = 0; b < nb; ++b) {
-    btMultibodyLink& link = mb_->getLink(static_cast<int>(b));
-    link.m_appliedForce.setValue(body_fx_[b], body_fy_[b], 0);
-    link.m_appliedTorque.setValue(0, 0, body_tz_[b]);
-  }
-  mb_->getLink(1).m_jointTorque[0] = hip_torque_Nm_;
-  for (size_t i = 0; i + 1 < n_links_; ++i) mb_->getLink(static_cast<int>(i) + 2).m_jointTorque[0] = joint_torque_[i];
-
-  mb_->computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt_s, scratch_->r, scratch_->v, scratch_->m, false, false,
-                                                            false);
   mb_->stepPositionsMultiDof(dt_s);
   monitor_.count_step();
+}
+
+void Twin::solve_implicit_contacts(double dt_s) {
+  // After the ABA, Bullet's velocities are the free end-of-step velocities (every force but the implicit
+  // contacts'). Each point's contact force then solves the law at its end-of-step velocity
+  // v+ = v_free + sum_q K_pq F_q (K_pq = dt J_p M^-1 J_q^T = dt sum_i w_p,i w_q,i / D_i, M = L D L^T from
+  // ChainMassMatrix at the step's start), by projected Gauss-Seidel over the points (exact for one point); the forces' velocity
+  // change dt M^-1 sum_p J_p^T F_p is then added to Bullet's velocities, as the ABA would have added it.
+  Scratch& sc = *scratch_;
+  const Kinematics& k = *kin_;
+  ChainMassMatrix& chain = *sc.chain;
+  if (!chain.set_posture(k.cx.data(), k.cy.data(), k.ox.data(), k.oy.data())) {
+    throw std::runtime_error("twin: the chain's mass matrix is not positive definite at this posture");
+  }
+  const size_t nq = chain.size();
+  const double* inv_d = chain.inverse_pivots();
+  const btScalar* v = mb_->getVelocityVector() + 6;
+  const double c0 = k.cos_a[0], s0 = k.sin_a[0];
+  sc.xi_free[0] = c0 * v[2] - s0 * v[1];  // Bullet: COM velocity in the lower body's frame (y, then x)
+  sc.xi_free[1] = s0 * v[2] + c0 * v[1];
+  double phi_dot = v[0];
+  sc.xi_free[2] = phi_dot;
+  for (size_t b = 1; b <= n_links_; ++b) {
+    phi_dot += v[2 + b];
+    sc.xi_free[2 + b] = phi_dot;
+  }
+  std::fill(sc.z.begin(), sc.z.end(), 0.0);
+  for (size_t j = 0; j < sc.implicit_count; ++j) {
+    Scratch::ImplicitPoint& ip = sc.implicit_points[j];
+    const size_t body = static_cast<size_t>(ip.body);
+    chain.point_jacobian(body, ip.x, ip.y, ip.jx, ip.jy);
+    chain.forward(ip.jx, body, ip.wx);
+    chain.forward(ip.jy, body, ip.wy);
+    ip.first = chain.first_nonzero(body);
+    const double* __restrict wx = ip.wx;
+    const double* __restrict wy = ip.wy;
+    double* __restrict z = sc.z.data();
+    double kxx = 0.0, kxy = 0.0, kyy = 0.0;
+    for (size_t i = ip.first; i < nq; ++i) {
+      kxx += wx[i] * wx[i] * inv_d[i];
+      kxy += wx[i] * wy[i] * inv_d[i];
+      kyy += wy[i] * wy[i] * inv_d[i];
+    }
+    ip.k = {dt_s * kxx, dt_s * kxy, dt_s * kyy};
+    double vx = 0.0, vy = 0.0;  // J xi_free over the point's non-zeros (X, Y, phi_0 .. phi_body)
+    for (size_t i = 0; i < 3 + body; ++i) {
+      vx += ip.jx[i] * sc.xi_free[i];
+      vy += ip.jy[i] * sc.xi_free[i];
+    }
+    ip.vx_free = vx;
+    ip.vy_free = vy;
+    // Initial guess: the explicit force (the normal forces carry the weight and couple the points most).
+    const ContactForce f0 = contact_force(config_.contact, ip.h, ip.vx_start, ip.vy_start);
+    ip.fx = f0.fx_N;
+    ip.fy = f0.fy_N;
+    const double fx = dt_s * ip.fx, fy = dt_s * ip.fy;
+    for (size_t i = ip.first; i < nq; ++i) z[i] += (wx[i] * fx + wy[i] * fy) * inv_d[i];
+  }
+  // Root first: the light bodies' points, whose own response dominates, come last and so end each sweep
+  // consistent with the law whatever the heavier points did before them.
+  for (size_t j = 0; j < sc.implicit_count; ++j) {
+    size_t i = j;
+    for (; i > 0 && sc.implicit_points[sc.order[i - 1]].body > sc.implicit_points[j].body; --i) sc.order[i] = sc.order[i - 1];
+    sc.order[i] = j;
+  }
+  const int sweeps = sc.implicit_count > 1 ? kImplicitContactSweeps : 1;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    for (size_t o = 0; o < sc.implicit_count; ++o) {
+      Scratch::ImplicitPoint& ip = sc.implicit_points[sc.order[o]];
+      const double* __restrict wx = ip.wx;
+      const double* __restrict wy = ip.wy;
+      double* __restrict z = sc.z.data();
+      // The point's end-of-step velocity with the other points' current forces but without its own.
+      double wzx = 0.0, wzy = 0.0;
+      for (size_t i = ip.first; i < nq; ++i) {
+        wzx += wx[i] * z[i];
+        wzy += wy[i] * z[i];
+      }
+      const double ax = ip.vx_free + wzx - (ip.k.xx * ip.fx + ip.k.xy * ip.fy);
+      const double ay = ip.vy_free + wzy - (ip.k.xy * ip.fx + ip.k.yy * ip.fy);
+      const ContactForce f = contact_force_implicit(config_.contact, config_.contact_integration, ip.h, ip.vx_start,
+                                                    ip.vy_start, ax, ay, ip.k);
+      const double dfx = dt_s * (f.fx_N - ip.fx), dfy = dt_s * (f.fy_N - ip.fy);
+      for (size_t i = ip.first; i < nq; ++i) z[i] += (wx[i] * dfx + wy[i] * dfy) * inv_d[i];
+      ip.fx = f.fx_N;
+      ip.fy = f.fy_N;
+    }
+  }
+  chain.back(sc.z.data(), sc.dxi.data());
+  // Chain coordinates -> Bullet's velocity dofs (the inverse of the map above).
+  btScalar* d = sc.delta_qd.data() + 6;
+  d[0] = sc.dxi[2];
+  d[1] = -s0 * sc.dxi[0] + c0 * sc.dxi[1];
+  d[2] = c0 * sc.dxi[0] + s0 * sc.dxi[1];
+  for (size_t b = 1; b <= n_links_; ++b) d[2 + b] = sc.dxi[2 + b] - sc.dxi[1 + b];
+  mb_->applyDeltaVeeMultiDof(sc.delta_qd.data(), 1.0);
 }
 
 void Twin::step_cycle(const CycleInputs& in) {
@@ -412,8 +585,9 @@ void Twin::step_cycle(const CycleInputs& in) {
   monitor_.count_cycle();
   update_sensors();
   if (cycle_ == settle_cycles_) {
-    // The settled support at t = 0, averaged over the last settling cycle: the two-branch friction makes
-    // contact forces alternate from one physics step to the next, so one step's value is not the load.
+    // The settled support at t = 0, averaged over the last settling cycle: stepped explicitly, the
+    // two-branch friction makes contact forces alternate from one physics step to the next, so one step's
+    // value is not the load.
     double fy = 0.0;
     for (double f : cycle_fy_sum_) fy += f;
     monitor_.record_settled_vertical_force(fy / n);
@@ -688,7 +862,7 @@ void Twin::continue_settled_state(const TwinState& s) {
 
 void Twin::physics_step_for_benchmark() {
   stiffness_now_ = config_.calibration.stiffness_Nm_rad(tension_N_);
-  physics_step(time_s(), config_.dt_s, stiffness_now_);
+  physics_step(time_s(), support_active_ ? config_.dt_support_s : config_.dt_s, stiffness_now_);
 }
 
 }  // namespace trunk::sim

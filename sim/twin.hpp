@@ -21,7 +21,12 @@
 //   penalty contacts (contact_model.hpp) at heel, toe, the support points while the support is present,
 //     and the fall-detection points (hip, every trunk joint, head).
 // Integration: Bullet's semi-implicit Euler (velocities from the ABA accelerations, then positions), at
-// dt_support_s for control cycles that start with the support present, dt_s afterwards.
+// dt_support_s for control cycles that start with the support present, dt_s afterwards. Contact forces
+// (TwinConfig::contact_integration): Explicit, the law at the step-start state, applied with the other
+// forces; Implicit (default) / ImplicitDamping, the ABA first steps the velocities with every other force,
+// then each point in contact gets the force that satisfies the law at its end-of-step velocity
+// (v+ = v_free + dt J M^-1 J^T F, M from ChainMassMatrix at the step's start; projected Gauss-Seidel over
+// the points), and that force's velocity change dt M^-1 J^T F is added to Bullet's velocities.
 //
 // Run protocol: the twin starts at t = -settle_s in the four-legged posture (ankle at x = 0, foot on the
 // ground, trunk horizontal, every contact point exactly on its surface, zero velocity); t = 0 is the
@@ -87,9 +92,12 @@ struct ContactPointState {
   double surface_y_m = 0.0; // height of the surface it touches (0 = ground)
   double x_m = 0.0, y_m = 0.0, vx_m_s = 0.0, vy_m_s = 0.0;
   bool in_contact = false;  // below its surface
-  double fx_N = 0.0, fy_N = 0.0;  // force on the robot at this point, from the current state
-  // Mean over the physics steps of the last control cycle (what a 1 kHz force sensor would report;
-  // the two-branch friction makes single-step values alternate). 0 before the first cycle.
+  // The law's force at the current state (its explicit evaluation). Under an implicit contact integration
+  // the steps apply the law at their end-of-step velocities instead: see the cycle means.
+  double fx_N = 0.0, fy_N = 0.0;
+  // Mean over the physics steps of the last control cycle of the force they applied (what a 1 kHz force
+  // sensor would report; with explicit contacts the two-branch friction makes single-step values
+  // alternate). 0 before the first cycle.
   double fx_cycle_mean_N = 0.0, fy_cycle_mean_N = 0.0;
 };
 
@@ -179,7 +187,8 @@ class Twin {
   // trajectory hash then starts from this state).
   void set_joint_state(const JointState& state);
 
-  // One physics step of dt_s with the current commands, outside the cycle structure (benchmarks).
+  // One physics step with the current commands, outside the cycle structure (benchmarks), of the size a
+  // cycle starting now would use (dt_support_s while the support is present, else dt_s).
   void physics_step_for_benchmark();
 
  private:
@@ -191,6 +200,7 @@ class Twin {
   void read_kinematics(Kinematics& k) const;
   void joint_cos_sin(int bullet_link, double& c, double& s) const;
   void physics_step(double t_s, double dt_s, double stiffness_Nm_rad);
+  void solve_implicit_contacts(double dt_s);
   void update_sensors();
   void fill_trajectory_sample(const Kinematics& k, std::vector<double>& out) const;
   double mechanical_energy_J(const Kinematics& k, double stiffness_Nm_rad) const;

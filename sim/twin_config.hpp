@@ -62,6 +62,12 @@ struct TwinConfig {
   double dt_support_s = kDtSupport_s;          // physics step while the support is present (and settling)
   double dt_s = kDt_s;                         // physics step once the support is removed
   double gravity_m_s2 = kGravity_m_s2;         // 0 for zero-gravity fixtures
+  // How the contact law's velocity terms are stepped (contact_model.hpp): Explicit (the law at the step's
+  // start), ImplicitDamping (viscous terms at the step's end) or Implicit (the whole velocity dependence
+  // at the step's end, sticking when neither friction branch is consistent). The law is the same.
+  // Implicit by default: explicitly stepped, the hand's friction alternates sign every step and the hand
+  // creeps instead of sticking, so results depend on dt_support_s (README, integration step).
+  ContactIntegration contact_integration = ContactIntegration::Implicit;
 
   void validate() const;
 

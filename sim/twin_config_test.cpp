@@ -35,6 +35,7 @@ TEST(TwinConfig, DefaultsAreModelMdChoices) {
   EXPECT_EQ(c.tension_tau_s, 0.0);
   EXPECT_EQ(c.lower_body_pitch_limit_rad, 0.0);
   EXPECT_EQ(c.dt_support_s, 0.125e-3);
+  EXPECT_EQ(c.contact_integration, ContactIntegration::Implicit);
   EXPECT_EQ(c.control_period_s, 1e-3);
   EXPECT_EQ(c.robot.trunk.name, "A");
   EXPECT_DOUBLE_EQ(c.initial_tension_or_default_N(), 2000.0);  // K_high through the default table

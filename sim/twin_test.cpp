@@ -269,6 +269,7 @@ TEST(Twin, TensionFollowsTheCommandIdeallyOrWithAFirstOrderLag) {
 TEST(Twin, SupportRemovedAtTsAndTheStepCoarsensAfterwards) {
   TwinConfig c = config("A", 0.05);
   c.settle_s = 0.01;
+  c.dt_support_s = 0.125e-3;  // finer than dt_s (the default makes them equal)
   Twin twin(c);
   testing::ReferenceControllerConfig ctl;
   ctl.ts_s = c.ts_s;

@@ -1,11 +1,17 @@
 // The physics-step study of model.md's integration choice: for a set of runs (test-side controller),
 // compares each step size with its half: how many outcomes change and by how much the peak hip torque
 // moves. Varies dt_s (after the support is removed) with dt_support_s fixed, then dt_support_s with
-// dt_s fixed.   trunk_sim_dt_study [--quick] [--regularised] [--kd Kd] [--only-dt | --only-support]
+// dt_s fixed.
+//   trunk_sim_dt_study [--quick] [--regularised] [--kd Kd] [--only-dt | --only-support]
+//                      [--integration explicit|implicit-damping|implicit] [--support-dts 1,0.5,0.25,0.125 (ms)]
+//                      [--versus-explicit 0.03125 (ms)] [--models A,B,C,rigid]
+// --versus-explicit also compares every dt_support_s level with the explicit contact integration at that
+// (fine) dt_support_s: the limit both integrations approach.
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -27,10 +33,17 @@ struct Result {
 };
 
 FrictionLaw g_law = FrictionLaw::TwoBranch;
+ContactIntegration g_integration = TwinConfig{}.contact_integration;
+std::vector<double> g_support_dts = {1e-3, 0.5e-3, 0.25e-3, 0.125e-3};
 double g_kd = kTrunkDamping_Nms_rad;
 bool g_only_dt = false, g_only_support = false;
+double g_versus_explicit_s = 0.0;
+std::string g_models = "A,B,C,rigid";
 
-std::vector<Result> run_all(const std::vector<Case>& cases, double dt_support, double dt) {
+bool model_selected(const std::string& m) { return ("," + g_models + ",").find("," + m + ",") != std::string::npos; }
+
+std::vector<Result> run_all(const std::vector<Case>& cases, double dt_support, double dt,
+                            ContactIntegration integration = g_integration) {
   std::vector<Result> out;
   for (const Case& c : cases) {
     TwinConfig cfg;
@@ -39,6 +52,7 @@ std::vector<Result> run_all(const std::vector<Case>& cases, double dt_support, d
     cfg.dt_support_s = dt_support;
     cfg.dt_s = dt;
     cfg.contact.friction_law = g_law;
+    cfg.contact_integration = integration;
     cfg.trunk_damping_Nms_rad = g_kd;
     testing::ReferenceControllerConfig ctl;
     ctl.k_low_Nm_rad = c.k_low;
@@ -77,7 +91,7 @@ void compare(const char* what, double a, double b, const std::vector<Case>& case
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int study(int argc, char** argv) {
   bool quick = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
@@ -85,23 +99,40 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--kd") == 0 && i + 1 < argc) g_kd = std::atof(argv[++i]);
     if (std::strcmp(argv[i], "--only-dt") == 0) g_only_dt = true;
     if (std::strcmp(argv[i], "--only-support") == 0) g_only_support = true;
+    if (std::strcmp(argv[i], "--models") == 0 && i + 1 < argc) g_models = argv[++i];
+    if (std::strcmp(argv[i], "--versus-explicit") == 0 && i + 1 < argc) g_versus_explicit_s = std::atof(argv[++i]) * 1e-3;
+    if (std::strcmp(argv[i], "--integration") == 0 && i + 1 < argc) g_integration = parse_contact_integration(argv[++i]);
+    if (std::strcmp(argv[i], "--support-dts") == 0 && i + 1 < argc) {
+      g_support_dts.clear();
+      for (char* tok = std::strtok(argv[++i], ","); tok != nullptr; tok = std::strtok(nullptr, ",")) {
+        g_support_dts.push_back(std::atof(tok) * 1e-3);
+      }
+    }
   }
   std::vector<Case> cases;
   const std::vector<double> ks = quick ? std::vector<double>{200, 1000} : std::vector<double>{200, 600, 1000, 1500, 2000};
   const std::vector<double> tss =
       quick ? std::vector<double>{0.15, 1.0} : std::vector<double>{0.1, 0.15, 0.2, 0.3, 0.5, 0.8, 1.2, 2.0, 3.0};
   for (const char* m : {"A", "B", "C"}) {
+    if (!model_selected(m)) continue;
     for (double k : ks) {
       for (double ts : tss) cases.push_back({m, k, ts});
     }
   }
-  for (double ts : tss) cases.push_back({"rigid", 1000.0, ts});
+  if (model_selected("rigid")) {
+    for (double ts : tss) cases.push_back({"rigid", 1000.0, ts});
+  }
+  if (cases.empty()) {
+    std::fprintf(stderr, "no runs: --models takes A, B, C and rigid\n");
+    return 2;
+  }
 
   int success = 0;
-  std::printf("%zu runs (models A, B, C x K_low x Ts, and rigid; Kd %g, %s friction)\n", cases.size(), g_kd,
-              g_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised");
+  std::printf("%zu runs (models %s; A, B, C x K_low x Ts, rigid x Ts; Kd %g, %s friction, %s contact integration)\n",
+              cases.size(), g_models.c_str(), g_kd, g_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised",
+              contact_integration_name(g_integration));
   if (!g_only_support) {
-  const double dt_support = kDtSupport_s;
+  const double dt_support = TwinConfig{}.dt_support_s;
   const std::vector<double> dts = {1e-3, 0.5e-3, 0.25e-3, 0.125e-3};
   std::vector<std::vector<Result>> by_dt;
   for (double dt : dts) by_dt.push_back(run_all(cases, dt_support, dt));
@@ -111,12 +142,28 @@ int main(int argc, char** argv) {
 
   }
   if (g_only_dt) return 0;
-  const double dt_s = kDt_s;
-  const std::vector<double> dss = {0.25e-3, 0.125e-3, 0.0625e-3};
+  const double dt_s = TwinConfig{}.dt_s;
+  const std::vector<double>& dss = g_support_dts;
   std::vector<std::vector<Result>> by_ds;
   for (double ds : dss) by_ds.push_back(run_all(cases, ds, dt_s));
   for (size_t i = 0; i + 1 < dss.size(); ++i) {
     compare("dt_support_s (dt_s = default)", dss[i], dss[i + 1], cases, by_ds[i], by_ds[i + 1]);
   }
+  if (g_versus_explicit_s > 0.0) {
+    const std::vector<Result> reference = run_all(cases, g_versus_explicit_s, dt_s, ContactIntegration::Explicit);
+    std::printf("against the explicit contact integration at dt_support_s %.4g ms:\n", g_versus_explicit_s * 1e3);
+    for (size_t i = 0; i < dss.size(); ++i) {
+      compare("  dt_support_s", dss[i], g_versus_explicit_s, cases, by_ds[i], reference);
+    }
+  }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return study(argc, argv);
+  } catch (const std::exception& e) {  // a bad option value or step size: TwinConfig's one-line message
+    std::fprintf(stderr, "trunk_sim_dt_study: %s\n", e.what());
+    return 2;
+  }
 }

@@ -8,6 +8,7 @@
 
 namespace {
 
+using trunk::sim::ContactIntegration;
 using trunk::sim::RunResult;
 using trunk::sim::TrunkSpec;
 using trunk::sim::Twin;
@@ -22,9 +23,16 @@ TwinConfig config(const char* model, double ts_s) {
   return c;
 }
 
-// The settled four-legged posture (contacts active: heel, toe, hand, ground support), stepped at dt_s.
-void BM_PhysicsStep(benchmark::State& state, const char* model) {
-  Twin twin(config(model, 1.0));
+TwinConfig config(const char* model, double ts_s, ContactIntegration integration) {
+  TwinConfig c = config(model, ts_s);
+  c.contact_integration = integration;
+  return c;
+}
+
+// The settled four-legged posture (contacts active: heel, toe, hand, ground support), stepped at
+// dt_support_s, with the given contact integration.
+void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegration integration) {
+  Twin twin(config(model, 1.0, integration));
   testing::ReferenceControllerConfig ctl;
   ctl.ts_s = 1.0;
   const testing::ReferenceController controller(ctl);
@@ -41,18 +49,21 @@ void BM_PhysicsStep(benchmark::State& state, const char* model) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK_CAPTURE(BM_PhysicsStep, A, "A");
-BENCHMARK_CAPTURE(BM_PhysicsStep, rigid, "rigid");
+BENCHMARK_CAPTURE(BM_PhysicsStep, A_explicit, "A", ContactIntegration::Explicit);
+BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit, "A", ContactIntegration::Implicit);
+BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_explicit, "rigid", ContactIntegration::Explicit);
+BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_implicit, "rigid", ContactIntegration::Implicit);
 
-// A whole run: settle 1 s, transition, hold 2 s (or the first failure), controller in the loop.
-void BM_WholeRun(benchmark::State& state, const char* model, double k_low, double ts_s) {
+// A whole run: settle 1 s, transition, hold 2 s (or the first failure), controller in the loop; the
+// default config, or the given contact integration and dt_support_s.
+void whole_run(benchmark::State& state, const TwinConfig& cfg, double k_low) {
   testing::ReferenceControllerConfig ctl;
   ctl.k_low_Nm_rad = k_low;
   double simulated_s = 0.0;
   int64_t steps = 0;
   for (auto _ : state) {
-    const RunResult r = testing::run_reference_transition(config(model, ts_s), ctl);
-    simulated_s += r.t_end_s + 1.0;
+    const RunResult r = testing::run_reference_transition(cfg, ctl);
+    simulated_s += r.t_end_s + cfg.settle_s;
     steps += r.physics_steps;
     benchmark::DoNotOptimize(r.peak_hip_torque_Nm);
   }
@@ -60,9 +71,28 @@ void BM_WholeRun(benchmark::State& state, const char* model, double k_low, doubl
   state.counters["steps_per_run"] = static_cast<double>(steps) / static_cast<double>(state.iterations());
   state.counters["realtime_x"] = benchmark::Counter(simulated_s, benchmark::Counter::kIsRate);
 }
+
+void BM_WholeRun(benchmark::State& state, const char* model, double k_low, double ts_s) {
+  whole_run(state, config(model, ts_s), k_low);
+}
 BENCHMARK_CAPTURE(BM_WholeRun, A_K1000_Ts3, "A", 1000.0, 3.0)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WholeRun, A_K200_Ts0_3, "A", 200.0, 0.3)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WholeRun, rigid_Ts3, "rigid", 1000.0, 3.0)->Unit(benchmark::kMillisecond);
+
+void BM_WholeRunWith(benchmark::State& state, const char* model, double k_low, double ts_s,
+                     ContactIntegration integration, double dt_support_s) {
+  TwinConfig c = config(model, ts_s, integration);
+  c.dt_support_s = dt_support_s;
+  whole_run(state, c, k_low);
+}
+BENCHMARK_CAPTURE(BM_WholeRunWith, A_K1000_Ts3_explicit_dts0_125ms, "A", 1000.0, 3.0, ContactIntegration::Explicit,
+                  0.125e-3)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WholeRunWith, A_K1000_Ts3_implicit_dts0_5ms, "A", 1000.0, 3.0, ContactIntegration::Implicit,
+                  0.5e-3)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WholeRunWith, A_K200_Ts0_3_explicit_dts0_125ms, "A", 200.0, 0.3, ContactIntegration::Explicit,
+                  0.125e-3)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WholeRunWith, A_K200_Ts0_3_implicit_dts0_5ms, "A", 200.0, 0.3, ContactIntegration::Implicit,
+                  0.5e-3)->Unit(benchmark::kMillisecond);
 
 // Building a twin (multibody, contact points, initial posture).
 void BM_BuildTwin(benchmark::State& state) {
