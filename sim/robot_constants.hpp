@@ -43,11 +43,15 @@ inline constexpr double kDivergenceEnergy_J = 1.0e5;  // [choice] 'diverged' whe
                                                       // exceeds this (about 80x the largest real one)
 
 // ---- Integration [choices] ------------------------------------------------------------------------
-inline constexpr double kDtSupport_s = 0.125e-3;  // physics step while the support is present (t < Ts),
-                                                  // and while settling: the hand's viscous friction is stiff
-inline constexpr double kDt_s = 0.5e-3;           // physics step after the support is removed: the largest
-                                                  // whose halving changes < 1 % of outcomes and the peak hip
-                                                  // torque by < 1 % (README: 1 ms diverges with Kd = 50)
+inline constexpr double kDtSupport_s = 0.5e-3;  // physics step while the support is present (t < Ts) and
+                                                // while settling. With the implicit contact integration
+                                                // (default) the hand's stiff viscous friction no longer sets
+                                                // it: halving 0.5 ms changes no outcome and the peak hip torque
+                                                // by <= 0.23 % (README); 1 ms diverges with Kd = 50, as dt_s.
+                                                // Explicit contacts need <= 0.0625 ms for the same criterion.
+inline constexpr double kDt_s = 0.5e-3;         // physics step after the support is removed: the largest
+                                                // whose halving changes < 1 % of outcomes and the peak hip
+                                                // torque by < 1 % (README: 1 ms diverges with Kd = 50)
 
 // ---- The article's control constants: one place for the firmware and the twin ----------------------
 inline constexpr double kThetaMax_rad = fw::kThetaMax_rad;

@@ -34,7 +34,7 @@ TEST(TwinConfig, DefaultsAreModelMdChoices) {
   EXPECT_EQ(c.hold_s, 2.0);
   EXPECT_EQ(c.tension_tau_s, 0.0);
   EXPECT_EQ(c.lower_body_pitch_limit_rad, 0.0);
-  EXPECT_EQ(c.dt_support_s, 0.125e-3);
+  EXPECT_EQ(c.dt_support_s, 0.5e-3);
   EXPECT_EQ(c.contact_integration, ContactIntegration::Implicit);
   EXPECT_EQ(c.control_period_s, 1e-3);
   EXPECT_EQ(c.robot.trunk.name, "A");
@@ -43,7 +43,7 @@ TEST(TwinConfig, DefaultsAreModelMdChoices) {
 
 TEST(TwinConfig, DerivedCounts) {
   const TwinConfig c = valid();
-  EXPECT_EQ(c.substeps_support(), 8);
+  EXPECT_EQ(c.substeps_support(), 2);
   EXPECT_EQ(c.substeps(), static_cast<int>(std::lround(1e-3 / c.dt_s)));
   EXPECT_EQ(c.settle_cycles(), 1000);
   EXPECT_EQ(c.end_cycle(), 1000 + 3200);  // 8 * 0.15 + 2 = 3.2 s, despite rounding

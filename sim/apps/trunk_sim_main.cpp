@@ -53,7 +53,9 @@ run protocol:
   --no-stop-at-failure    keep simulating after a failure (the outcome stays the first failure's)
 integration:
   --dt S                  physics step after the support is removed (default 0.0005)
-  --dt-support S          physics step while the support is present (default 0.000125)
+  --dt-support S          physics step while the support is present (default 0.0005)
+  --contact-integration M implicit (default: the contact law at each point's end-of-step velocity),
+                          implicit-damping, or explicit (needs --dt-support <= 0.0000625)
   --control-hz HZ         controller rate (default 1000); its period must be a multiple of both steps
 output:
   --json                  print one JSON object with the outcome and metrics
@@ -192,6 +194,12 @@ Options parse(int argc, char** argv) {
       tw.dt_s = number();
     } else if (a == "--dt-support") {
       tw.dt_support_s = number();
+    } else if (a == "--contact-integration") {
+      try {
+        tw.contact_integration = trunk::sim::parse_contact_integration(value());
+      } catch (const std::exception& e) {
+        fail(e.what());
+      }
     } else if (a == "--control-hz") {
       control_hz = number();
     } else if (a == "--json") {

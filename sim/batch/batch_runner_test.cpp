@@ -34,7 +34,7 @@ TEST(SweepPoint, DefaultsAreTrunkSimDefaults) {
   EXPECT_EQ(p.settle, 1.0);
   EXPECT_EQ(p.hold, 2.0);
   EXPECT_EQ(p.dt, 0.5e-3);
-  EXPECT_EQ(p.dt_support, 0.125e-3);
+  EXPECT_EQ(p.dt_support, 0.5e-3);  // TwinConfig{}.dt_support_s
   EXPECT_EQ(p.control_period_us, 1000);
 }
 
