@@ -32,9 +32,10 @@ BEYOND = [
     ("model A, hip torque limit", ["--model", "A", "--kp", "100:2000:100", "--ts", "0.05:2.0:0.01",
                                    "--hip-torque-limit", "400,600,800,1000"]),
 ]
-# Share of the full grid's run time that --adaptive needs: 9.4 % on the real model-A map at Kd 10 (replay
-# of the default refinement on the full grid: 1225 of 9920 runs, 135 s of 1434 s, every label the
-# same); replaced by the replay of any complete map the database holds.
+# Share of the full grid's run time that --adaptive needs: 9.2 % on the real Kd-10 maps of A, B, C and
+# the rigid trunk (a real adaptive sweep against their full grids: 3672 of 30256 runs, 539 s of 5850 s
+# of run time, every one of the 30256 labels the same); replaced by the replay of any complete map the
+# database holds.
 ADAPTIVE_WORK_SHARE = 0.10
 
 
