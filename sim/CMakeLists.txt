@@ -13,6 +13,7 @@ add_library(trunk_sim STATIC
   trajectory_hash.cpp
   twin.cpp
   twin_config.cpp
+  twin_cli_options.cpp
 )
 # ../firmware: the include root of "controllers/article_constants.hpp" (header-only constants shared with
 # the firmware; the twin does not link the firmware).

@@ -17,75 +17,36 @@
 #include <vector>
 
 #include "sil/sil_runner.hpp"
+#include "twin_cli_options.hpp"
 
 namespace {
 
 using trunk::sim::SilConfig;
 
-const char* kUsage = R"(usage: trunk-sim run [options]
+const char* kUsageHead = R"(usage: trunk-sim run [options]
 
 One transition of model.md in SIL: the firmware core and the Bullet twin exchanging the real CAN
 frames. Times in seconds, stiffness in N.m/rad.
 
-robot:
-  --model NAME            trunk preset A, B, C or rigid (default A)
-  --links L1,L2,...       a user trunk: link lengths in m from the hip (replaces --model)
-  --masses M1,M2,...      its link masses in kg (default: 40 kg/m times each length)
-  --head-mass KG          head point mass (default 5)
-  --point-mass-links      trunk links without rotational inertia (point masses at their centres)
 transition (sent to the firmware in the host's START command):
   --kp K_LOW              trunk stiffness during the transition (required unless --model rigid)
-  --ts TS                 transition time Ts (required), 0.01..60
+                          (--ts, below, is sent too: 0.01..60 s on a 1 ms grid)
   --k-high K_HIGH         stiffness before and after (default 5000)
-trunk and actuators:
-  --kd KD                 trunk joint damping, N.m.s/rad (default 10)
-  --tension-tau TAU       winch first-order lag time constant (default 0: ideal)
-  --hip-torque-limit NM   firmware hip torque saturation (default: none)
-contacts:
-  --support MODE          arm+ground (default), arm, ground, trunk, both, none
-  --keep-support          never remove the support (default: removed at t = Ts)
-  --friction LAW          two-branch (default) or regularised
-run protocol:
-  --settle S              settling time before t = 0 (default 1.0)
-  --hold S                simulated time after 8*Ts (default 2.0)
-  --pitch-limit-deg DEG   lower-body pitch beyond which the run is a fall (default: off)
-  --upright-fraction F    head at least F*trunk length above the hip counts as upright (default 0.8)
-  --no-stop-at-failure    keep simulating after a failure (the outcome stays the first failure's)
-integration:
-  --dt S                  physics step after the support is removed (default 0.0005)
-  --dt-support S          physics step while the support is present (default 0.0005)
-  --contact-integration M implicit (default: the contact law at each point's end-of-step velocity),
-                          implicit-damping, or explicit (needs --dt-support <= 0.0000625)
-  --control-hz HZ         controller rate (default 1000); its period must be a multiple of both steps
+firmware:
+  --hip-torque-limit NM   hip torque saturation (default: none)
 output:
   --json                  print one JSON object with the outcome and metrics
   --trace FILE.csv        write the time series, one row per control cycle
 )";
 
+void print_usage() {
+  std::fputs(kUsageHead, stdout);
+  std::fputs(trunk::sim::twin_options_usage(), stdout);
+}
+
 [[noreturn]] void fail(const std::string& message) {
   std::fprintf(stderr, "trunk-sim: error: %s\n", message.c_str());
   std::exit(2);
-}
-
-double parse_number(const std::string& option, const std::string& text) {
-  const char* s = text.c_str();
-  char* end = nullptr;
-  errno = 0;
-  const double v = std::strtod(s, &end);
-  if (text.empty() || end == s || *end != '\0' || errno == ERANGE) {
-    fail(option + " needs a number, got '" + text + "'");
-  }
-  if (!std::isfinite(v)) fail(option + " must be finite, got '" + text + "'");
-  return v;
-}
-
-std::vector<double> parse_list(const std::string& option, const std::string& text) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(parse_number(option, item));
-  if (out.empty()) fail(option + " needs a comma-separated list of numbers");
-  return out;
 }
 
 std::string json_number(double v) {
@@ -115,128 +76,53 @@ Options parse(int argc, char** argv) {
   Options o;
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::fputs(kUsage, stdout);
+    print_usage();
     std::exit(0);
   }
   if (args[0] != "run") fail("unknown command '" + args[0] + "' (try: trunk-sim run --help)");
-  std::string model = "A";
-  std::vector<double> links, masses;
-  double head_mass = trunk::sim::kHeadMass_kg;
-  double control_hz = 1000.0;
-  bool point_mass = false;
+  trunk::sim::TwinCliState twin_args;
   auto& tw = o.sil.twin;
-  for (size_t i = 1; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) fail(a + " needs a value");
-      return args[++i];
-    };
-    auto number = [&]() { return parse_number(a, value()); };
-    if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(0);
-    } else if (a == "--model") {
-      model = value();
-    } else if (a == "--links") {
-      links = parse_list(a, value());
-    } else if (a == "--masses") {
-      masses = parse_list(a, value());
-    } else if (a == "--head-mass") {
-      head_mass = number();
-    } else if (a == "--point-mass-links") {
-      point_mass = true;
-    } else if (a == "--kp") {
-      o.sil.k_low_Nm_rad = number();
-      o.have_kp = true;
-    } else if (a == "--ts") {
-      tw.ts_s = number();
-      o.have_ts = true;
-    } else if (a == "--k-high") {
-      o.sil.k_high_Nm_rad = number();
-    } else if (a == "--kd") {
-      tw.trunk_damping_Nms_rad = number();
-    } else if (a == "--tension-tau") {
-      tw.tension_tau_s = number();
-    } else if (a == "--hip-torque-limit") {
-      const double limit = number();
-      if (!(limit > 0.0)) fail("--hip-torque-limit must be > 0 N.m (leave it out for no limit)");
-      o.sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(limit);
-    } else if (a == "--support") {
-      try {
-        tw.support = trunk::sim::parse_support_mode(value());
-      } catch (const std::exception& e) {
-        fail(e.what());
-      }
-    } else if (a == "--keep-support") {
-      tw.remove_support_at_ts = false;
-    } else if (a == "--friction") {
-      const std::string law = value();
-      if (law == "two-branch") {
-        tw.contact.friction_law = trunk::sim::FrictionLaw::TwoBranch;
-      } else if (law == "regularised" || law == "regularized") {
-        tw.contact.friction_law = trunk::sim::FrictionLaw::Regularised;
-      } else {
-        fail("--friction must be two-branch or regularised, got '" + law + "'");
-      }
-    } else if (a == "--settle") {
-      tw.settle_s = number();
-    } else if (a == "--hold") {
-      tw.hold_s = number();
-    } else if (a == "--pitch-limit-deg") {
-      const double deg = number();
-      if (!(deg > 0.0 && deg < 90.0)) fail("--pitch-limit-deg must be in (0, 90)");
-      tw.lower_body_pitch_limit_rad = deg * trunk::sim::kPi / 180.0;
-    } else if (a == "--upright-fraction") {
-      tw.upright_head_fraction = number();
-    } else if (a == "--no-stop-at-failure") {
-      tw.stop_at_failure = false;
-    } else if (a == "--dt") {
-      tw.dt_s = number();
-    } else if (a == "--dt-support") {
-      tw.dt_support_s = number();
-    } else if (a == "--contact-integration") {
-      try {
-        tw.contact_integration = trunk::sim::parse_contact_integration(value());
-      } catch (const std::exception& e) {
-        fail(e.what());
-      }
-    } else if (a == "--control-hz") {
-      control_hz = number();
-    } else if (a == "--json") {
-      o.json = true;
-    } else if (a == "--trace") {
-      o.trace_path = value();
-    } else {
-      fail("unknown option '" + a + "' (try: trunk-sim run --help)");
-    }
-  }
   try {
-    if (!links.empty()) {
-      if (masses.empty()) {
-        for (double l : links) masses.push_back(l * trunk::sim::kTrunkMassPerLength_kg_m);
+    for (size_t i = 1; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= args.size()) fail(a + " needs a value");
+        return args[++i];
+      };
+      auto number = [&]() { return trunk::sim::parse_cli_number(a, value()); };
+      if (a == "--help" || a == "-h") {
+        print_usage();
+        std::exit(0);
+      } else if (trunk::sim::apply_twin_option(a, value, tw, twin_args)) {
+        // the twin's physical parameters (twin_cli_options.hpp)
+      } else if (a == "--kp") {
+        o.sil.k_low_Nm_rad = number();
+        o.have_kp = true;
+      } else if (a == "--k-high") {
+        o.sil.k_high_Nm_rad = number();
+      } else if (a == "--hip-torque-limit") {
+        const double limit = number();
+        if (!(limit > 0.0)) fail("--hip-torque-limit must be > 0 N.m (leave it out for no limit)");
+        o.sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(limit);
+      } else if (a == "--json") {
+        o.json = true;
+      } else if (a == "--trace") {
+        o.trace_path = value();
+      } else {
+        fail("unknown option '" + a + "' (try: trunk-sim run --help)");
       }
-      tw.robot.trunk.name = "custom";
-      tw.robot.trunk.link_length_m = links;
-      tw.robot.trunk.link_mass_kg = masses;
-    } else {
-      if (!masses.empty()) fail("--masses goes with --links");
-      tw.robot.trunk = trunk::sim::TrunkSpec::preset(model);
     }
+    trunk::sim::finish_twin_options(tw, twin_args);
   } catch (const std::invalid_argument& e) {
     fail(e.what());
   }
-  tw.robot.head_mass_kg = head_mass;
-  tw.robot.trunk_links_point_masses = point_mass;
+  o.have_ts = twin_args.have_ts;
   if (!o.have_ts) fail("--ts is required (the transition time Ts in s)");
   if (!o.have_kp) {
     if (tw.robot.trunk.link_count() > 1) fail("--kp is required for a trunk with joints (K_low in N.m/rad)");
     o.sil.k_low_Nm_rad = o.sil.k_high_Nm_rad;  // rigid: no trunk joint, the stiffness is irrelevant
   }
-  if (!(control_hz > 0.0)) fail("--control-hz must be > 0");
-  const double period_us = 1e6 / control_hz;
-  if (std::fabs(period_us - std::round(period_us)) > 1e-9) fail("--control-hz must give a whole number of us");
-  o.sil.firmware.control_period_us = static_cast<int64_t>(std::llround(period_us));
-  tw.control_period_s = std::round(period_us) * 1e-6;
+  o.sil.firmware.control_period_us = static_cast<int64_t>(std::llround(tw.control_period_s * 1e6));
   return o;
 }
 
