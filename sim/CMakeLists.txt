@@ -14,6 +14,7 @@ add_library(trunk_sim STATIC
   twin.cpp
   twin_config.cpp
   twin_cli_options.cpp
+  run_result_json.cpp
 )
 # ../firmware: the include root of "controllers/article_constants.hpp" (header-only constants shared with
 # the firmware; the twin does not link the firmware).

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "sil/sil_runner.hpp"
+#include "run_result_json.hpp"
 #include "twin_cli_options.hpp"
 
 namespace {
@@ -47,22 +48,6 @@ void print_usage() {
 [[noreturn]] void fail(const std::string& message) {
   std::fprintf(stderr, "trunk-sim: error: %s\n", message.c_str());
   std::exit(2);
-}
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(17) << v;
-  return os.str();
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
 }
 
 struct Options {
@@ -182,31 +167,15 @@ int main(int argc, char** argv) {
   }
   const auto& run = r.run;
   if (o.json) {
-    std::ostringstream js;
-    js << "{\"outcome\": " << json_string(trunk::sim::outcome_name(run.outcome))
-       << ", \"success\": " << (run.success ? "true" : "false")
-       << ", \"failure_detail\": " << json_string(run.failure_detail)
-       << ", \"t_failure_s\": " << (run.t_failure_s ? json_number(*run.t_failure_s) : "null")
-       << ", \"peak_hip_torque_Nm\": " << json_number(run.peak_hip_torque_Nm)
-       << ", \"peak_hip_torque_t_s\": " << json_number(run.peak_hip_torque_t_s) << ", \"peak_trunk_torque_Nm\": [";
-    for (size_t i = 0; i < run.peak_trunk_torque_Nm.size(); ++i) js << (i ? ", " : "") << json_number(run.peak_trunk_torque_Nm[i]);
-    js << "], \"static\": " << (run.is_static ? "true" : "false")
-       << ", \"t_upright_s\": " << (run.t_upright_s ? json_number(*run.t_upright_s) : "null")
-       << ", \"t_end_s\": " << json_number(run.t_end_s) << ", \"steps\": " << run.physics_steps
-       << ", \"cycles\": " << r.cycles << ", \"wall_s\": " << json_number(r.wall_s)
-       << ", \"total_mass_kg\": " << json_number(run.total_mass_kg)
-       << ", \"settled_vertical_force_N\": " << json_number(run.settled_vertical_force_N)
-       << ", \"trajectory_sha256\": " << json_string(run.trajectory_sha256)
-       << ", \"firmware_state\": " << json_string(r.firmware_state) << ", \"firmware_faults\": " << r.firmware_faults
-       << ", \"firmware_rx_rejected\": " << r.firmware_rx.rejected
-       << ", \"params\": {\"model\": " << json_string(o.sil.twin.robot.trunk.name)
-       << ", \"k_low\": " << json_number(o.sil.k_low_Nm_rad) << ", \"ts\": " << json_number(o.sil.twin.ts_s)
-       << ", \"k_high\": " << json_number(o.sil.k_high_Nm_rad) << ", \"kd\": " << json_number(o.sil.twin.trunk_damping_Nms_rad)
-       << ", \"tension_tau\": " << json_number(o.sil.twin.tension_tau_s)
-       << ", \"support\": " << json_string(trunk::sim::support_mode_name(o.sil.twin.support))
-       << ", \"dt\": " << json_number(o.sil.twin.dt_s) << ", \"dt_support\": " << json_number(o.sil.twin.dt_support_s)
-       << ", \"control_period_us\": " << o.sil.firmware.control_period_us << "}}";
-    std::cout << js.str() << std::endl;
+    trunk::sim::RunJsonExtras extras;
+    extras.cycles = r.cycles;
+    extras.wall_s = r.wall_s;
+    extras.firmware_state = r.firmware_state;
+    extras.firmware_faults = r.firmware_faults;
+    extras.firmware_rx_rejected = r.firmware_rx.rejected;
+    extras.k_low_Nm_rad = o.sil.k_low_Nm_rad;
+    extras.k_high_Nm_rad = o.sil.k_high_Nm_rad;
+    std::cout << trunk::sim::run_json_open(run, o.sil.twin, extras) << "}" << std::endl;
   } else {
     std::cout << "outcome " << trunk::sim::outcome_name(run.outcome)
               << (run.failure_detail.empty() ? "" : " (" + run.failure_detail + ")") << "\n"

@@ -1,5 +1,7 @@
 #include "hil/twin_session.hpp"
 
+#include "run_result_json.hpp"
+
 #include <poll.h>
 
 #include <algorithm>
@@ -46,29 +48,7 @@ const char* cmd_result_name(uint8_t r) {
   return r < 7 ? names[r] : "?";
 }
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(17) << v;
-  return os.str();
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
-std::string json_opt(const std::optional<double>& v) { return v ? json_number(*v) : "null"; }
+std::string json_opt(const std::optional<double>& v) { return json_optional(v); }
 
 std::string json_percentiles(const Percentiles& p) {
   return "{\"p50\": " + json_number(p.p50) + ", \"p99\": " + json_number(p.p99) + ", \"max\": " + json_number(p.max) +
@@ -104,26 +84,17 @@ std::string report_json(const HilReport& r) {
   const RunResult& run = r.run;
   const TwinConfig& tw = r.twin;
   std::ostringstream js;
-  // The keys of `trunk-sim run --json`, in its order, then the HIL session's.
-  js << "{\"outcome\": " << json_string(outcome_name(run.outcome)) << ", \"success\": " << (run.success ? "true" : "false")
-     << ", \"failure_detail\": " << json_string(run.failure_detail)
-     << ", \"t_failure_s\": " << json_opt(run.t_failure_s) << ", \"peak_hip_torque_Nm\": " << json_number(run.peak_hip_torque_Nm)
-     << ", \"peak_hip_torque_t_s\": " << json_number(run.peak_hip_torque_t_s) << ", \"peak_trunk_torque_Nm\": [";
-  for (size_t i = 0; i < run.peak_trunk_torque_Nm.size(); ++i) js << (i ? ", " : "") << json_number(run.peak_trunk_torque_Nm[i]);
-  js << "], \"static\": " << (run.is_static ? "true" : "false") << ", \"t_upright_s\": " << json_opt(run.t_upright_s)
-     << ", \"t_end_s\": " << json_number(run.t_end_s) << ", \"steps\": " << run.physics_steps << ", \"cycles\": " << r.cycles
-     << ", \"wall_s\": " << json_number(r.wall_s) << ", \"total_mass_kg\": " << json_number(run.total_mass_kg)
-     << ", \"settled_vertical_force_N\": " << json_number(run.settled_vertical_force_N)
-     << ", \"trajectory_sha256\": " << json_string(run.trajectory_sha256)
-     << ", \"firmware_state\": " << json_string(r.fw_state_seen) << ", \"firmware_faults\": " << r.fw_faults_seen
-     << ", \"firmware_rx_rejected\": null"
-     << ", \"params\": {\"model\": " << json_string(tw.robot.trunk.name)
-     << ", \"k_low\": " << (r.start ? json_number(r.start->k_low_Nm_rad) : "null") << ", \"ts\": " << json_number(tw.ts_s)
-     << ", \"k_high\": " << (r.start ? json_number(r.start->k_high_Nm_rad) : "null")
-     << ", \"kd\": " << json_number(tw.trunk_damping_Nms_rad) << ", \"tension_tau\": " << json_number(tw.tension_tau_s)
-     << ", \"support\": " << json_string(support_mode_name(tw.support)) << ", \"dt\": " << json_number(tw.dt_s)
-     << ", \"dt_support\": " << json_number(tw.dt_support_s)
-     << ", \"control_period_us\": " << std::llround(tw.control_period_s * 1e6) << "}";
+  // The keys of `trunk-sim run --json` (one writer: run_result_json.hpp), then the HIL session's.
+  RunJsonExtras extras;
+  extras.cycles = r.cycles;
+  extras.wall_s = r.wall_s;
+  extras.firmware_state = r.fw_state_seen;
+  extras.firmware_faults = r.fw_faults_seen;
+  if (r.start) {
+    extras.k_low_Nm_rad = r.start->k_low_Nm_rad;
+    extras.k_high_Nm_rad = r.start->k_high_Nm_rad;
+  }
+  js << run_json_open(run, tw, extras);
   js << ", \"mode\": " << json_string(hil_mode_name(r.mode)) << ", \"time_scale\": " << json_number(r.time_scale) << ", \"hil_ok\": " << (r.hil_ok ? "true" : "false")
      << ", \"hil_failure\": " << json_string(r.hil_failure) << ", \"stopped\": " << (r.stopped ? "true" : "false")
      << ", \"start_wait_ms\": " << r.start_wait_ms << ", \"late_frames\": " << r.late_frames
