@@ -55,13 +55,29 @@ def connect(path: Path | str, readonly: bool = False) -> sqlite3.Connection:
         path.parent.mkdir(parents=True, exist_ok=True)
         con = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None)
         con.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
-        mode = con.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+        # Two sweeps opening a new database at once: SQLite does not call the busy handler for the
+        # switch to WAL (it would risk a deadlock), so the loser gets "database is locked" at once.
+        mode = _retry_locked(lambda: con.execute("PRAGMA journal_mode = WAL").fetchone()[0])
         if mode.lower() != "wal":
             raise RuntimeError(f"{path}: cannot switch to WAL mode (got {mode})")
         con.execute("PRAGMA synchronous = FULL")
-        _create(con)
+        _retry_locked(lambda: _create(con))
     con.row_factory = sqlite3.Row
     return con
+
+
+def _retry_locked(op, seconds: float = BUSY_TIMEOUT_MS / 1000):
+    """Runs op(), again while SQLite answers 'database is locked', for up to `seconds`."""
+    deadline = time.monotonic() + seconds
+    delay = 0.01
+    while True:
+        try:
+            return op()
+        except sqlite3.OperationalError as e:
+            if "locked" not in str(e) or time.monotonic() > deadline:
+                raise
+            time.sleep(delay)
+            delay = min(delay * 2, 0.5)
 
 
 def _create(con: sqlite3.Connection) -> None:
