@@ -275,7 +275,9 @@ def run_scenario(sc: dict, build: Path, iface: str) -> dict:
         if host is not None:
             host.close()
         if record:
+            # Both recorders may lag behind under emulation: let their logs stop growing first.
             _wait_drained(out / "candump.log")
+            _wait_drained(out / "lcm.log")
         for p in reversed(procs):
             p.stop(signal.SIGINT if p.name in ("candump", "lcm-logger") else signal.SIGTERM)
     if sc.get("sil_args") is not None:
@@ -293,8 +295,9 @@ def run_scenario(sc: dict, build: Path, iface: str) -> dict:
 
 
 def _wait_drained(log: Path, quiet_s: float = 1.5, limit_s: float = 120.0) -> None:
-    """candump may lag behind the bus (a slow emulated CPU, a deep socket buffer): stopping it before its
-    backlog is written would lose frames. Wait until its log stops growing."""
+    """A recorder (candump, lcm-logger) may lag behind (a slow emulated CPU, a deep socket buffer):
+    stopping it before its backlog is written would lose frames or messages. Wait until its log stops
+    growing."""
     end = time.monotonic() + limit_s
     last, since = -1, time.monotonic()
     while time.monotonic() < end:
