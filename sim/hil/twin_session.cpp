@@ -48,7 +48,6 @@ const char* cmd_result_name(uint8_t r) {
   return r < 7 ? names[r] : "?";
 }
 
-std::string json_opt(const std::optional<double>& v) { return json_optional(v); }
 
 std::string json_percentiles(const Percentiles& p) {
   return "{\"p50\": " + json_number(p.p50) + ", \"p99\": " + json_number(p.p99) + ", \"max\": " + json_number(p.max) +
@@ -102,8 +101,8 @@ std::string report_json(const HilReport& r) {
      << ", \"deadline_misses\": " << r.deadline_misses << ", \"cycle_time_us\": " << json_percentiles(r.cycle_time_us)
      << ", \"cycle_jitter_us\": " << json_percentiles(r.cycle_jitter_us)
      << ", \"firmware_response_us\": " << json_percentiles(r.response_us)
-     << ", \"last_command_t_s\": " << json_opt(r.last_command_t_s)
-     << ", \"drive_zero_torque_t_s\": " << json_opt(r.drive_zero_torque_t_s)
+     << ", \"last_command_t_s\": " << json_optional(r.last_command_t_s)
+     << ", \"drive_zero_torque_t_s\": " << json_optional(r.drive_zero_torque_t_s)
      << ", \"hb_fw_fault_seen\": " << (r.hb_fw_fault_seen ? "true" : "false")
      << ", \"bus_frames_rx\": " << r.bus_frames_rx << ", \"bus_errors\": " << r.bus_errors
      << ", \"nodes\": {\"hip_cmd_accepted\": " << r.nodes.hip_cmd_accepted

@@ -1,6 +1,5 @@
 #include "sil/sil_runner.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -56,11 +55,8 @@ void validate_sil_config(const SilConfig& c) {
 }
 
 SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle) {
-  const auto wall_start = std::chrono::steady_clock::now();
   SilSession session(config);
-  SilResult out = session.run(on_cycle);
-  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return out;
+  return session.run(on_cycle);  // its wall_s covers building, settling and the transition
 }
 
 }  // namespace trunk::sim
