@@ -25,6 +25,12 @@ ContactIntegration parse_contact_integration(const std::string& name) {
                               "' (expected explicit, implicit-damping or implicit)");
 }
 
+FrictionLaw parse_friction_law(const std::string& name) {
+  if (name == "two-branch") return FrictionLaw::TwoBranch;
+  if (name == "regularised" || name == "regularized") return FrictionLaw::Regularised;
+  throw std::invalid_argument("friction must be two-branch or regularised, got '" + name + "'");
+}
+
 void ContactParams::validate() const {
   auto check = [](double v, const char* name) {
     if (!std::isfinite(v) || v < 0.0) {

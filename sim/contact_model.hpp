@@ -41,6 +41,8 @@ enum class ContactIntegration { Explicit, ImplicitDamping, Implicit };
 const char* contact_integration_name(ContactIntegration mode);  // "explicit", "implicit-damping", "implicit"
 // Inverse of contact_integration_name; throws std::invalid_argument otherwise.
 ContactIntegration parse_contact_integration(const std::string& name);
+// "two-branch" or "regularised" (also "regularized"); throws std::invalid_argument otherwise.
+FrictionLaw parse_friction_law(const std::string& name);
 
 struct ContactParams {
   double stiffness_N_m = kContactStiffness_N_m;          // Ktp

@@ -84,14 +84,7 @@ bool apply_twin_option(const std::string& a, const std::function<std::string()>&
   } else if (a == "--keep-support") {
     tw.remove_support_at_ts = false;
   } else if (a == "--friction") {
-    const std::string law = next();
-    if (law == "two-branch") {
-      tw.contact.friction_law = FrictionLaw::TwoBranch;
-    } else if (law == "regularised" || law == "regularized") {
-      tw.contact.friction_law = FrictionLaw::Regularised;
-    } else {
-      throw std::invalid_argument("--friction must be two-branch or regularised, got '" + law + "'");
-    }
+    tw.contact.friction_law = parse_friction_law(next());
   } else if (a == "--contact-integration") {
     tw.contact_integration = parse_contact_integration(next());
   } else if (a == "--settle") {

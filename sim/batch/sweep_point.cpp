@@ -67,13 +67,7 @@ SilConfig make_sil_config(const SweepPoint& p) {
   if (p.hip_torque_limit < 0.0) throw std::invalid_argument("hip_torque_limit must be > 0 N.m (0 = no limit)");
   if (p.hip_torque_limit > 0.0) sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(p.hip_torque_limit);
   tw.support = parse_support_mode(p.support);
-  if (p.friction == "two-branch") {
-    tw.contact.friction_law = FrictionLaw::TwoBranch;
-  } else if (p.friction == "regularised" || p.friction == "regularized") {
-    tw.contact.friction_law = FrictionLaw::Regularised;
-  } else {
-    throw std::invalid_argument("friction must be two-branch or regularised, got '" + p.friction + "'");
-  }
+  tw.contact.friction_law = parse_friction_law(p.friction);
   require_finite("settle", p.settle);
   tw.settle_s = p.settle;
   require_finite("hold", p.hold);
@@ -99,20 +93,13 @@ SilConfig make_sil_config(const SweepPoint& p) {
 
 void validate_sweep_point(const SweepPoint& point) {
   const SilConfig sil = make_sil_config(point);
-  sil.twin.validate();
-  { SilSession session(sil); }  // the SIL's own validation (throws std::invalid_argument); ~1 ms, no physics
-  const double period_us = sil.twin.control_period_s * 1e6;
-  if (std::fabs(period_us - static_cast<double>(sil.firmware.control_period_us)) > 1e-6) {
-    throw std::invalid_argument("the firmware's control period differs from the twin's");
-  }
+  // The SIL's own validation (validate_sil_config: the twin's config, control periods, Ts and stiffness on
+  // HOST_CMD's grid and ranges; the firmware's init: its configuration). Throws std::invalid_argument.
+  { SilSession session(sil); }  // ~1 ms, no physics
   HostCommandArgs start{HostCommand::Start, sil.k_low_Nm_rad, sil.twin.ts_s, sil.k_high_Nm_rad};
   fw::CanFrame frame{};
   if (!make_host_command(start, 0, frame)) {
     throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
-  }
-  fw::CalibrationStatus calibration{};
-  if (fw::check_config(sil.firmware, calibration) != fw::ConfigError::None) {
-    throw std::invalid_argument("the firmware refuses this configuration");
   }
   // What the firmware's START check will refuse (up to its rounding slack, which run_sil catches).
   const fw::FirmwareConfig& f = sil.firmware;
