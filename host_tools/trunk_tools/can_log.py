@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import can
+from can.util import channel2int
 
 from .bus_args import BusOpenError, add_bus_arguments, open_bus
 
@@ -31,6 +32,11 @@ def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, c
                 break
             m = bus.recv(timeout=timeout)
             if m is not None:
+                # BLF stores 16-bit channel numbers, taken from the digits of the channel's name: a name
+                # whose digits do not fit (e.g. "test-…1234567") goes on the writer's default channel.
+                c = channel2int(m.channel)
+                if c is not None and not 0 <= c <= 0xFFFF:
+                    m.channel = None
                 writer(m)
                 n += 1
     return n
