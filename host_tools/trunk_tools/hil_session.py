@@ -222,10 +222,7 @@ def run_scenario(sc: dict, build: Path, iface: str) -> dict:
         if record:
             procs.append(Proc("candump", ["candump", "-L", "-r", str(CANDUMP_RCVBUF), iface], out, stdout=out / "candump.log"))
             lcm_logger = Path(sys.executable).parent / "lcm-logger"
-            # --flush-interval=1 (0 is refused): every message reaches the file at once; with the default 100 ms the
-            # last messages can sit in the logger's stdio buffer when it is stopped (a CI run lost 5).
-            procs.append(Proc("lcm-logger", [str(lcm_logger), "-f", "-q", "--flush-interval=1", str(out / "lcm.log")],
-                              out))
+            procs.append(Proc("lcm-logger", [str(lcm_logger), "-f", "-q", str(out / "lcm.log")], out))
         t_host = time.monotonic()
         host = HostScript(iface, build, want_t=kill is not None)
         result["host_init_s"] = time.monotonic() - t_host
