@@ -76,6 +76,18 @@ def setup_bus(iface: str) -> list[str]:
     return done
 
 
+def lcm_tool(name: str) -> Path:
+    """The lcm wheel's own executable. Its console script (.venv/bin/NAME) runs it as a child and returns
+    on SIGINT without passing the signal on: the real lcm-logger would live on, orphaned, never flushing
+    the last events of its log and taking the CPU from the next scenario. Signals must reach the binary."""
+    import lcm
+
+    exe = Path(lcm.__file__).resolve().parent.parent / "bin" / name
+    if not exe.is_file():
+        raise SessionError(f"{exe} is missing: the lcm wheel lacks {name} (./trunk setup)")
+    return exe
+
+
 def binaries(build: Path) -> dict[str, Path]:
     out = {"fw": build / "firmware" / "linux" / "trunk-fw", "twin": build / "sim" / "hil" / "trunk-twin"}
     for name, p in out.items():
@@ -177,9 +189,9 @@ class HostScript:
         self.status_cls = lcmt_hil_status
         self.twin_state = None
         self.twin_t_s = None
-        self.lc.subscribe("TRUNK_HIL_STATUS", self._on_status)
+        self._subs = {"TRUNK_HIL_STATUS": [self.lc.subscribe("TRUNK_HIL_STATUS", self._on_status)]}
         if want_t:
-            self.lc.subscribe("TRUNK_TWIN_STATE", self._on_state)
+            self._subs["TRUNK_TWIN_STATE"] = [self.lc.subscribe("TRUNK_TWIN_STATE", self._on_state)]
         self.fw_status_log: list[dict] = []
 
     def _on_status(self, channel, data):
@@ -202,6 +214,12 @@ class HostScript:
 
     def close(self) -> None:
         self.bus.shutdown()
+        # The subscriptions hold bound methods of self: without this the LCM socket outlives the scenario,
+        # unread, its buffer filling with the next scenario's states.
+        for channel in ("TRUNK_HIL_STATUS", "TRUNK_TWIN_STATE"):
+            for sub in self._subs.pop(channel, []):
+                self.lc.unsubscribe(sub)
+        self.lc = None
 
 
 def run_scenario(sc: dict, build: Path, iface: str) -> dict:
@@ -217,12 +235,12 @@ def run_scenario(sc: dict, build: Path, iface: str) -> dict:
     host = None
     t_session = time.monotonic()
     result: dict = {"scenario": sc.get("name", out.name), "mode": mode}
+    udp_before = udp_counters()
     notes: list[str] = []
     try:
         if record:
             procs.append(Proc("candump", ["candump", "-L", "-r", str(CANDUMP_RCVBUF), iface], out, stdout=out / "candump.log"))
-            lcm_logger = Path(sys.executable).parent / "lcm-logger"
-            procs.append(Proc("lcm-logger", [str(lcm_logger), "-f", "-q", str(out / "lcm.log")], out))
+            procs.append(Proc("lcm-logger", [str(lcm_tool("lcm-logger")), "-f", "-q", str(out / "lcm.log")], out))
         t_host = time.monotonic()
         host = HostScript(iface, build, want_t=kill is not None)
         result["host_init_s"] = time.monotonic() - t_host
@@ -280,6 +298,10 @@ def run_scenario(sc: dict, build: Path, iface: str) -> dict:
             _wait_drained(out / "lcm.log")
         for p in reversed(procs):
             p.stop(signal.SIGINT if p.name in ("candump", "lcm-logger") else signal.SIGTERM)
+        # How each process ended: a recorder killed after its grace time may have lost its buffered tail.
+        result["processes"] = {p.name: {"exit": p.p.returncode, "killed": p.killed} for p in procs}
+        udp_after = udp_counters()
+        result["udp_drops"] = {k: udp_after[k] - udp_before.get(k, 0) for k in udp_after if k != "InDatagrams"}
     if sc.get("sil_args") is not None:
         result["sil"] = run_sil(build, sc["sil_args"])
     result["session_wall_s"] = time.monotonic() - t_session
@@ -292,6 +314,22 @@ def run_scenario(sc: dict, build: Path, iface: str) -> dict:
         result["bus"] = _bus_figures(out / "candump.log", result["twin"])
     (out / "result.json").write_text(json.dumps(result, indent=1))
     return result
+
+
+def udp_counters() -> dict[str, int]:
+    """The kernel's UDP drop counters (/proc/net/snmp) and the packets dropped at the network backlog
+    (/proc/net/softnet_stat, second column, summed over CPUs): where LCM's best-effort datagrams are lost."""
+    out: dict[str, int] = {}
+    try:
+        lines = [l.split() for l in Path("/proc/net/snmp").read_text().splitlines() if l.startswith("Udp:")]
+        names, values = lines[0][1:], lines[1][1:]
+        for k in ("InDatagrams", "InErrors", "RcvbufErrors", "SndbufErrors", "MemErrors"):
+            if k in names:
+                out[k] = int(values[names.index(k)])
+        out["BacklogDrops"] = sum(int(l.split()[1], 16) for l in Path("/proc/net/softnet_stat").read_text().splitlines())
+    except (OSError, IndexError, ValueError):
+        pass
+    return out
 
 
 def _wait_drained(log: Path, quiet_s: float = 1.5, limit_s: float = 120.0) -> None:

@@ -110,9 +110,16 @@ LcmLink::LcmLink(const std::string& url) : lcm_(std::make_unique<lcm::LCM>(url))
 LcmLink::~LcmLink() = default;
 
 int LcmLink::fd() const { return lcm_->getFileno(); }
-void LcmLink::publish(const trunk_lcm::lcmt_twin_state& msg) { lcm_->publish(kLcmStateChannel, &msg); }
-void LcmLink::publish(const trunk_lcm::lcmt_hil_status& msg) { lcm_->publish(kLcmStatusChannel, &msg); }
-void LcmLink::publish(const trunk_lcm::lcmt_run_result& msg) { lcm_->publish(kLcmResultChannel, &msg); }
+void LcmLink::count(int publish_status, bool is_state) {
+  if (publish_status != 0) {
+    ++counters_.publish_failures;
+  } else if (is_state) {
+    ++counters_.states_published;
+  }
+}
+void LcmLink::publish(const trunk_lcm::lcmt_twin_state& msg) { count(lcm_->publish(kLcmStateChannel, &msg), true); }
+void LcmLink::publish(const trunk_lcm::lcmt_hil_status& msg) { count(lcm_->publish(kLcmStatusChannel, &msg), false); }
+void LcmLink::publish(const trunk_lcm::lcmt_run_result& msg) { count(lcm_->publish(kLcmResultChannel, &msg), false); }
 
 std::vector<trunk_lcm::lcmt_sim_control> LcmLink::take_control(int timeout_ms) {
   // handleTimeout dispatches one message at most: drain what is already there.

@@ -31,6 +31,12 @@ int64_t wall_utime();  // µs since the Unix epoch (LCM's utime convention)
 trunk_lcm::lcmt_twin_state make_twin_state(const Twin& twin, const RobotNodes& nodes, double hip_torque_cmd_Nm,
                                            const char* phase);
 
+// What the link sent since it opened. LCM is best effort: a failed publish is counted, not retried.
+struct LcmLinkCounters {
+  uint64_t states_published = 0;  // TRUNK_TWIN_STATE messages handed to the kernel
+  uint64_t publish_failures = 0;  // publishes LCM refused (e.g. the socket's send buffer full)
+};
+
 class LcmLink {
  public:
   // url "" = LCM's default. Throws std::runtime_error when LCM cannot start (no multicast route, ...).
@@ -45,11 +51,14 @@ class LcmLink {
   void publish(const trunk_lcm::lcmt_run_result& msg);
   // Dispatches what arrived (waiting at most timeout_ms) and hands over the sim-control messages.
   std::vector<trunk_lcm::lcmt_sim_control> take_control(int timeout_ms);
+  const LcmLinkCounters& counters() const { return counters_; }
 
  private:
   struct Handler;
   std::unique_ptr<lcm::LCM> lcm_;
   std::unique_ptr<Handler> handler_;
+  LcmLinkCounters counters_;
+  void count(int publish_status, bool is_state);
 };
 
 }  // namespace trunk::sim

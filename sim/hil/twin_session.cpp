@@ -109,7 +109,9 @@ std::string report_json(const HilReport& r) {
      << ", \"winch_cmd_accepted\": " << r.nodes.winch_cmd_accepted << ", \"rejected_dlc\": " << r.nodes.rejected_dlc
      << ", \"rejected_e2e\": " << r.nodes.rejected_e2e << ", \"send_failures\": " << r.nodes.send_failures
      << ", \"cycles_without_hip_cmd\": " << r.nodes.cycles_without_hip_cmd
-     << ", \"cycles_without_winch_cmd\": " << r.nodes.cycles_without_winch_cmd << "}}";
+     << ", \"cycles_without_winch_cmd\": " << r.nodes.cycles_without_winch_cmd << "}"
+     << ", \"lcm_states_published\": " << r.lcm_states_published
+     << ", \"lcm_publish_failures\": " << r.lcm_publish_failures << "}";
   return js.str();
 }
 
@@ -120,6 +122,7 @@ struct TwinSession::Impl {
   BusObserver observer;
   std::unique_ptr<ObservingPort> port;
   std::unique_ptr<LcmLink> lcm;
+  LcmLinkCounters lcm_at_begin;  // the link's counters when this run began
   std::unique_ptr<TwinCycle> tc;
   bool stop_requested = false;  // sim-control STOP
   std::optional<trunk_lcm::lcmt_sim_control> pending_reset;
@@ -266,6 +269,7 @@ struct TwinSession::Impl {
     r.model = tc->twin().config().robot.trunk.name;
     r.twin = tc->twin().config();
     observer = BusObserver{};
+    lcm_at_begin = lcm ? lcm->counters() : LcmLinkCounters{};
   }
 
   void end_report(HilReport& r, int64_t t_begin, std::vector<double>& cycle_times, std::vector<double>& jitter) {
@@ -284,6 +288,10 @@ struct TwinSession::Impl {
     r.bus_frames_rx = observer.frames();
     r.bus_errors = port->bus_errors();
     r.nodes = tc->nodes().counters();
+    if (lcm) {
+      r.lcm_states_published = lcm->counters().states_published - lcm_at_begin.states_published;
+      r.lcm_publish_failures = lcm->counters().publish_failures - lcm_at_begin.publish_failures;
+    }
     if (r.stopped) fail(r, "stopped before the end of the run");
   }
 

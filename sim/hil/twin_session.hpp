@@ -63,6 +63,8 @@ struct HilReport {
   bool hb_fw_fault_seen = false;
   uint64_t bus_frames_rx = 0, bus_errors = 0;
   RobotNodesCounters nodes{};
+  // This run's LCM traffic (all 0 with --no-lcm): what a logger should hold, and what never left.
+  uint64_t lcm_states_published = 0, lcm_publish_failures = 0;
 };
 
 std::string report_json(const HilReport& r);
