@@ -132,11 +132,17 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
     for suffix in (".blf", ".asc"):
         assert convert(d / "candump.log", tmp_path / f"bus{suffix}") == n
         assert len(read_log(tmp_path / f"bus{suffix}")) == n
-    # lcm-logger's log: one twin state per cycle, the last at the run's end.
+    # The twin published one state per cycle; lcm-logger's log holds them all, the last at the run's end.
+    assert r["twin"]["lcm_states_published"] == r["twin"]["cycles"] and r["twin"]["lcm_publish_failures"] == 0
     tr = trace_from_lcm_log(d / "lcm.log", 0.15, build_dir / "sim" / "lcm" / "python")
-    assert len(tr.t) == r["twin"]["cycles"]
+    assert len(tr.t) == r["twin"]["cycles"], r.get("udp_drops")
     assert tr.t[-1] == pytest.approx(r["twin"]["t_end_s"])
     assert (d / "result.json").is_file() and (d / "twin.json").is_file()
+    # Every process of the scenario ended on its signal, none had to be killed: a recorder that outlives
+    # its scenario loses its log's tail and takes the CPU from the next one.
+    procs = session["results"]["lockstep"]["processes"]
+    assert set(procs) == {"candump", "lcm-logger", "trunk-fw", "trunk-twin"}
+    assert all(not p["killed"] and p["exit"] == 0 for p in procs.values()), procs
 
 
 # ---- faults ------------------------------------------------------------------------------------------------
