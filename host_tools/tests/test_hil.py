@@ -2,7 +2,8 @@
 booted ONCE for all scenarios here), started by the host's START over CAN, with candump and lcm-logger.
 
 Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
-killed mid-transition; trunk-twin killed mid-transition; a real-time run. The checks are independent of
+killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
+(a refused RESET, a RESET to model B and its run, a second run ended by STOP). The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
 """
@@ -26,6 +27,7 @@ SHORT = ["--settle", "0.5", "--hold", "1.0"]
 DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
 PERIOD_S = 0.001
 SILENCE_MS = 3000
+SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "hold_s": 1.0}  # = SHORT
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +52,9 @@ def session(build_dir):
         {"name": "realtime", "mode": "realtime",
          "twin_args": ["--model", "A", "--ts", "0.15", *SHORT, "--time-scale", str(scale)],
          "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *SHORT]},
+        {"name": "sim_control", "kind": "sim_control", "twin_args": ["--model", "A", "--ts", "0.3"],
+         "fw_args": fw_args, "bad_reset": {"ts_s": 0.1234}, "reset": SIM_RESET, "stop_at_t_s": 0.05,
+         "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
     ]
     for sc in scenarios:
         sc.update(out=str(root / sc["name"]), start=START, record=True, timeout_s=240)
@@ -176,6 +181,31 @@ def test_twin_stopped_firmware_enters_fault_and_says_so(session):
     assert any(d.name == "FW_STATUS" and d.signals["State"] == "Fault" and int(d.raw["FaultFlags"]) & 1 for d in tail)
     assert any(d.name == "HB_FW" and d.raw["Fault"] == 1 for d in tail)
     assert any(d.name == "EMCY_FW" and int(d.raw["ErrorCode"]) == 0x8130 for d in tail)  # heartbeat timeout
+
+
+# ---- LCM sim control -----------------------------------------------------------------------------------
+
+def test_sim_control_resets_runs_and_stops_the_twin(session):
+    r = session["results"]["sim_control"]
+    assert not r["notes"], r["notes"]
+    assert r["idle_message"].startswith("waiting for sim control")
+    # A RESET the twin cannot take is refused with its reason, and changes nothing.
+    assert r["bad_reset_answer"].startswith("RESET refused") and "multiple of 0.001" in r["bad_reset_answer"]
+    assert r["reset_answer"].startswith("reset: model B, Ts 0.15")
+    run1, run2 = r["runs"]
+    # Run 1 has the RESET's parameters (the twin started as model A, Ts 0.3) and is the SIL run of them.
+    t1, sil = run1["twin"], r["sil"]
+    assert run1["end_state"] == "finished" and t1["hil_ok"], t1["hil_failure"]
+    assert t1["params"]["model"] == "B" and t1["params"]["ts"] == 0.15 and t1["params"]["kd"] == 10.0
+    assert t1["trajectory_sha256"] == sil["trajectory_sha256"] and t1["cycles"] == sil["cycles"]
+    # Run 2: the firmware, brought back by Abort + ResetFaults, took the second START; STOP ended the run.
+    t2 = run2["twin"]
+    assert run2["end_state"] == "stopped" and t2["stopped"] and not t2["hil_ok"]
+    assert t2["firmware_state"] == "Running"
+    assert 0.05 <= t2["t_end_s"] < 8 * SIM_RESET["ts_s"]
+    # Between runs the twin served sim control; it ended on its signal.
+    assert r["twin_alive_at_end"]
+    assert all(not p["killed"] for p in r["processes"].values()), r["processes"]
 
 
 # ---- real time ---------------------------------------------------------------------------------------------

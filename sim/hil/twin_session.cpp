@@ -600,9 +600,9 @@ struct TwinSession::Impl {
       in_run = true;
       const HilReport r = opt.mode == HilMode::Lockstep ? run_lockstep() : run_realtime();
       in_run = false;
+      output(r);  // before the status: whoever sees "finished" finds the result written
       status(r.hil_ok ? "finished" : (r.stopped ? "stopped" : "failed"),
              r.hil_ok ? std::string("outcome ") + outcome_name(r.run.outcome) : r.hil_failure);
-      output(r);
       if (!r.hil_ok) exit_code = 1;
     } while (opt.wait_sim_control && !g_stop);
     return exit_code;
