@@ -52,6 +52,9 @@ def session(build_dir):
         {"name": "realtime", "mode": "realtime",
          "twin_args": ["--model", "A", "--ts", "0.15", *SHORT, "--time-scale", str(scale)],
          "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *SHORT]},
+        {"name": "socketcan_tests", "kind": "command",
+         "cmd": [str(build_dir / "firmware/hal/trunk_fw_hal_test"), "--gtest_filter=*Vcan0*",
+                 "--gtest_output=json:{out}/gtest.json"]},
         {"name": "sim_control", "kind": "sim_control", "twin_args": ["--model", "A", "--ts", "0.3"],
          "fw_args": fw_args, "bad_reset": {"ts_s": 0.1234}, "reset": SIM_RESET, "stop_at_t_s": 0.05,
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
@@ -181,6 +184,18 @@ def test_twin_stopped_firmware_enters_fault_and_says_so(session):
     assert any(d.name == "FW_STATUS" and d.signals["State"] == "Fault" and int(d.raw["FaultFlags"]) & 1 for d in tail)
     assert any(d.name == "HB_FW" and d.raw["Fault"] == 1 for d in tail)
     assert any(d.name == "EMCY_FW" and int(d.raw["ErrorCode"]) == 0x8130 for d in tail)  # heartbeat timeout
+
+
+# ---- the firmware's SocketCAN port on a kernel bus ------------------------------------------------------
+
+def test_socketcan_port_tests_pass_on_the_kernel_bus(session):
+    """The C++ tests of SocketCanPort that need vcan0 (skipped on a kernel without CAN) run in the session."""
+    r = session["results"]["socketcan_tests"]
+    assert r["exit"] == 0, r.get("stdout", "")[-2000:] + r.get("error", "")
+    report = json.loads((out_dir(session, "socketcan_tests") / "gtest.json").read_text())
+    cases = [t for suite in report["testsuites"] for t in suite["testsuite"]]
+    assert len(cases) >= 4 and report["failures"] == 0
+    assert all(t["result"] == "COMPLETED" for t in cases), [t["name"] for t in cases if t["result"] != "COMPLETED"]
 
 
 # ---- LCM sim control -----------------------------------------------------------------------------------

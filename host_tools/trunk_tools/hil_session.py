@@ -411,6 +411,25 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     return result
 
 
+def run_command_scenario(sc: dict, build: Path, iface: str) -> dict:
+    """A program that needs the session's kernel bus (the C++ SocketCAN tests, skipped where there is no
+    vcan0): run on the bus set up here, its exit status and output kept. "{out}" in sc["cmd"] is the
+    scenario's directory."""
+    out = Path(sc["out"])
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = [str(a).replace("{out}", str(out)) for a in sc["cmd"]]
+    t0 = time.monotonic()
+    result: dict = {"scenario": sc.get("name", out.name), "kind": "command", "cmd": cmd}
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=float(sc.get("timeout_s", 120.0)))
+        result.update(exit=r.returncode, stdout=r.stdout[-8000:], stderr=r.stderr[-4000:])
+    except (OSError, subprocess.TimeoutExpired) as e:
+        result.update(exit=None, error=str(e))
+    result["session_wall_s"] = time.monotonic() - t0
+    (out / "result.json").write_text(json.dumps(result, indent=1))
+    return result
+
+
 def udp_counters() -> dict[str, int]:
     """The kernel's UDP drop counters (/proc/net/snmp) and the packets dropped at the network backlog
     (/proc/net/softnet_stat, second column, summed over CPUs): where LCM's best-effort datagrams are lost."""
@@ -494,7 +513,8 @@ def main(argv: list[str] | None = None) -> int:
         if spec.get("setup_bus", True):
             summary["bus_setup"] = setup_bus(iface)
         for sc in spec["scenarios"]:
-            run = run_sim_control_scenario if sc.get("kind") == "sim_control" else run_scenario
+            run = {"sim_control": run_sim_control_scenario, "command": run_command_scenario}.get(
+                sc.get("kind", ""), run_scenario)
             r = run(sc, build, iface)
             summary["scenarios"].append({"name": r["scenario"], "out": sc["out"]})
     except SessionError as e:
