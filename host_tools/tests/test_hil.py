@@ -217,6 +217,7 @@ def test_sim_control_resets_runs_and_stops_the_twin(session):
     t2 = run2["twin"]
     assert run2["end_state"] == "stopped" and t2["stopped"] and not t2["hil_ok"]
     assert t2["firmware_state"] == "Running"
+    assert r["start_during_run_answer"] == "sim control START ignored during a run"
     assert 0.05 <= t2["t_end_s"] < 8 * SIM_RESET["ts_s"]
     # Between runs the twin served sim control; it ended on its signal.
     assert r["twin_alive_at_end"]

@@ -56,6 +56,7 @@ def test_start_and_stop_take_no_parameters(types):
     ("running", "sim control RESET ignored during a run (STOP first)", "reset", False),
     ("idle", "waiting for sim control", "reset", None),
     ("settling", "", "start", True),
+    ("running", "sim control START ignored during a run", "start", False),
     ("idle", "waiting for sim control", "start", None),
     ("stopped", "stopped before the end of the run", "stop", True),
     ("running", "", "stop", None),

@@ -187,7 +187,8 @@ class HostScript:
         self.commander = HostCommander(self.bus, self.db, counter=0)  # a fresh firmware: counter 0 is in sequence
         self.lc = lcm.LCM()
         self.status_cls = lcmt_hil_status
-        self.twin_state = None
+        self.twin_state = None  # the latest TRUNK_HIL_STATUS
+        self.status_seen: list = []  # all of them, in order
         self.twin_t_s = None
         self._subs = {"TRUNK_HIL_STATUS": [self.lc.subscribe("TRUNK_HIL_STATUS", self._on_status)]}
         if want_t:
@@ -196,6 +197,7 @@ class HostScript:
 
     def _on_status(self, channel, data):
         self.twin_state = self.status_cls.decode(data)
+        self.status_seen.append(self.twin_state)
 
     def _on_state(self, channel, data):
         self.twin_t_s = twin_state_t_s(data)

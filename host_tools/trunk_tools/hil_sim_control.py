@@ -14,7 +14,8 @@ from .hil_session import HostScript, Proc, read_json, binaries, run_sil
 def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     """trunk-twin under LCM sim control (--wait-sim-control), as a tuning script drives it: a RESET the twin
     must refuse, a RESET to sc["reset"], a whole run started by START, then a second run (the firmware
-    brought back by Abort + ResetFaults + Start over CAN) ended by STOP at sc["stop_at_t_s"]."""
+    brought back by Abort + ResetFaults + Start over CAN) ended by STOP at sc["stop_at_t_s"], after a START
+    there that the twin must refuse."""
     out = Path(sc["out"])
     out.mkdir(parents=True, exist_ok=True)
     bins = binaries(build)
@@ -30,19 +31,30 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     def publish(command: str, **params) -> None:
         host.lc.publish(sim_control.CONTROL_CHANNEL, sim_control.make_control(types, command, **params).encode())
 
-    def await_status(what: str, pred) -> bool:
+    # Every status the twin published, in order: a short-lived state ("finished" just before "idle") may
+    # arrive in the same pump as the next one, so each is looked at, not only the latest.
+    seen = {"from": 0}
+
+    def mark() -> None:
+        seen["from"] = len(host.status_seen)  # what came before is no answer to what is sent next
+
+    def await_status(what: str, pred):
         end = time.monotonic() + timeout_s
         while time.monotonic() < end and twin.alive():
             host.pump(10)
             host.read_fw_frames()
-            if host.twin_state is not None and pred(host.twin_state):
-                return True
+            while seen["from"] < len(host.status_seen):
+                st = host.status_seen[seen["from"]]
+                seen["from"] += 1
+                if pred(st):
+                    return st
+        last = host.status_seen[-1] if host.status_seen else None
         notes.append(f"no {what} from trunk-twin within {timeout_s:g} s (last: "
-                     f"{getattr(host.twin_state, 'state', None)}: {getattr(host.twin_state, 'message', None)})")
-        return False
+                     f"{getattr(last, 'state', None)}: {getattr(last, 'message', None)})")
+        return None
 
     def one_run(stop_at_t_s: float | None) -> bool:
-        host.twin_state = None
+        mark()
         publish("start")
         if not await_status("waiting_start", lambda st: st.state == "waiting_start"):
             return False
@@ -54,12 +66,16 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
         if stop_at_t_s is not None:
             if not await_status(f"t >= {stop_at_t_s}", lambda st: st.state == "running" and st.t_s >= stop_at_t_s):
                 return False
+            mark()
+            publish("start")  # a START during a run is refused, and the run goes on
+            st = await_status("answer to a START during the run", lambda st: sim_control.answered("start", st) is False)
+            if st is not None:
+                result["start_during_run_answer"] = st.message
             publish("stop")
-        if not await_status("end of the run", lambda st: st.state in sim_control.END_STATES):
+        st = await_status("end of the run", lambda st: st.state in sim_control.END_STATES)
+        if st is None:
             return False
-        run = read_json(out / "twin.json")
-        result["runs"].append({"end_state": host.twin_state.state, "end_message": host.twin_state.message,
-                               "twin": run})
+        result["runs"].append({"end_state": st.state, "end_message": st.message, "twin": read_json(out / "twin.json")})
         return True
 
     try:
@@ -71,16 +87,17 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
         twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", iface, "--lockstep", "--wait-sim-control",
                                    "--result", str(out / "twin.json"), *sc.get("twin_args", [])], out)
         procs.append(twin)
-        if await_status("idle", lambda st: st.state == "idle"):
-            result["idle_message"] = host.twin_state.message
-            host.twin_state = None
+        answer = lambda st: sim_control.answered("reset", st) is not None  # noqa: E731
+        if (st := await_status("idle", lambda st: st.state == "idle")) is not None:
+            result["idle_message"] = st.message
+            mark()
             publish("reset", **sc["bad_reset"])
-            if await_status("answer to the bad RESET", lambda st: sim_control.answered("reset", st) is not None):
-                result["bad_reset_answer"] = host.twin_state.message
-                host.twin_state = None
+            if (st := await_status("answer to the bad RESET", answer)) is not None:
+                result["bad_reset_answer"] = st.message
+                mark()
                 publish("reset", **sc["reset"])
-                if await_status("answer to the RESET", lambda st: sim_control.answered("reset", st) is not None):
-                    result["reset_answer"] = host.twin_state.message
+                if (st := await_status("answer to the RESET", answer)) is not None:
+                    result["reset_answer"] = st.message
                     if one_run(None):
                         one_run(float(sc["stop_at_t_s"]))
         result["twin_alive_at_end"] = twin.alive()  # it serves sim control until it is signalled

@@ -100,6 +100,8 @@ def answered(command: str, st: TwinStatus) -> bool | None:
             return False
         return True if st.message.startswith("reset:") else None
     if command == "start":
+        if st.message.startswith("sim control START ignored"):
+            return False  # a run is already in progress
         return True if st.state in RUN_STATES else None
     if command == "stop":
         if st.state == "idle":
@@ -114,12 +116,14 @@ class SimController:
     def __init__(self, lc, types):
         self.lc = lc
         self.types = types
-        self.status: TwinStatus | None = None
+        self.status: TwinStatus | None = None  # the latest
+        self.seen: list[TwinStatus] = []  # all, in order: a short-lived state may come with the next one
         self._sub = lc.subscribe(STATUS_CHANNEL, self._on_status)
 
     def _on_status(self, channel: str, data: bytes) -> None:
         m = self.types.lcmt_hil_status.decode(data)
         self.status = TwinStatus(m.state, m.message)
+        self.seen.append(self.status)
 
     def pump(self, timeout_ms: int = 10) -> None:
         self.lc.handle_timeout(timeout_ms)
@@ -132,14 +136,16 @@ class SimController:
     def request(self, command: str, timeout_s: float, **params: Any) -> tuple[bool | None, TwinStatus | None]:
         """Sends the command and waits for the status that answers it: (verdict, that status)."""
         self.status = None
+        i = len(self.seen)
         self.send(command, **params)
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
             self.pump(20)
-            if self.status is not None:
-                verdict = answered(command, self.status)
+            for st in self.seen[i:]:
+                verdict = answered(command, st)
                 if verdict is not None:
-                    return verdict, self.status
+                    return verdict, st
+            i = len(self.seen)
         return None, self.status
 
     def close(self) -> None:

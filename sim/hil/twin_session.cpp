@@ -171,7 +171,11 @@ struct TwinSession::Impl {
           pending_reset = c;
         }
       } else if (c.command == trunk_lcm::lcmt_sim_control::START) {
-        if (!in_run) pending_start = true;
+        if (in_run) {
+          status(status_state, "sim control START ignored during a run");
+        } else {
+          pending_start = true;
+        }
       }
     }
   }
