@@ -24,6 +24,7 @@ from trunk_tools.hil_trace import trace_from_lcm_log
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
+RT_SHORT = ["--settle", "0.5", "--hold", "0.3"]  # real time in the VM runs 60x slower: 2000 cycles, 2 min
 DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
 PERIOD_S = 0.001
 SILENCE_MS = 3000
@@ -50,8 +51,8 @@ def session(build_dir):
         {"name": "twin_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", *SHORT],
          "fw_args": fw_args, "kill": {"node": "twin", "at_t_s": 0.1, "after_s": SILENCE_MS / 1000 + 2.0}},
         {"name": "realtime", "mode": "realtime",
-         "twin_args": ["--model", "A", "--ts", "0.15", *SHORT, "--time-scale", str(scale)],
-         "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *SHORT]},
+         "twin_args": ["--model", "A", "--ts", "0.15", *RT_SHORT, "--time-scale", str(scale)],
+         "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT]},
         {"name": "socketcan_tests", "kind": "command",
          "cmd": [str(build_dir / "firmware/hal/trunk_fw_hal_test"), "--gtest_filter=*Vcan0*",
                  "--gtest_output=json:{out}/gtest.json"]},
@@ -71,6 +72,9 @@ def session(build_dir):
             console = (root / "console.log").read_text()[-3000:] if (root / "console.log").exists() else ""
             pytest.fail(f"scenario {sc['name']} left no result (session exit {facts['exit']}):\n{console}")
     print(f"\nHIL session via {transport}: {facts['wall_s']:.1f} s for {len(scenarios)} scenarios")
+    rt = (results["realtime"].get("twin") or {}).get("cycle_time_us")
+    if rt:
+        print(f"real time at scale {scale:g}: cycle p50 {rt['p50']:.0f} us, p99 {rt['p99']:.0f} us, max {rt['max']:.0f} us")
     yield {"transport": transport, "root": root, "results": results, "facts": facts}
     shutil.rmtree(root, ignore_errors=True)
 

@@ -33,7 +33,10 @@ TWIN_VALUE_OPTIONS = ["--model", "--links", "--masses", "--head-mass", "--kd", "
                       "--friction", "--settle", "--hold", "--pitch-limit-deg", "--upright-fraction", "--dt",
                       "--dt-support"]
 TWIN_FLAG_OPTIONS = ["--point-mass-links", "--keep-support", "--no-stop-at-failure"]
-VM_TIME_SCALE = 20.0  # software emulation runs the nodes some 50x slower than the host
+# Software emulation runs the nodes ~70x slower than the host and stalls the whole VM now and then: measured
+# up to 230 ms (p99 of the cycle 45-80 ms at 20 ms cycles). At 60, the drive's 5-cycle command timeout is
+# 300 ms of wall time, the firmware's 10-cycle watchdogs 600 ms: a stall is late frames, not a lost node.
+VM_TIME_SCALE = 60.0
 
 
 def build_parser() -> argparse.ArgumentParser:
