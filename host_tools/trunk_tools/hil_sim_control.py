@@ -87,7 +87,9 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
         twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", iface, "--lockstep", "--wait-sim-control",
                                    "--result", str(out / "twin.json"), *sc.get("twin_args", [])], out)
         procs.append(twin)
-        answer = lambda st: sim_control.answered("reset", st) is not None  # noqa: E731
+        def answer(st) -> bool:
+            return sim_control.answered("reset", st) is not None
+
         if (st := await_status("idle", lambda st: st.state == "idle")) is not None:
             result["idle_message"] = st.message
             mark()
