@@ -187,17 +187,20 @@ class HostScript:
         self.commander = HostCommander(self.bus, self.db, counter=0)  # a fresh firmware: counter 0 is in sequence
         self.lc = lcm.LCM()
         self.status_cls = lcmt_hil_status
-        self.twin_state = None  # the latest TRUNK_HIL_STATUS
-        self.status_seen: list = []  # all of them, in order
+        self.status_seen: list = []  # every TRUNK_HIL_STATUS, in order
         self.twin_t_s = None
         self._subs = {"TRUNK_HIL_STATUS": [self.lc.subscribe("TRUNK_HIL_STATUS", self._on_status)]}
         if want_t:
             self._subs["TRUNK_TWIN_STATE"] = [self.lc.subscribe("TRUNK_TWIN_STATE", self._on_state)]
         self.fw_status_log: list[dict] = []
 
+    @property
+    def twin_state(self):
+        """The latest TRUNK_HIL_STATUS."""
+        return self.status_seen[-1] if self.status_seen else None
+
     def _on_status(self, channel, data):
-        self.twin_state = self.status_cls.decode(data)
-        self.status_seen.append(self.twin_state)
+        self.status_seen.append(self.status_cls.decode(data))
 
     def _on_state(self, channel, data):
         self.twin_t_s = twin_state_t_s(data)

@@ -44,14 +44,13 @@ class TwinStatus:
 
 def lcm_types(build: Path):
     """The generated Python LCM types (trunk_lcm) of the build."""
-    p = build / "sim" / "lcm" / "python"
-    if not (p / "trunk_lcm" / "__init__.py").is_file():
-        raise SimControlError(f"the generated LCM types are missing under {p}: build the project (./trunk setup)")
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-    import trunk_lcm
+    from .hil_trace import import_lcm_types
+    from .trace import TraceError
 
-    return trunk_lcm
+    try:
+        return import_lcm_types(build / "sim" / "lcm" / "python")
+    except TraceError as e:
+        raise SimControlError(str(e)) from None
 
 
 def _positive(name: str, v: float | None, allow_zero: bool = False) -> float:
@@ -116,14 +115,17 @@ class SimController:
     def __init__(self, lc, types):
         self.lc = lc
         self.types = types
-        self.status: TwinStatus | None = None  # the latest
         self.seen: list[TwinStatus] = []  # all, in order: a short-lived state may come with the next one
         self._sub = lc.subscribe(STATUS_CHANNEL, self._on_status)
 
+    @property
+    def status(self) -> TwinStatus | None:
+        """The latest status."""
+        return self.seen[-1] if self.seen else None
+
     def _on_status(self, channel: str, data: bytes) -> None:
         m = self.types.lcmt_hil_status.decode(data)
-        self.status = TwinStatus(m.state, m.message)
-        self.seen.append(self.status)
+        self.seen.append(TwinStatus(m.state, m.message))
 
     def pump(self, timeout_ms: int = 10) -> None:
         self.lc.handle_timeout(timeout_ms)
@@ -135,8 +137,7 @@ class SimController:
 
     def request(self, command: str, timeout_s: float, **params: Any) -> tuple[bool | None, TwinStatus | None]:
         """Sends the command and waits for the status that answers it: (verdict, that status)."""
-        self.status = None
-        i = len(self.seen)
+        i0 = i = len(self.seen)
         self.send(command, **params)
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
@@ -146,7 +147,7 @@ class SimController:
                 if verdict is not None:
                     return verdict, st
             i = len(self.seen)
-        return None, self.status
+        return None, (self.status if len(self.seen) > i0 else None)  # the last status since the command
 
     def close(self) -> None:
         self.lc.unsubscribe(self._sub)
