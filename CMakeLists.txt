@@ -29,6 +29,10 @@ endif()
 set(TRUNK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 find_package(GTest REQUIRED)
+# Host-side programs only (never the firmware core): option parsing, JSON, SHA-256.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 include(GoogleTest)
 enable_testing()
 
