@@ -131,6 +131,58 @@ TEST(RunMonitor, FinishSuccessOrNotUpright) {
   }
 }
 
+// The upright height scales with the trunk: a head 0.45 m above the hip is upright for a 0.5 m trunk
+// (threshold 0.8 * 0.5 = 0.40 m) but a head 1.5 m above it is not for a 2 m trunk (threshold 1.60 m).
+TEST(RunMonitor, UprightHeightIsAFractionOfTheTrunkLength) {
+  MonitorConfig short_trunk = config();
+  short_trunk.trunk_length_m = 0.5;
+  {
+    RunMonitor m(short_trunk);
+    m.finish(3.2, 1.0, 1.45, 0.0, -0.25, 0.25);
+    EXPECT_EQ(m.result().outcome, RunOutcome::Success);
+  }
+  {
+    RunMonitor m(short_trunk);
+    m.finish(3.2, 1.0, 1.35, 0.0, -0.25, 0.25);  // 0.35 m < 0.40 m
+    EXPECT_EQ(m.result().outcome, RunOutcome::NotUpright);
+  }
+  MonitorConfig long_trunk = config();
+  long_trunk.trunk_length_m = 2.0;
+  {
+    RunMonitor m(long_trunk);
+    m.finish(3.2, 1.0, 2.5, 0.0, -0.25, 0.25);  // 1.5 m < 1.6 m
+    EXPECT_EQ(m.result().outcome, RunOutcome::NotUpright);
+  }
+  {
+    RunMonitor m(long_trunk);
+    m.finish(3.2, 1.0, 2.65, 0.0, -0.25, 0.25);  // 1.65 m >= 1.6 m
+    EXPECT_EQ(m.result().outcome, RunOutcome::Success);
+  }
+}
+
+// The foot is [heel, toe]: a COM behind the heel is as much off the foot as one ahead of the toe, at the
+// end (not upright) and during the run (dynamic).
+TEST(RunMonitor, ComBehindTheHeelIsNotOverTheFoot) {
+  {
+    RunMonitor m(config());
+    m.finish(3.2, 1.0, 2.0, -0.26, -0.25, 0.25);
+    EXPECT_EQ(m.result().outcome, RunOutcome::NotUpright);
+  }
+  {
+    RunMonitor m(config());
+    m.finish(3.2, 1.0, 2.0, -0.25, -0.25, 0.25);  // on the heel: over the foot
+    EXPECT_EQ(m.result().outcome, RunOutcome::Success);
+  }
+  {
+    const double tq[2] = {0, 0};
+    RunMonitor m(config());
+    StepObservation o = obs(0.3, tq);
+    o.com_x_m = -0.3;
+    m.observe_step(o);
+    EXPECT_FALSE(m.result().is_static);
+  }
+}
+
 TEST(RunMonitor, PeaksOnlyFromTheTransitionStart) {
   RunMonitor m(config());
   double tq[2] = {900.0, -900.0};
