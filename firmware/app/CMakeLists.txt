@@ -5,6 +5,7 @@
 set(TRUNK_FW_APP_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/firmware_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/firmware_node.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/transition_core.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/transition_state_machine.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/watchdog.cpp
   CACHE INTERNAL "Sources of the firmware app (absolute), for the ARM cross build")

@@ -30,15 +30,7 @@ ConfigError check_config(const FirmwareConfig& c, CalibrationStatus& calibration
     return ConfigError::KHighOutsideTable;
   }
   if (c.control_period_us <= 0) return ConfigError::ControlPeriod;
-  TransitionStateMachine::Config sm;
-  sm.control_period_us = c.control_period_us;
-  sm.hold_s = c.hold_s;
-  sm.ts_min_s = c.ts_min_s;
-  sm.ts_max_s = c.ts_max_s;
-  sm.k_min_Nm_per_rad = k_min;
-  sm.k_max_Nm_per_rad = k_max;
-  sm.k_high_default_Nm_per_rad = c.k_high_default_Nm_per_rad;
-  if (!TransitionStateMachine::config_valid(sm)) return ConfigError::Timing;
+  if (!TransitionStateMachine::config_valid(c)) return ConfigError::Timing;
   const HipPdController::Config& pd = c.hip_pd;
   if (!std::isfinite(pd.kp_Nm_per_rad) || !std::isfinite(pd.kd_Nms_per_rad) || std::isnan(pd.torque_limit_Nm) ||
       pd.torque_limit_Nm < 0.0f || !std::isfinite(c.trajectory.theta_max_rad)) {

@@ -54,58 +54,29 @@ CanFrame frame_for(const can::MessageMeta& m) {
   return f;
 }
 
-TransitionStateMachine::Config sm_config(const FirmwareConfig& c, const CalibrationTable& table) {
-  TransitionStateMachine::Config s;
-  s.control_period_us = c.control_period_us;
-  s.hold_s = c.hold_s;
-  s.ts_min_s = c.ts_min_s;
-  s.ts_max_s = c.ts_max_s;
-  s.k_min_Nm_per_rad = table.min_stiffness();
-  s.k_max_Nm_per_rad = table.max_stiffness();
-  s.k_high_default_Nm_per_rad = c.k_high_default_Nm_per_rad;
-  return s;
-}
-
 }  // namespace
 
 FirmwareNode::FirmwareNode(const FirmwareConfig& config, CanPort& port)
-    : config_(config),
-      port_(&port),
-      watchdog_(config.watchdog),
-      trajectory_(config.trajectory),
-      hip_pd_(config.hip_pd),
-      tension_loop_(config.tension_loop),
+    : port_(&port),
+      core_(config),
       host_cmd_e2e_(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta) {
-  telemetry_.params = sm_.params();
+  telemetry_.params = core_.params();
 }
 
 FirmwareNode::FirmwareNode(const FirmwareNode& other, CanPort& port) : FirmwareNode(other) { port_ = &port; }
 
 bool FirmwareNode::init() {
-  if (initialized_) return sm_.state() == NodeState::Idle;
-  initialized_ = true;
-  CalibrationStatus cal = CalibrationStatus::Ok;
-  const ConfigError error = check_config(config_, cal);
-  telemetry_.config_error = error;
-  telemetry_.calibration_status = cal;
-  if (error == ConfigError::None) {
-    calibration_.set(config_.calibration_tension_N, config_.calibration_stiffness_Nm_per_rad,
-                     config_.calibration_points);
-    const FaultFlags before_init = sm_.fault_flags();  // e.g. a drive that reported a fault already
-    sm_ = TransitionStateMachine(sm_config(config_, calibration_));
-    sm_.boot(before_init);
-  } else {
-    // The default table stays in use for the safe state's tension; nothing else runs.
-    sm_.boot(kFaultConfigInvalid);
+  if (core_.initialized()) return core_.state() == NodeState::Idle;
+  const TransitionCore::InitResult result = core_.init();
+  telemetry_.config_error = result.config_error;
+  telemetry_.calibration_status = result.calibration_status;
+  if (result.config_error != ConfigError::None) {
     emcy_pending_flags_ = static_cast<FaultFlags>(emcy_pending_flags_ | kFaultConfigInvalid);
   }
-  float tension_N = 0.0f;
-  calibration_.tension_for_stiffness(sm_.params().k_high, tension_N);
-  tension_loop_.reset(tension_N);
-  telemetry_.state = sm_.state();
-  telemetry_.fault_flags = sm_.fault_flags();
-  telemetry_.params = sm_.params();
-  return sm_.state() == NodeState::Idle;
+  telemetry_.state = core_.state();
+  telemetry_.fault_flags = core_.fault_flags();
+  telemetry_.params = core_.params();
+  return core_.state() == NodeState::Idle;
 }
 
 size_t FirmwareNode::poll() {
@@ -130,14 +101,16 @@ size_t FirmwareNode::poll() {
 }
 
 void FirmwareNode::raise(FaultFlags flags) {
-  const FaultFlags fresh = sm_.raise_faults(flags);
-  telemetry_.state = sm_.state();
-  telemetry_.fault_flags = sm_.fault_flags();
-  if (fresh != 0u) {
-    emcy_pending_flags_ = static_cast<FaultFlags>(emcy_pending_flags_ | fresh);
-    emcy_reset_pending_ = false;  // the newer news supersedes a pending "reset"
-    status_due_ = true;           // and the host sees the new state in FW_STATUS at once
-  }
+  const FaultFlags fresh = core_.raise_faults(flags);
+  telemetry_.state = core_.state();
+  telemetry_.fault_flags = core_.fault_flags();
+  if (fresh != 0u) note_fresh_faults(fresh);
+}
+
+void FirmwareNode::note_fresh_faults(FaultFlags fresh) {
+  emcy_pending_flags_ = static_cast<FaultFlags>(emcy_pending_flags_ | fresh);
+  emcy_reset_pending_ = false;  // the newer news supersedes a pending "reset"
+  status_due_ = true;           // and the host sees the new state in FW_STATUS at once
 }
 
 void FirmwareNode::on_frame(const CanFrame& frame) {
@@ -170,21 +143,21 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
       have_sync_counter_ = true;
       telemetry_.sync_counter = s.sync_counter;
       ++telemetry_.sync_frames;
-      sync_seen_ = true;
+      sensors_.arrived.sync_seen = true;
       sync_pending_ = true;
       hip_fb_since_sync_ = false;
       winch_fb_since_sync_ = false;
-      if (sm_.start_pending()) sync_after_start_ = true;
+      if (core_.start_pending()) sensors_.sync_after_start = true;
       break;
     }
     case TRUNK_CAN_HIP_FB_FRAME_ID: {
       trunk_can_hip_fb_t h;
       trunk_can_hip_fb_unpack(&h, d, n);
-      telemetry_.hip_angle_rad = trunk_can_hip_fb_angle_decode(h.angle);
-      telemetry_.hip_velocity_rad_s = trunk_can_hip_fb_velocity_decode(h.velocity);
+      sensors_.hip_angle_rad = trunk_can_hip_fb_angle_decode(h.angle);
+      sensors_.hip_velocity_rad_s = trunk_can_hip_fb_velocity_decode(h.velocity);
+      sensors_.arrived.hip_fb_seen = true;
       telemetry_.hip_torque_measured_Nm = trunk_can_hip_fb_torque_decode(h.torque);
       telemetry_.hip_drive_state = h.drive_state;
-      hip_fb_seen_ = true;
       if (sync_pending_) hip_fb_since_sync_ = true;
       if (h.drive_state == kFaultState) raise(kFaultHipDrive);
       break;
@@ -192,10 +165,10 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
     case TRUNK_CAN_WINCH_FB_FRAME_ID: {
       trunk_can_winch_fb_t w;
       trunk_can_winch_fb_unpack(&w, d, n);
-      telemetry_.tension_measured_N = trunk_can_winch_fb_tension_decode(w.tension);
+      sensors_.tension_N = trunk_can_winch_fb_tension_decode(w.tension);
+      sensors_.tension_measured = true;
+      sensors_.arrived.winch_fb_seen = true;
       telemetry_.winch_state = w.winch_state;
-      winch_fb_seen_ = true;
-      have_winch_fb_ = true;
       if (sync_pending_) winch_fb_since_sync_ = true;
       if (w.winch_state == TRUNK_CAN_WINCH_FB_WINCH_STATE_FAULT_CHOICE) raise(kFaultWinch);
       break;
@@ -207,7 +180,7 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
       telemetry_.link_pitch_rad[1] = trunk_can_posture_1_link2_pitch_decode(p.link2_pitch);
       telemetry_.link_pitch_rad[2] = trunk_can_posture_1_link3_pitch_decode(p.link3_pitch);
       telemetry_.link_pitch_rad[3] = trunk_can_posture_1_link4_pitch_decode(p.link4_pitch);
-      posture_seen_ = true;
+      sensors_.arrived.posture_seen = true;
       break;
     }
     case TRUNK_CAN_POSTURE_2_FRAME_ID: {
@@ -287,9 +260,9 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
       p.k_low = trunk_can_host_cmd_k_low_decode(c.k_low);
       p.ts_s = trunk_can_host_cmd_ts_decode(c.ts);
       p.k_high = trunk_can_host_cmd_k_high_decode(c.k_high);
-      result = sm_.start(p, watchdog_.inputs_live());
+      result = core_.start(p);
       // A start takes effect at the first cycle whose SYNC comes after it.
-      if (result == CmdResult::Accepted) sync_after_start_ = false;
+      if (result == CmdResult::Accepted) sensors_.sync_after_start = false;
       break;
     }
     case TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE: {
@@ -298,14 +271,11 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
       break;
     }
     case TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE: {
-      const bool was_fault = sm_.state() == NodeState::Fault;
-      result = sm_.reset_faults();
-      if (result == CmdResult::Accepted) {
-        watchdog_.reset();
-        if (was_fault) {
-          emcy_pending_flags_ = 0;
-          emcy_reset_pending_ = true;
-        }
+      const bool was_fault = core_.state() == NodeState::Fault;
+      result = core_.reset_faults();
+      if (result == CmdResult::Accepted && was_fault) {
+        emcy_pending_flags_ = 0;
+        emcy_reset_pending_ = true;
       }
       break;
     }
@@ -313,104 +283,57 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
       break;
   }
   telemetry_.last_cmd_result = result;
-  telemetry_.state = sm_.state();
-  telemetry_.fault_flags = sm_.fault_flags();
+  telemetry_.state = core_.state();
+  telemetry_.fault_flags = core_.fault_flags();
 }
 
 void FirmwareNode::step() {
-  // 1. Watchdogs on what arrived since the previous cycle.
-  Watchdog::Inputs seen;
-  seen.sync_seen = sync_seen_;
-  seen.hip_fb_seen = hip_fb_seen_;
-  seen.winch_fb_seen = winch_fb_seen_;
-  seen.posture_seen = posture_seen_;
-  sync_seen_ = hip_fb_seen_ = winch_fb_seen_ = posture_seen_ = false;
-  if (initialized_) {
-    const Watchdog::Outputs wd = watchdog_.step(seen);
-    if (wd.timed_out != 0u) raise(wd.timed_out);
-  }
-
-  // 2. The state machine: this cycle's state and transition time.
-  sm_.on_cycle(sync_after_start_);
-  sync_after_start_ = false;
+  const Commands commands = core_.step(sensors_);
+  sensors_.arrived = Watchdog::Inputs{};
+  sensors_.sync_after_start = false;
   sync_pending_ = false;
   hip_fb_since_sync_ = false;
   winch_fb_since_sync_ = false;
-  const NodeState state = sm_.state();
-  const TransitionStateMachine::Params& params = sm_.params();
-  if (state == NodeState::Running && sm_.t_us() == 0) schedule_ = StiffnessSchedule(params);
+  if (commands.new_faults != 0u) note_fresh_faults(commands.new_faults);
+  publish(commands);
+}
 
-  // 3. Set-points.
-  const bool safe = state == NodeState::Fault || state == NodeState::Boot;
-  float theta_d_rad = 0.0f;
-  float kp = params.k_high;
-  if (state == NodeState::Running || state == NodeState::Hold) {
-    theta_d_rad = trajectory_.sample(sm_.t_us(), params.ts_s).angle_rad;
-    kp = schedule_.stiffness_at(sm_.t_us());
-  } else if (state == NodeState::Done) {
-    theta_d_rad = trajectory_.config().theta_max_rad;
+void FirmwareNode::publish(const Commands& commands) {
+  float torque_Nm = commands.hip_torque_Nm;
+  if (torque_Nm < kHipTorqueCmdMin_Nm || torque_Nm > kHipTorqueCmdMax_Nm) {
+    ++telemetry_.hip_torque_clamped;
+    torque_Nm = clampf(torque_Nm, kHipTorqueCmdMin_Nm, kHipTorqueCmdMax_Nm);
   }
+  if (commands.tension_lookup_clamped) ++telemetry_.tension_lookup_clamped;
+  const float tension_cmd_N = clampf(commands.winch_tension_N, 0.0f, kTensionCmdMax_N);
 
-  // 4. Controllers.
-  float torque_Nm = 0.0f;
-  telemetry_.hip_torque_saturated = false;
-  telemetry_.hip_pd_invalid = false;
-  if (!safe) {
-    HipPdController::Inputs in;
-    in.angle_rad = telemetry_.hip_angle_rad;
-    in.velocity_rad_s = telemetry_.hip_velocity_rad_s;
-    in.target_angle_rad = theta_d_rad;
-    const HipPdController::Outputs out = hip_pd_.step(in);
-    torque_Nm = out.torque_Nm;
-    telemetry_.hip_torque_saturated = out.saturated;
-    telemetry_.hip_pd_invalid = out.invalid;
-    if (torque_Nm < kHipTorqueCmdMin_Nm || torque_Nm > kHipTorqueCmdMax_Nm) {
-      ++telemetry_.hip_torque_clamped;
-      torque_Nm = clampf(torque_Nm, kHipTorqueCmdMin_Nm, kHipTorqueCmdMax_Nm);
-    }
-  }
-  float setpoint_N = 0.0f;
-  if (calibration_.tension_for_stiffness(kp, setpoint_N) != CalibrationStatus::Ok) {
-    ++telemetry_.tension_lookup_clamped;  // rounding at a table end: its end's tension is used
-  }
-  float tension_cmd_N = setpoint_N;
-  telemetry_.tension_saturated = false;
-  if (safe || !have_winch_fb_) {
-    tension_loop_.reset(setpoint_N);  // open loop; the loop resumes bumplessly from here
-  } else {
-    TensionLoop::Inputs in;
-    in.setpoint_N = setpoint_N;
-    in.measured_N = telemetry_.tension_measured_N;
-    in.dt_s = static_cast<float>(config_.control_period_us) * 1.0e-6f;
-    const TensionLoop::Outputs out = tension_loop_.step(in);
-    tension_cmd_N = out.command_N;
-    telemetry_.tension_saturated = out.saturated;
-  }
-  tension_cmd_N = clampf(tension_cmd_N, 0.0f, kTensionCmdMax_N);
-
-  // 5. Frames, in identifier order.
+  // Frames, in identifier order.
   const uint64_t cycle = telemetry_.cycle;
+  const FirmwareConfig& config = core_.config();
   if ((emcy_pending_flags_ != 0u || emcy_reset_pending_) &&
-      (!emcy_ever_sent_ || cycle - last_emcy_cycle_ >= config_.emcy_inhibit_cycles)) {
+      (!emcy_ever_sent_ || cycle - last_emcy_cycle_ >= config.emcy_inhibit_cycles)) {
     send_emcy();
   }
-  if (status_due_ || (config_.status_period_cycles > 0 && cycle % config_.status_period_cycles == 0)) {
+  if (status_due_ || (config.status_period_cycles > 0 && cycle % config.status_period_cycles == 0)) {
     send_status();
   }
-  send_hip_cmd(torque_Nm, !safe);
+  send_hip_cmd(torque_Nm, commands.hip_enable);
   send_winch_cmd(tension_cmd_N, true);
   send_heartbeat();
 
-  telemetry_.state = state;
-  telemetry_.fault_flags = sm_.fault_flags();
-  telemetry_.params = params;
-  telemetry_.t_us = sm_.t_us();
-  telemetry_.theta_d_rad = theta_d_rad;
-  telemetry_.kp_setpoint_Nm_per_rad = kp;
-  telemetry_.tension_setpoint_N = setpoint_N;
+  telemetry_.state = core_.state();
+  telemetry_.fault_flags = core_.fault_flags();
+  telemetry_.params = core_.params();
+  telemetry_.t_us = core_.t_us();
+  telemetry_.theta_d_rad = commands.theta_d_rad;
+  telemetry_.kp_setpoint_Nm_per_rad = commands.stiffness_setpoint_Nm_per_rad;
+  telemetry_.tension_setpoint_N = commands.tension_setpoint_N;
   telemetry_.tension_command_N = tension_cmd_N;
   telemetry_.hip_torque_cmd_Nm = torque_Nm;
-  telemetry_.hip_enable = !safe;
+  telemetry_.hip_enable = commands.hip_enable;
+  telemetry_.hip_torque_saturated = commands.hip_torque_saturated;
+  telemetry_.hip_pd_invalid = commands.hip_pd_invalid;
+  telemetry_.tension_saturated = commands.tension_saturated;
   telemetry_.cycle = cycle + 1;
 }
 
@@ -426,7 +349,7 @@ void FirmwareNode::send(const CanFrame& frame) {
 
 void FirmwareNode::send_emcy() {
   trunk_can_emcy_fw_t e{};
-  const FaultFlags active = sm_.fault_flags();
+  const FaultFlags active = core_.fault_flags();
   e.error_code = emcy_reset_pending_ ? kEmcyErrorReset : emcy_error_code(emcy_pending_flags_);
   e.error_register = emcy_error_register(active);
   e.fault_flags = active;
@@ -468,9 +391,9 @@ void FirmwareNode::send_winch_cmd(float tension_N, bool enable) {
 
 void FirmwareNode::send_status() {
   trunk_can_fw_status_t s{};
-  s.state = static_cast<uint8_t>(sm_.state());
+  s.state = static_cast<uint8_t>(core_.state());
   s.cmd_result = static_cast<uint8_t>(telemetry_.last_cmd_result);
-  s.fault_flags = sm_.fault_flags();
+  s.fault_flags = core_.fault_flags();
   s.rx_rejected = saturate16(telemetry_.rx.rejected);
   s.rx_unknown = saturate16(telemetry_.rx.unknown);
   s.status_counter = status_counter_;
@@ -484,8 +407,8 @@ void FirmwareNode::send_status() {
 
 void FirmwareNode::send_heartbeat() {
   trunk_can_hb_fw_t hb{};
-  hb.nmt_state = initialized_ ? TRUNK_CAN_HB_FW_NMT_STATE_OPERATIONAL_CHOICE : TRUNK_CAN_HB_FW_NMT_STATE_BOOT_UP_CHOICE;
-  hb.fault = sm_.state() == NodeState::Fault ? 1u : 0u;
+  hb.nmt_state = core_.initialized() ? TRUNK_CAN_HB_FW_NMT_STATE_OPERATIONAL_CHOICE : TRUNK_CAN_HB_FW_NMT_STATE_BOOT_UP_CHOICE;
+  hb.fault = core_.state() == NodeState::Fault ? 1u : 0u;
   CanFrame f = frame_for(meta::kHbFw);
   trunk_can_hb_fw_pack(f.data, &hb, sizeof f.data);
   send(f);

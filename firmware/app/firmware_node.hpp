@@ -1,4 +1,6 @@
-// The firmware node: the state machine, watchdogs and controllers wired to the CAN bus.
+// The firmware node: the bus adapter around TransitionCore (transition_core.hpp). It decodes the
+// frames into the core's SensorSnapshot and host commands, runs core.step() once per cycle and
+// encodes the Commands, with the protocol's own duties: E2E, cadences, EMCY, counters.
 //
 // Use (one control cycle per step()):
 //   FirmwareNode node(config, port);  node.init();
@@ -17,7 +19,8 @@
 //   WINCH_FB   tension; WinchState 3 (Fault) -> kFaultWinch.
 //   POSTURE_1/2 link pitches (telemetry; POSTURE_1 is watched).
 //   EMCY_HIP / EMCY_WINCH with a non-zero error code -> kFaultHipDrive / kFaultWinch.
-//   HOST_CMD   1 Start (K_low, Ts, K_high, checked by the state machine), 2 Abort, 3 ResetFaults,
+//   HOST_CMD   1 Start (K_low, Ts, K_high, checked by the state machine), 2 Abort (-> Fault with
+//              kFaultHostAbort, from every state), 3 ResetFaults,
 //              0 None (only asks for a status frame), others -> UnknownCommand. Applied at once;
 //              the result goes out in FW_STATUS at the next step().
 //
@@ -26,16 +29,12 @@
 //   EMCY_FW    when a fault appears (error code of fault_flags.hpp, FaultFlags = all latched,
 //              Detail = the new flags) and 0x0000 after ResetFaults; at most one per
 //              emcy_inhibit_cycles (later news waits, it is not lost).
-//   HIP_CMD    τ = HipPdController(θ, θ̇, θd), Enable 1 — in Fault/Boot τ = 0, Enable 0.
-//   WINCH_CMD  T = TensionLoop(calibration⁻¹(Kp), measured) — in Fault/Boot, or before any
-//              WINCH_FB, the set-point itself (open loop). Enable 1 always: the trunk stays stiff.
+//   HIP_CMD    the core's torque and enable (clamped to what the frame carries, counted).
+//   WINCH_CMD  the core's tension (clamped to the frame's range), Enable 1 always.
 //   FW_STATUS  every status_period_cycles, and at the first step() after a host command or a new
 //              fault. RxRejected/RxUnknown saturate at 65535 on the wire (telemetry keeps 32 bits).
 //   HB_FW      every cycle: NmtState 5 (Operational; 0 BootUp before init()), Fault bit in Fault.
 // HIP_CMD and WINCH_CMD carry E2E protection with their own alive counters (0, 1, ... 15, 0, ...).
-//
-// Set-points by state: Idle θd = 0, Kp = K_high; Running/Hold θd = HipTrajectory(t),
-// Kp = StiffnessSchedule(t); Done θd = θmax, Kp = K_high; Fault: Kp = K_high (safe state).
 //
 // No heap, no exceptions, no RTTI; every buffer is a member.
 #pragma once
@@ -45,13 +44,7 @@
 
 #include "app/firmware_config.hpp"
 #include "app/firmware_telemetry.hpp"
-#include "app/transition_state_machine.hpp"
-#include "app/watchdog.hpp"
-#include "controllers/calibration_table.hpp"
-#include "controllers/hip_pd_controller.hpp"
-#include "controllers/hip_trajectory.hpp"
-#include "controllers/stiffness_schedule.hpp"
-#include "controllers/tension_loop.hpp"
+#include "app/transition_core.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/can_port.hpp"
 
@@ -84,12 +77,16 @@ class FirmwareNode {
   void step();
 
   const FirmwareTelemetry& telemetry() const { return telemetry_; }
-  const FirmwareConfig& config() const { return config_; }
-  NodeState state() const { return sm_.state(); }
+  // The core's inputs as decoded so far (the measurements of the next step()).
+  const SensorSnapshot& sensors() const { return sensors_; }
+  const FirmwareConfig& config() const { return core_.config(); }
+  NodeState state() const { return core_.state(); }
 
  private:
   void handle_host_command(const CanFrame& frame);
+  void publish(const Commands& commands);
   void raise(FaultFlags flags);
+  void note_fresh_faults(FaultFlags fresh);
   void send(const CanFrame& frame);
   void send_emcy();
   void send_hip_cmd(float torque_Nm, bool enable);
@@ -97,33 +94,18 @@ class FirmwareNode {
   void send_status();
   void send_heartbeat();
 
-  FirmwareConfig config_;
   FirmwareNode(const FirmwareNode&) = default;  // only through the port-taking copy above
 
   CanPort* port_;
-  bool initialized_ = false;
-
-  CalibrationTable calibration_{};
-  TransitionStateMachine sm_{};
-  Watchdog watchdog_;
-  HipTrajectory trajectory_;
-  HipPdController hip_pd_;
-  StiffnessSchedule schedule_{};
-  TensionLoop tension_loop_;
+  TransitionCore core_;
   can::E2EReceiver host_cmd_e2e_;
+  SensorSnapshot sensors_{};
 
-  // Frames seen since the previous step() (watchdog inputs).
-  bool sync_seen_ = false;
-  bool hip_fb_seen_ = false;
-  bool winch_fb_seen_ = false;
-  bool posture_seen_ = false;
   // Lockstep bookkeeping of the cycle being assembled.
   bool sync_pending_ = false;
   bool hip_fb_since_sync_ = false;
   bool winch_fb_since_sync_ = false;
-  bool sync_after_start_ = false;
   bool have_sync_counter_ = false;
-  bool have_winch_fb_ = false;
 
   uint8_t hip_cmd_counter_ = 0;
   uint8_t winch_cmd_counter_ = 0;

@@ -52,10 +52,12 @@ void expect_counters(const FirmwareTelemetry& t, const Expected& e, const char* 
   ASSERT_EQ(t.rx.frames, t.rx.accepted + t.rx.rejected + t.rx.unknown + t.rx.ignored) << where;
 }
 
-void expect_sane(const FirmwareTelemetry& t) {
+void expect_sane(const FirmwareNode& node) {
+  const FirmwareTelemetry& t = node.telemetry();
+  const SensorSnapshot& s = node.sensors();
   ASSERT_LE(static_cast<int>(t.state), 5);
-  ASSERT_TRUE(std::isfinite(t.hip_angle_rad) && std::isfinite(t.hip_velocity_rad_s));
-  ASSERT_TRUE(std::isfinite(t.tension_measured_N) && std::isfinite(t.hip_torque_cmd_Nm));
+  ASSERT_TRUE(std::isfinite(s.hip_angle_rad) && std::isfinite(s.hip_velocity_rad_s));
+  ASSERT_TRUE(std::isfinite(s.tension_N) && std::isfinite(t.hip_torque_cmd_Nm));
   ASSERT_TRUE(std::isfinite(t.tension_command_N) && std::isfinite(t.theta_d_rad));
   ASSERT_GE(t.tension_command_N, 0.0f);
   ASSERT_LE(std::fabs(t.hip_torque_cmd_Nm), 3276.8f);
@@ -107,7 +109,7 @@ TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCount
         if (++n % 7 == 0) {  // the control loop runs meanwhile, on whatever the frames left
           node.step();
           ASSERT_TRUE(port.last_valid);
-          expect_sane(node.telemetry());
+          expect_sane(node);
         }
       }
     }
@@ -117,7 +119,7 @@ TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCount
   EXPECT_GT(e.rejected_e2e, 0u);
   for (int i = 0; i < 200; ++i) {
     node.step();
-    expect_sane(node.telemetry());
+    expect_sane(node);
   }
 }
 

@@ -1,5 +1,6 @@
-// What the node did in its last cycle and has counted since start: for SIL traces, tests and a
-// debugger's watch window. Plain data, updated by FirmwareNode only.
+// What the node did in its last cycle and has counted since start: for FW_STATUS, SIL traces, tests
+// and a debugger's watch window. Plain data, updated by FirmwareNode only; never read back as an
+// input (the core's inputs are the node's SensorSnapshot).
 #pragma once
 
 #include <cstdint>
@@ -43,7 +44,7 @@ struct FirmwareTelemetry {
 
   // Set-points and commands of the last cycle.
   float theta_d_rad = 0.0f;
-  float kp_setpoint_Nm_per_rad = 0.0f;
+  float kp_setpoint_Nm_per_rad = 0.0f;  // the trunk's stiffness set-point (K_low … K_high)
   float tension_setpoint_N = 0.0f;
   float tension_command_N = 0.0f;
   float hip_torque_cmd_Nm = 0.0f;  // as put in HIP_CMD (before its 0.1 N·m quantisation)
@@ -54,12 +55,9 @@ struct FirmwareTelemetry {
   uint32_t hip_torque_clamped = 0;      // cycles the torque exceeded what HIP_CMD can carry
   uint32_t tension_lookup_clamped = 0;  // cycles Kp fell (by rounding) outside the table: its end used
 
-  // Latest sensor values.
-  float hip_angle_rad = 0.0f;
-  float hip_velocity_rad_s = 0.0f;
+  // Latest values of what the core does not use (its inputs: FirmwareNode::sensors()).
   float hip_torque_measured_Nm = 0.0f;
   uint8_t hip_drive_state = 0;
-  float tension_measured_N = 0.0f;
   uint8_t winch_state = 0;
   float link_pitch_rad[8] = {};
   uint8_t sync_counter = 0;     // of the last SYNC

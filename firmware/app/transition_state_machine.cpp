@@ -16,6 +16,10 @@ constexpr float kLimitSlack = 1.0e-6f;
 
 bool finite_nonneg(float x) { return std::isfinite(x) && x >= 0.0f; }
 
+// The stiffness range of the configured table (calibration_points checked by the caller).
+float table_k_min(const FirmwareConfig& c) { return c.calibration_stiffness_Nm_per_rad[0]; }
+float table_k_max(const FirmwareConfig& c) { return c.calibration_stiffness_Nm_per_rad[c.calibration_points - 1]; }
+
 // x in [lo, hi] up to the slack; then x is put exactly inside (it differs by rounding only).
 bool accept_in_range(float& x, float lo, float hi) {
   if (x < lo - std::fabs(lo) * kLimitSlack || x > hi + std::fabs(hi) * kLimitSlack) return false;
@@ -49,18 +53,25 @@ const char* to_string(CmdResult result) {
   return "?";
 }
 
-bool TransitionStateMachine::config_valid(const Config& c) {
+bool TransitionStateMachine::config_valid(const FirmwareConfig& c) {
+  if (c.calibration_points < 2 || c.calibration_points > CalibrationTable::kMaxPoints) return false;
+  const float k_min = table_k_min(c);
+  const float k_max = table_k_max(c);
   int64_t us = 0;
   return c.control_period_us > 0 && duration_to_us(c.hold_s, us) && finite_nonneg(c.ts_min_s) &&
-         c.ts_min_s > 0.0f && duration_to_us(c.ts_max_s, us) && c.ts_min_s <= c.ts_max_s &&
-         finite_nonneg(c.k_min_Nm_per_rad) && std::isfinite(c.k_max_Nm_per_rad) &&
-         c.k_min_Nm_per_rad <= c.k_max_Nm_per_rad && std::isfinite(c.k_high_default_Nm_per_rad) &&
-         c.k_high_default_Nm_per_rad >= c.k_min_Nm_per_rad && c.k_high_default_Nm_per_rad <= c.k_max_Nm_per_rad;
+         c.ts_min_s > 0.0f && duration_to_us(c.ts_max_s, us) && c.ts_min_s <= c.ts_max_s && finite_nonneg(k_min) &&
+         std::isfinite(k_max) && k_min <= k_max && std::isfinite(c.k_high_default_Nm_per_rad) &&
+         c.k_high_default_Nm_per_rad >= k_min && c.k_high_default_Nm_per_rad <= k_max;
 }
 
-TransitionStateMachine::TransitionStateMachine(const Config& config)
-    : config_(config), config_ok_(config_valid(config)) {
+TransitionStateMachine::TransitionStateMachine(const FirmwareConfig& config)
+    : control_period_us_(config.control_period_us),
+      ts_min_s_(config.ts_min_s),
+      ts_max_s_(config.ts_max_s),
+      config_ok_(config_valid(config)) {
   if (config_ok_) {
+    k_min_Nm_per_rad_ = table_k_min(config);
+    k_max_Nm_per_rad_ = table_k_max(config);
     duration_to_us(config.hold_s, hold_us_);
     params_ = Params{config.k_high_default_Nm_per_rad, config.k_high_default_Nm_per_rad, 1.0f};
   }
@@ -80,20 +91,15 @@ CmdResult TransitionStateMachine::start(const Params& p, bool inputs_live) {
   if (state_ != NodeState::Idle || start_pending_ || !inputs_live) return CmdResult::WrongState;
   if (!std::isfinite(p.k_low) || !std::isfinite(p.k_high) || !std::isfinite(p.ts_s)) return CmdResult::NotFinite;
   Params accepted = p;
-  if (!accept_in_range(accepted.ts_s, config_.ts_min_s, config_.ts_max_s)) return CmdResult::TsOutOfRange;
-  if (!accept_in_range(accepted.k_low, config_.k_min_Nm_per_rad, config_.k_max_Nm_per_rad)) {
+  if (!accept_in_range(accepted.ts_s, ts_min_s_, ts_max_s_)) return CmdResult::TsOutOfRange;
+  if (!accept_in_range(accepted.k_low, k_min_Nm_per_rad_, k_max_Nm_per_rad_)) {
     return CmdResult::KLowOutOfRange;
   }
-  if (!accept_in_range(accepted.k_high, config_.k_min_Nm_per_rad, config_.k_max_Nm_per_rad)) {
+  if (!accept_in_range(accepted.k_high, k_min_Nm_per_rad_, k_max_Nm_per_rad_)) {
     return CmdResult::KHighOutOfRange;
   }
   pending_params_ = accepted;
   start_pending_ = true;
-  return CmdResult::Accepted;
-}
-
-CmdResult TransitionStateMachine::abort() {
-  raise_faults(kFaultHostAbort);
   return CmdResult::Accepted;
 }
 
@@ -129,7 +135,7 @@ void TransitionStateMachine::on_cycle(bool sync_after_start) {
     return;
   }
   if (state_ == NodeState::Running || state_ == NodeState::Hold || state_ == NodeState::Done) {
-    t_us_ += config_.control_period_us;
+    t_us_ += control_period_us_;
     update_phase();
   }
 }

@@ -1,7 +1,7 @@
-// The transition's state machine (pure: no CAN, no controllers' state; the node wires it).
+// The transition's state machine (pure: no CAN, no controllers' state; the core wires it).
 //
 //   Boot --boot(ok)--> Idle --start (accepted)--> Running --t ≥ 8·Ts--> Hold --t ≥ 8·Ts+hold--> Done
-//   any state --raise_faults / abort--> Fault;   Fault | Done --reset_faults--> Idle
+//   any state --raise_faults--> Fault;   Fault | Done --reset_faults--> Idle
 //
 // Time: the transition clock t is counted in cycles × control_period_us. A start accepted in Idle is
 // pending until the first cycle whose SYNC came after it: that cycle is t = 0 (the node tells
@@ -15,14 +15,13 @@
 // k_min ≤ K_high ≤ k_max (KHighOutOfRange), k_min/k_max being the calibration table's stiffness
 // range — checked in that order. The limits allow a relative 1e-6 for the float decoding of a limit
 // sent on the bus; an accepted value is then put exactly inside its range.
-// Abort is accepted in every state (-> Fault, host-abort flag).
 // ResetFaults is accepted in Fault and Done, unless a latched fault cannot be reset (configuration).
 #pragma once
 
 #include <cstdint>
 
 #include "app/fault_flags.hpp"
-#include "controllers/article_constants.hpp"
+#include "app/firmware_config.hpp"
 #include "controllers/stiffness_schedule.hpp"
 
 namespace trunk::fw {
@@ -46,29 +45,20 @@ class TransitionStateMachine {
  public:
   using Params = StiffnessSchedule::Params;  // k_low, k_high [N·m/rad], ts_s [s]
 
-  struct Config {
-    int64_t control_period_us = kControlPeriod_us;
-    float hold_s = static_cast<float>(kHold_s);
-    float ts_min_s = static_cast<float>(kTsMin_s);
-    float ts_max_s = static_cast<float>(kTsMax_s);
-    float k_min_Nm_per_rad = kDefaultCalibrationStiffness_Nm_per_rad[0];
-    float k_max_Nm_per_rad = kDefaultCalibrationStiffness_Nm_per_rad[kDefaultCalibrationPoints - 1];
-    float k_high_default_Nm_per_rad = static_cast<float>(kStiffnessHigh_Nm_per_rad);  // before any start
-  };
+  // Reads the control period, hold, Ts range and K_high default of `config`; k_min/k_max are the
+  // ends of its calibration table's stiffness column.
+  TransitionStateMachine() : TransitionStateMachine(FirmwareConfig{}) {}
+  explicit TransitionStateMachine(const FirmwareConfig& config);
 
-  TransitionStateMachine() : TransitionStateMachine(Config{}) {}
-  explicit TransitionStateMachine(const Config& config);
-
-  // Period > 0, hold finite and ≥ 0, 0 < ts_min ≤ ts_max finite, 0 ≤ k_min ≤ k_max finite,
-  // k_high_default inside [k_min, k_max].
-  static bool config_valid(const Config& config);
+  // Period > 0, hold finite and ≥ 0, 0 < ts_min ≤ ts_max finite, a table of 2..kMaxPoints points
+  // with 0 ≤ k_min ≤ k_max finite, k_high_default inside [k_min, k_max].
+  static bool config_valid(const FirmwareConfig& config);
 
   // Leaves Boot: Idle if config_faults == 0 (and the config is valid), else Fault with those flags
   // (an invalid config adds kFaultConfigInvalid). No effect outside Boot.
   void boot(FaultFlags config_faults);
 
   CmdResult start(const Params& params, bool inputs_live);
-  CmdResult abort();
   CmdResult reset_faults();
   // Latches `flags` and enters Fault (from any state; a pending start is dropped). Returns the
   // flags that were not latched before (0: nothing new).
@@ -85,12 +75,15 @@ class TransitionStateMachine {
   const Params& params() const { return params_; }
   int64_t running_end_us() const { return running_end_us_; }  // 8·Ts
   int64_t hold_end_us() const { return hold_end_us_; }        // 8·Ts + hold
-  const Config& config() const { return config_; }
 
  private:
   void update_phase();
 
-  Config config_;
+  int64_t control_period_us_;
+  float ts_min_s_;
+  float ts_max_s_;
+  float k_min_Nm_per_rad_ = 0.0f;  // the table's range (set when the configuration is valid)
+  float k_max_Nm_per_rad_ = 0.0f;
   bool config_ok_;
   int64_t hold_us_ = 0;
   NodeState state_ = NodeState::Boot;

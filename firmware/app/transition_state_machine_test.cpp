@@ -14,7 +14,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 SM::Params good_params() { return SM::Params{200.0f, 5000.0f, 0.15f}; }
 
-SM idle_machine(const SM::Config& cfg = SM::Config{}) {
+SM idle_machine(const FirmwareConfig& cfg = FirmwareConfig{}) {
   SM sm(cfg);
   sm.boot(0);
   return sm;
@@ -22,7 +22,7 @@ SM idle_machine(const SM::Config& cfg = SM::Config{}) {
 
 // Drives a machine into each state.
 SM machine_in(NodeState s) {
-  SM::Config cfg;
+  FirmwareConfig cfg;
   cfg.hold_s = 0.05f;
   SM sm(cfg);
   if (s == NodeState::Boot) return sm;
@@ -63,15 +63,16 @@ TEST(TransitionStateMachine, BootWithAConfigFaultGoesToFault) {
 }
 
 TEST(TransitionStateMachine, InvalidOwnConfigFaultsAtBoot) {
-  SM::Config bad_cfgs[6];
+  FirmwareConfig bad_cfgs[7];
   bad_cfgs[0].control_period_us = 0;
   bad_cfgs[1].hold_s = -1.0f;
   bad_cfgs[2].ts_min_s = 2.0f;  // min > max
   bad_cfgs[2].ts_max_s = 1.0f;
-  bad_cfgs[3].k_min_Nm_per_rad = kNaN;
+  bad_cfgs[3].calibration_stiffness_Nm_per_rad[0] = kNaN;  // k_min
   bad_cfgs[4].k_high_default_Nm_per_rad = 6000.0f;  // outside the table
   bad_cfgs[5].hold_s = kInf;
-  for (const SM::Config& cfg : bad_cfgs) {
+  bad_cfgs[6].calibration_points = 1;  // no stiffness range
+  for (const FirmwareConfig& cfg : bad_cfgs) {
     EXPECT_FALSE(SM::config_valid(cfg));
     SM sm(cfg);
     sm.boot(0);
@@ -79,7 +80,7 @@ TEST(TransitionStateMachine, InvalidOwnConfigFaultsAtBoot) {
     EXPECT_EQ(sm.fault_flags(), kFaultConfigInvalid);
     EXPECT_EQ(sm.reset_faults(), CmdResult::WrongState);  // a configuration does not heal
   }
-  EXPECT_TRUE(SM::config_valid(SM::Config{}));
+  EXPECT_TRUE(SM::config_valid(FirmwareConfig{}));
 }
 
 TEST(TransitionStateMachine, StartIsAcceptedOnlyInIdle) {
@@ -166,9 +167,9 @@ TEST(TransitionStateMachine, StiffnessOutsideTheCalibrationRangeIsRefused) {
     SM sm = idle_machine();
     EXPECT_EQ(sm.start(SM::Params{c.k_low, c.k_high, 0.2f}, true), c.expected) << c.k_low << " " << c.k_high;
   }
-  SM::Config narrow;  // the range follows the table the node was configured with
-  narrow.k_min_Nm_per_rad = 300.0f;
-  narrow.k_max_Nm_per_rad = 4000.0f;
+  FirmwareConfig narrow;  // the range follows the table the node was configured with
+  narrow.calibration_stiffness_Nm_per_rad[0] = 300.0f;
+  narrow.calibration_stiffness_Nm_per_rad[1] = 4000.0f;
   narrow.k_high_default_Nm_per_rad = 4000.0f;
   SM sm = idle_machine(narrow);
   EXPECT_EQ(sm.start(SM::Params{200.0f, 4000.0f, 0.2f}, true), CmdResult::KLowOutOfRange);
@@ -231,7 +232,7 @@ TEST(TransitionStateMachine, RunningToHoldAtEightTsAndHoldToDoneAfterTheHoldTime
 }
 
 TEST(TransitionStateMachine, PhaseBoundariesNotOnACycleFallOnTheNextCycle) {
-  SM::Config cfg;
+  FirmwareConfig cfg;
   cfg.hold_s = 0.0105f;  // 10500 µs
   SM sm = idle_machine(cfg);
   ASSERT_EQ(sm.start(SM::Params{200.0f, 5000.0f, 0.0101f}, true), CmdResult::Accepted);  // 8·Ts = 80800 µs
@@ -248,7 +249,7 @@ TEST(TransitionStateMachine, PhaseBoundariesNotOnACycleFallOnTheNextCycle) {
 }
 
 TEST(TransitionStateMachine, ZeroHoldGoesFromRunningStraightToDone) {
-  SM::Config cfg;
+  FirmwareConfig cfg;
   cfg.hold_s = 0.0f;
   SM sm = idle_machine(cfg);
   ASSERT_EQ(sm.start(SM::Params{200.0f, 5000.0f, 0.01f}, true), CmdResult::Accepted);
@@ -261,10 +262,10 @@ TEST(TransitionStateMachine, ZeroHoldGoesFromRunningStraightToDone) {
   EXPECT_EQ(sm.state(), NodeState::Done);
 }
 
-TEST(TransitionStateMachine, AbortFromEveryStateFaultsWithTheHostAbortFlag) {
+TEST(TransitionStateMachine, HostAbortFromEveryStateFaultsWithTheHostAbortFlag) {
   for (NodeState s : kAllStates) {
     SM sm = machine_in(s);
-    EXPECT_EQ(sm.abort(), CmdResult::Accepted) << to_string(s);
+    sm.raise_faults(kFaultHostAbort);
     EXPECT_EQ(sm.state(), NodeState::Fault);
     EXPECT_NE(sm.fault_flags() & kFaultHostAbort, 0u);
   }

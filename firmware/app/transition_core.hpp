@@ -1,0 +1,104 @@
+// The firmware's control core: what one control cycle computes from the robot's measurements,
+// with neither the HAL nor CAN (FirmwareNode decodes frames into a SensorSnapshot, calls step()
+// and encodes the Commands).
+//
+// Per cycle (step):
+//   1. Watchdogs on what arrived since the previous cycle (only once init() ran): a timeout
+//      latches its fault (Commands::new_faults tells which flags are news).
+//   2. The state machine's cycle: this cycle's state and transition time t.
+//   3. Set-points by state: Idle θd = 0, K = K_high; Running/Hold θd = HipTrajectory(t),
+//      K = StiffnessSchedule(t); Done θd = θmax, K = K_high; Fault/Boot: K = K_high (safe state).
+//      K is the trunk's stiffness set-point [N·m/rad] (K_low … K_high), not the hip's gain.
+//   4. Controllers: τ = HipPdController(θ, θ̇, θd), enabled — in Fault/Boot τ = 0, disabled.
+//      T = TensionLoop(calibration⁻¹(K), measured) — in Fault/Boot, or before any tension was
+//      measured, the set-point itself (open loop, and the loop resumes bumplessly from it).
+//
+// Host commands and faults reported by the robot take effect at once (start, reset_faults,
+// raise_faults), between cycles; the results follow the state machine's rules.
+//
+// No heap, no exceptions, no RTTI.
+#pragma once
+
+#include <cstdint>
+
+#include "app/fault_flags.hpp"
+#include "app/firmware_config.hpp"
+#include "app/transition_state_machine.hpp"
+#include "app/watchdog.hpp"
+#include "controllers/calibration_table.hpp"
+#include "controllers/hip_pd_controller.hpp"
+#include "controllers/hip_trajectory.hpp"
+#include "controllers/stiffness_schedule.hpp"
+#include "controllers/tension_loop.hpp"
+
+namespace trunk::fw {
+
+// The robot's measurements as the core sees them at a cycle.
+struct SensorSnapshot {
+  float hip_angle_rad = 0.0f;       // latest HIP_FB
+  float hip_velocity_rad_s = 0.0f;
+  float tension_N = 0.0f;           // latest WINCH_FB
+  bool tension_measured = false;    // a tension has been received: the winch loop can close
+  Watchdog::Inputs arrived{};       // which sources reported since the previous cycle
+  bool sync_after_start = false;    // this cycle's SYNC came after the pending start
+};
+
+// What one cycle commands, and the set-points it came from (for telemetry).
+struct Commands {
+  float hip_torque_Nm = 0.0f;
+  bool hip_enable = false;
+  float winch_tension_N = 0.0f;      // the winch is always enabled: the trunk stays stiff
+  FaultFlags new_faults = 0;         // latched by this cycle's watchdogs and not latched before
+
+  float theta_d_rad = 0.0f;
+  float stiffness_setpoint_Nm_per_rad = 0.0f;
+  float tension_setpoint_N = 0.0f;
+  bool hip_torque_saturated = false;    // the configured torque limit acted
+  bool hip_pd_invalid = false;          // the PD law had unusable input: torque 0
+  bool tension_saturated = false;
+  bool tension_lookup_clamped = false;  // K fell (by rounding) outside the table: its end's tension used
+};
+
+class TransitionCore {
+ public:
+  struct InitResult {
+    ConfigError config_error = ConfigError::None;
+    CalibrationStatus calibration_status = CalibrationStatus::Ok;
+  };
+
+  explicit TransitionCore(const FirmwareConfig& config);
+
+  // Checks the configuration (check_config): Boot -> Idle, or Fault with kFaultConfigInvalid (the
+  // default table then stays in use for the safe state's tension). Faults raised before init()
+  // stay latched. Only the first call has an effect.
+  InitResult init();
+  bool initialized() const { return initialized_; }
+
+  // The host's commands (the state machine's rules; a reset also restarts the watchdogs' counts).
+  CmdResult start(const TransitionStateMachine::Params& params);
+  CmdResult reset_faults();
+  // Latches `flags` (-> Fault); returns the flags not latched before.
+  FaultFlags raise_faults(FaultFlags flags) { return sm_.raise_faults(flags); }
+
+  Commands step(const SensorSnapshot& sensors);
+
+  const FirmwareConfig& config() const { return config_; }
+  NodeState state() const { return sm_.state(); }
+  FaultFlags fault_flags() const { return sm_.fault_flags(); }
+  bool start_pending() const { return sm_.start_pending(); }
+  int64_t t_us() const { return sm_.t_us(); }
+  const TransitionStateMachine::Params& params() const { return sm_.params(); }
+
+ private:
+  FirmwareConfig config_;
+  bool initialized_ = false;
+  CalibrationTable calibration_{};
+  TransitionStateMachine sm_{};
+  Watchdog watchdog_;
+  HipTrajectory trajectory_;
+  HipPdController hip_pd_;
+  StiffnessSchedule schedule_{};
+  TensionLoop tension_loop_;
+};
+
+}  // namespace trunk::fw
