@@ -1,8 +1,9 @@
-# The firmware node (state machine, watchdog, CAN wiring) and trunk_fw_core: everything the MCU
-# runs — app + controllers + generated codec + E2E — without the Linux HAL. This is what
-# cross-compiles (firmware/arm/).
+# The firmware node (the transition core: state machine, watchdog, controllers; its CAN adapter; the
+# cycle runner) and trunk_fw_core: everything the MCU runs — app + controllers + generated codec +
+# E2E — without the Linux HAL. This is what cross-compiles (firmware/arm/).
 
 set(TRUNK_FW_APP_SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/cycle_runner.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/firmware_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/firmware_node.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/transition_core.cpp
@@ -15,6 +16,7 @@ target_link_libraries(trunk_fw_core PUBLIC trunk_fw_hal_api trunk_fw_controllers
 target_compile_options(trunk_fw_core PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
 
 add_executable(trunk_fw_app_test
+  cycle_runner_test.cpp
   watchdog_test.cpp
   transition_state_machine_test.cpp
   firmware_config_test.cpp

@@ -1,13 +1,14 @@
 #include <gtest/gtest.h>
 
 #include "hal/clock.hpp"
+#include "hal/clock_test_support.hpp"
 #include "hal/linux_clock.hpp"
 
 namespace trunk::fw {
 namespace {
 
 TEST(FakeClock, MovesOnlyWhenTold) {
-  FakeClock clock(5);
+  testing::FakeClock clock(5);
   const Clock& c = clock;
   EXPECT_EQ(c.now_us(), 5u);
   clock.advance_us(1000);
