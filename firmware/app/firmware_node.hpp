@@ -8,6 +8,7 @@
 //                         (and call step() also when no cycle became ready for a period or more,
 //                          so the watchdogs see the robot's silence)
 //   real time (MCU):      every control_period_us: node.poll(); node.step();
+//   Both loops, on a Clock: CycleRunner (cycle_runner.hpp).
 //
 // Frames in (decoded with the cantools codec generated from trunk.dbc): every frame of the DBC
 // addressed to the firmware must have the DBC's DLC (else rejected and counted); HOST_CMD must also

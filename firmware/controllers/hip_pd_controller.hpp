@@ -45,7 +45,4 @@ class HipPdController {
   Config config_{};
 };
 
-// The name used in interfaces.md.
-using HipPdConfig = HipPdController::Config;
-
 }  // namespace trunk::fw

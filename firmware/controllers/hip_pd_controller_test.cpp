@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <limits>
-#include <type_traits>
 
 namespace trunk::fw {
 namespace {
@@ -22,7 +21,6 @@ TEST(HipPdController, DefaultsAreTheArticleGainsWithoutLimit) {
   EXPECT_EQ(c.kp_Nm_per_rad, 1000.0f);
   EXPECT_EQ(c.kd_Nms_per_rad, 5.0f);
   EXPECT_EQ(c.torque_limit_Nm, 0.0f);
-  static_assert(std::is_same_v<HipPdConfig, HipPdController::Config>);
 }
 
 TEST(HipPdController, HandComputedTorque) {
