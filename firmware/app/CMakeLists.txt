@@ -17,6 +17,7 @@ target_compile_options(trunk_fw_core PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_
 
 add_executable(trunk_fw_app_test
   cycle_runner_test.cpp
+  transition_core_test.cpp
   watchdog_test.cpp
   transition_state_machine_test.cpp
   firmware_config_test.cpp
