@@ -7,11 +7,15 @@ add_library(trunk_sim STATIC
   calibration_table.cpp
   chain_mass_matrix.cpp
   contact_model.cpp
+  implicit_contact_solver.cpp
   robot_spec.cpp
   run_monitor.cpp
   sha256.cpp
   trajectory_hash.cpp
+  twin_build.cpp
   twin.cpp
+  twin_observe.cpp
+  twin_snapshot.cpp
   twin_config.cpp
   twin_cli_options.cpp
   run_result_json.cpp
@@ -35,11 +39,13 @@ add_executable(trunk_sim_tests
   calibration_table_test.cpp
   chain_mass_matrix_test.cpp
   contact_model_test.cpp
+  implicit_contact_solver_test.cpp
   robot_spec_test.cpp
   run_monitor_test.cpp
   sha256_test.cpp
   twin_config_test.cpp
   twin_test.cpp
+  winch_lag_test.cpp
   physics_test.cpp
 )
 target_link_libraries(trunk_sim_tests PRIVATE trunk_sim trunk_sim_testing GTest::gtest_main Eigen3::Eigen)

@@ -17,7 +17,7 @@
 // Forces, each physics step, from the state at the step's start:
 //   gravity on every body; hip torque = the cycle's command (zero-order hold);
 //   trunk joints tau_i = -Kp*theta_i - Kd*theta_i_dot with Kp = calibration(tension), the tension
-//     following the winch command with a first-order lag tau_T (tau_T = 0: tension = command);
+//     following the winch command with a first-order lag tau_T (winch_lag.hpp; tau_T = 0: tension = command);
 //   penalty contacts (contact_model.hpp) at heel, toe, the support points while the support is present,
 //     and the fall-detection points (hip, every trunk joint, head).
 // Integration: Bullet's semi-implicit Euler (velocities from the ABA accelerations, then positions), at
@@ -26,7 +26,8 @@
 // forces; Implicit (default) / ImplicitDamping, the ABA first steps the velocities with every other force,
 // then each point in contact gets the force that satisfies the law at its end-of-step velocity
 // (v+ = v_free + dt J M^-1 J^T F, M from ChainMassMatrix at the step's start; projected Gauss-Seidel over
-// the points), and that force's velocity change dt M^-1 J^T F is added to Bullet's velocities.
+// the points: implicit_contact_solver.hpp), and that force's velocity change dt M^-1 J^T F is added to
+// Bullet's velocities.
 //
 // Run protocol: the twin starts at t = -settle_s in the four-legged posture (ankle at x = 0, foot on the
 // ground, trunk horizontal, every contact point exactly on its surface, zero velocity); t = 0 is the
@@ -50,6 +51,8 @@
 class btMultiBody;
 
 namespace trunk::sim {
+
+class ImplicitContactSolver;
 
 // What the firmware commands for one control cycle; both held constant over the cycle.
 struct CycleInputs {
@@ -144,7 +147,7 @@ struct TwinState {
 class Twin {
  public:
   // Validates the config (throws std::invalid_argument with a one-line message), builds the multibody
-  // (~0.5 ms) and places the robot at t = -settle_s.
+  // (about 3.3 µs of CPU: BM_BuildTwin in sim/bench) and places the robot at t = -settle_s.
   explicit Twin(TwinConfig config);
   Twin(const Twin& other);             // a new multibody, same state: continues bit-identically
   Twin& operator=(const Twin& other);
@@ -192,15 +195,17 @@ class Twin {
   void physics_step_for_benchmark();
 
  private:
+  // Defined in twin_internal.hpp, for the stage files: twin_build.cpp (building), twin.cpp (the cycle and
+  // the physics step), twin_observe.cpp (observation, energies, hash), twin_snapshot.cpp (state).
   struct PointDef;
   struct Kinematics;
+  struct AbaScratch;
 
   void build_multibody();
   void place_initial_posture();
   void read_kinematics(Kinematics& k) const;
   void joint_cos_sin(int bullet_link, double& c, double& s) const;
   void physics_step(double t_s, double dt_s, double stiffness_Nm_rad);
-  void solve_implicit_contacts(double dt_s);
   void update_sensors();
   void fill_trajectory_sample(const Kinematics& k, std::vector<double>& out) const;
   double mechanical_energy_J(const Kinematics& k, double stiffness_Nm_rad) const;
@@ -214,8 +219,8 @@ class Twin {
   int64_t settle_cycles_ = 0, end_cycle_ = 0;
 
   std::unique_ptr<btMultiBody> mb_;
-  struct Scratch;
-  std::unique_ptr<Scratch> scratch_;
+  std::unique_ptr<AbaScratch> aba_;
+  std::unique_ptr<ImplicitContactSolver> contact_solver_;
 
   std::vector<PointDef> points_;
   std::unique_ptr<Kinematics> kin_;  // per-step work buffers (no allocation while stepping)

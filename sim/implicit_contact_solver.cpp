@@ -1,0 +1,138 @@
+#include "implicit_contact_solver.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace trunk::sim {
+
+namespace {
+
+// Projected Gauss-Seidel sweeps over the points in contact. One suffices: the sweep starts from the
+// explicit forces (the normal ones carry the weight and couple the points most) and ends with the lightest
+// body's points, which are then exactly consistent with the law; the heavy lower body's points keep a
+// residual of order (their coupling to those points) x (the correction), which the next step absorbs (the
+// settled foot moves < 0.2 mm, tests; more sweeps change the dt study < 0.1 %).
+constexpr int kSweeps = 1;
+
+}  // namespace
+
+ImplicitContactSolver::ImplicitContactSolver(const std::vector<double>& mass_kg, const std::vector<double>& izz_kg_m2,
+                                             size_t max_points)
+    : chain_(mass_kg, izz_kg_m2) {
+  const size_t nq = chain_.size();
+  points_.resize(max_points);
+  order_.assign(max_points, 0);
+  buffer_.assign(4 * nq * max_points, 0.0);
+  double* next = buffer_.data();
+  for (Point& p : points_) {
+    for (double** v : {&p.jx, &p.jy, &p.wx, &p.wy}) {
+      *v = next;
+      next += nq;
+    }
+  }
+  xi_free_.assign(nq, 0.0);
+  dxi_.assign(nq, 0.0);
+  z_.assign(nq, 0.0);
+  delta_qd_.assign(6 + nq, 0.0);
+}
+
+void ImplicitContactSolver::add_point(size_t index, int body, double x_m, double y_m, double h_m, double vx_m_s,
+                                      double vy_m_s) {
+  Point& p = points_.at(count_++);
+  p.index = index;
+  p.body = body;
+  p.x = x_m;
+  p.y = y_m;
+  p.h = h_m;
+  p.vx_start = vx_m_s;
+  p.vy_start = vy_m_s;
+}
+
+void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegration mode, double dt_s,
+                                  const double* com_x_m, const double* com_y_m, const double* origin_x_m,
+                                  const double* origin_y_m, double c0, double s0, const double* v) {
+  if (!chain_.set_posture(com_x_m, com_y_m, origin_x_m, origin_y_m)) {
+    throw std::runtime_error("twin: the chain's mass matrix is not positive definite at this posture");
+  }
+  const size_t nq = chain_.size();
+  const size_t n_links = chain_.bodies() - 1;
+  const double* inv_d = chain_.inverse_pivots();
+  xi_free_[0] = c0 * v[2] - s0 * v[1];  // COM velocity in the lower body's frame (y, then x) -> world
+  xi_free_[1] = s0 * v[2] + c0 * v[1];
+  double phi_dot = v[0];
+  xi_free_[2] = phi_dot;
+  for (size_t b = 1; b <= n_links; ++b) {
+    phi_dot += v[2 + b];
+    xi_free_[2 + b] = phi_dot;
+  }
+  std::fill(z_.begin(), z_.end(), 0.0);
+  for (size_t j = 0; j < count_; ++j) {
+    Point& ip = points_[j];
+    const size_t body = static_cast<size_t>(ip.body);
+    chain_.point_jacobian(body, ip.x, ip.y, ip.jx, ip.jy);
+    chain_.forward(ip.jx, body, ip.wx);
+    chain_.forward(ip.jy, body, ip.wy);
+    ip.first = chain_.first_nonzero(body);
+    const double* __restrict wx = ip.wx;
+    const double* __restrict wy = ip.wy;
+    double* __restrict z = z_.data();
+    double kxx = 0.0, kxy = 0.0, kyy = 0.0;
+    for (size_t i = ip.first; i < nq; ++i) {
+      kxx += wx[i] * wx[i] * inv_d[i];
+      kxy += wx[i] * wy[i] * inv_d[i];
+      kyy += wy[i] * wy[i] * inv_d[i];
+    }
+    ip.k = {dt_s * kxx, dt_s * kxy, dt_s * kyy};
+    double vx = 0.0, vy = 0.0;  // J xi_free over the point's non-zeros (X, Y, phi_0 .. phi_body)
+    for (size_t i = 0; i < 3 + body; ++i) {
+      vx += ip.jx[i] * xi_free_[i];
+      vy += ip.jy[i] * xi_free_[i];
+    }
+    ip.vx_free = vx;
+    ip.vy_free = vy;
+    // Initial guess: the explicit force (the normal forces carry the weight and couple the points most).
+    const ContactForce f0 = contact_force(params, ip.h, ip.vx_start, ip.vy_start);
+    ip.fx = f0.fx_N;
+    ip.fy = f0.fy_N;
+    const double fx = dt_s * ip.fx, fy = dt_s * ip.fy;
+    for (size_t i = ip.first; i < nq; ++i) z[i] += (wx[i] * fx + wy[i] * fy) * inv_d[i];
+  }
+  // Root first: the light bodies' points, whose own response dominates, come last and so end each sweep
+  // consistent with the law whatever the heavier points did before them.
+  for (size_t j = 0; j < count_; ++j) {
+    size_t i = j;
+    for (; i > 0 && points_[order_[i - 1]].body > points_[j].body; --i) order_[i] = order_[i - 1];
+    order_[i] = j;
+  }
+  const int sweeps = count_ > 1 ? kSweeps : 1;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    for (size_t o = 0; o < count_; ++o) {
+      Point& ip = points_[order_[o]];
+      const double* __restrict wx = ip.wx;
+      const double* __restrict wy = ip.wy;
+      double* __restrict z = z_.data();
+      // The point's end-of-step velocity with the other points' current forces but without its own.
+      double wzx = 0.0, wzy = 0.0;
+      for (size_t i = ip.first; i < nq; ++i) {
+        wzx += wx[i] * z[i];
+        wzy += wy[i] * z[i];
+      }
+      const double ax = ip.vx_free + wzx - (ip.k.xx * ip.fx + ip.k.xy * ip.fy);
+      const double ay = ip.vy_free + wzy - (ip.k.xy * ip.fx + ip.k.yy * ip.fy);
+      const ContactForce f = contact_force_implicit(params, mode, ip.h, ip.vx_start, ip.vy_start, ax, ay, ip.k);
+      const double dfx = dt_s * (f.fx_N - ip.fx), dfy = dt_s * (f.fy_N - ip.fy);
+      for (size_t i = ip.first; i < nq; ++i) z[i] += (wx[i] * dfx + wy[i] * dfy) * inv_d[i];
+      ip.fx = f.fx_N;
+      ip.fy = f.fy_N;
+    }
+  }
+  chain_.back(z_.data(), dxi_.data());
+  // Chain coordinates -> the multibody's velocity dofs (the inverse of the map above).
+  double* d = delta_qd_.data() + 6;
+  d[0] = dxi_[2];
+  d[1] = -s0 * dxi_[0] + c0 * dxi_[1];
+  d[2] = c0 * dxi_[0] + s0 * dxi_[1];
+  for (size_t b = 1; b <= n_links; ++b) d[2 + b] = dxi_[2 + b] - dxi_[1 + b];
+}
+
+}  // namespace trunk::sim
