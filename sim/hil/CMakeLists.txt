@@ -3,16 +3,29 @@ if(NOT TRUNK_LCM_FOUND)
   return()
 endif()
 
-add_library(trunk_hil_twin STATIC bus_observer.cpp lcm_link.cpp twin_options.cpp twin_session.cpp)
+add_library(trunk_hil_twin STATIC
+  bus_observer.cpp
+  firmware_status_names.cpp
+  hil_report.cpp
+  hil_run.cpp
+  lcm_link.cpp
+  lockstep_runner.cpp
+  realtime_runner.cpp
+  sim_control_server.cpp
+  stop_signal.cpp
+  twin_options.cpp
+  twin_session.cpp
+)
 target_include_directories(trunk_hil_twin PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(trunk_hil_twin PUBLIC trunk_sil trunk_fw_hal_linux trunk_lcm_types)
+target_link_libraries(trunk_hil_twin PUBLIC trunk_sil trunk_fw_hal_linux trunk_lcm_types
+                      PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(trunk_hil_twin PRIVATE ${TRUNK_WARNINGS})
 
 add_executable(trunk-twin trunk_twin_main.cpp)
 target_link_libraries(trunk-twin PRIVATE trunk_hil_twin)
 target_compile_options(trunk-twin PRIVATE ${TRUNK_WARNINGS})
 
-add_executable(trunk_hil_twin_test bus_observer_test.cpp twin_options_test.cpp)
-target_link_libraries(trunk_hil_twin_test PRIVATE trunk_hil_twin GTest::gtest_main)
+add_executable(trunk_hil_twin_test bus_observer_test.cpp hil_report_test.cpp twin_options_test.cpp)
+target_link_libraries(trunk_hil_twin_test PRIVATE trunk_hil_twin nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_options(trunk_hil_twin_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(trunk_hil_twin_test PROPERTIES LABELS sim)

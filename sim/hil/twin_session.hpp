@@ -16,58 +16,18 @@
 // Both: a drive that hears no command for drive_timeout_cycles goes to zero torque (RobotNodes);
 //   then the firmware counts as lost: the twin stops waiting, the robot goes on with zero hip torque
 //   to the end of the run, and the run is a reported HIL failure.
+//
+// The parts: hil_report.hpp (the report, its JSON and LCM message), sim_control_server.hpp (LCM sim
+// control and status), hil_run.hpp (what a run's cycles share), lockstep_runner.hpp, realtime_runner.hpp.
 #pragma once
 
-#include <cstdint>
 #include <memory>
-#include <optional>
-#include <string>
-#include <vector>
 
-#include "hal/socketcan_port.hpp"
-#include "hil/bus_observer.hpp"
+#include "hil/hil_report.hpp"
+#include "hil/stop_signal.hpp"  // request_stop(), for main()'s signal handler
 #include "hil/twin_options.hpp"
-#include "nodes/robot_nodes.hpp"
-#include "run_monitor.hpp"
 
 namespace trunk::sim {
-
-struct Percentiles {
-  double p50 = 0.0, p99 = 0.0, max = 0.0;
-  size_t count = 0;
-};
-Percentiles percentiles(std::vector<double> samples);  // nearest rank; all 0 for no samples
-
-struct HilReport {
-  RunResult run;
-  HilMode mode = HilMode::Lockstep;
-  double time_scale = 1.0;   // realtime: wall µs per simulated µs
-  std::string model;
-  TwinConfig twin;
-  int64_t cycles = 0;
-  double wall_s = 0.0;
-  bool hil_ok = true;
-  std::string hil_failure;   // first reason the session did not go as planned
-  bool stopped = false;      // ended by SIGTERM/SIGINT or sim-control STOP
-  std::optional<HostStart> start;     // the host's START, as decoded from the bus
-  int64_t start_wait_ms = 0;          // wall time the twin waited at t = 0
-  uint64_t late_frames = 0, missing_frames = 0;
-  uint64_t lockstep_timeouts = 0;     // cycles stepped without both commands (lockstep)
-  uint64_t deadline_misses = 0;       // realtime: boundaries handled a whole period late or more
-  Percentiles cycle_time_us, cycle_jitter_us, response_us;
-  std::optional<double> last_command_t_s;     // twin time of the last cycle with both commands
-  std::optional<double> drive_zero_torque_t_s;  // first cycle the drive applied zero torque by its timeout
-  // The firmware as seen on the bus (last FW_STATUS, last HB_FW).
-  std::string fw_state_seen;
-  uint16_t fw_faults_seen = 0;
-  bool hb_fw_fault_seen = false;
-  uint64_t bus_frames_rx = 0, bus_errors = 0;
-  RobotNodesCounters nodes{};
-  // This run's LCM traffic (all 0 with --no-lcm): what a logger should hold, and what never left.
-  uint64_t lcm_states_published = 0, lcm_publish_failures = 0;
-};
-
-std::string report_json(const HilReport& r);
 
 class TwinSession {
  public:
@@ -81,8 +41,5 @@ class TwinSession {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// Set by the signal handler of main(): ends the session at the next cycle.
-void request_stop();
 
 }  // namespace trunk::sim

@@ -1,0 +1,12 @@
+// The names of the firmware's FW_STATUS values, for messages and the run report. Written by hand from the
+// DBC's value tables for now; when the generated tables exist, these two functions are what changes.
+#pragma once
+
+#include <cstdint>
+
+namespace trunk::sim {
+
+const char* fw_state_name(uint8_t state);        // FW_STATUS.State: "Boot", "Idle", ...; "?" otherwise
+const char* cmd_result_name(uint8_t result);     // FW_STATUS.CmdResult: "Accepted", ...; "?" otherwise
+
+}  // namespace trunk::sim
