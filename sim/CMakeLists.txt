@@ -20,6 +20,8 @@ add_library(trunk_sim STATIC
 # the firmware; the twin does not link the firmware).
 target_include_directories(trunk_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../firmware)
 target_link_libraries(trunk_sim PUBLIC PkgConfig::BULLET_F64)
+# The twin programs' shared options (CLI11) and run JSON (nlohmann-json); SHA-256 for the trajectory hash.
+target_link_libraries(trunk_sim PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
 target_compile_options(trunk_sim PRIVATE ${TRUNK_WARNINGS})
 target_compile_features(trunk_sim PUBLIC cxx_std_17)
 

@@ -1,115 +1,61 @@
 #include "sha256.hpp"
 
-#include <algorithm>
-#include <cstring>
+#include <openssl/evp.h>
+
+#include <stdexcept>
 
 namespace trunk::sim {
+
 namespace {
 
-constexpr uint32_t kRoundConstants[64] = {
-    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
-    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
-    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
-    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
-    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
-    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
-    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
-
-constexpr uint32_t rotr(uint32_t x, unsigned n) { return (x >> n) | (x << (32u - n)); }
+EVP_MD_CTX* new_context() {
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  if (ctx == nullptr) throw std::runtime_error("SHA-256: EVP_MD_CTX_new failed");
+  return ctx;
+}
 
 }  // namespace
 
-void Sha256::reset() {
-  h_ = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
-  buffer_len_ = 0;
-  length_bytes_ = 0;
+void Sha256::FreeContext::operator()(evp_md_ctx_st* ctx) const { EVP_MD_CTX_free(ctx); }
+
+Sha256::Sha256() : ctx_(new_context()) {
+  if (EVP_DigestInit_ex(ctx_.get(), EVP_sha256(), nullptr) != 1) throw std::runtime_error("SHA-256: init failed");
 }
 
-void Sha256::compress(const uint8_t block[64]) {
-  uint32_t w[64];
-  for (int i = 0; i < 16; ++i) {
-    w[i] = (uint32_t{block[4 * i]} << 24) | (uint32_t{block[4 * i + 1]} << 16) |
-           (uint32_t{block[4 * i + 2]} << 8) | uint32_t{block[4 * i + 3]};
-  }
-  for (int i = 16; i < 64; ++i) {
-    const uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
-    const uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
-    w[i] = w[i - 16] + s0 + w[i - 7] + s1;
-  }
-  uint32_t a = h_[0], b = h_[1], c = h_[2], d = h_[3], e = h_[4], f = h_[5], g = h_[6], h = h_[7];
-  for (int i = 0; i < 64; ++i) {
-    const uint32_t s1 = rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25);
-    const uint32_t ch = (e & f) ^ (~e & g);
-    const uint32_t t1 = h + s1 + ch + kRoundConstants[i] + w[i];
-    const uint32_t s0 = rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22);
-    const uint32_t maj = (a & b) ^ (a & c) ^ (b & c);
-    const uint32_t t2 = s0 + maj;
-    h = g;
-    g = f;
-    f = e;
-    e = d + t1;
-    d = c;
-    c = b;
-    b = a;
-    a = t1 + t2;
-  }
-  h_[0] += a;
-  h_[1] += b;
-  h_[2] += c;
-  h_[3] += d;
-  h_[4] += e;
-  h_[5] += f;
-  h_[6] += g;
-  h_[7] += h;
+Sha256::Sha256(const Sha256& other) : ctx_(new_context()) {
+  if (EVP_MD_CTX_copy_ex(ctx_.get(), other.ctx_.get()) != 1) throw std::runtime_error("SHA-256: copy failed");
+}
+
+Sha256& Sha256::operator=(const Sha256& other) {
+  if (this != &other) *this = Sha256(other);
+  return *this;
 }
 
 void Sha256::update(const void* data, size_t n_bytes) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  length_bytes_ += n_bytes;
-  while (n_bytes > 0) {
-    const size_t take = std::min(n_bytes, buffer_.size() - buffer_len_);
-    std::memcpy(buffer_.data() + buffer_len_, p, take);
-    buffer_len_ += take;
-    p += take;
-    n_bytes -= take;
-    if (buffer_len_ == buffer_.size()) {
-      compress(buffer_.data());
-      buffer_len_ = 0;
-    }
-  }
+  if (EVP_DigestUpdate(ctx_.get(), data, n_bytes) != 1) throw std::runtime_error("SHA-256: update failed");
 }
 
 Sha256::Digest Sha256::digest() const {
-  Sha256 tail = *this;  // padding happens on a copy, so the running hash can go on
-  const uint64_t bit_length = length_bytes_ * 8u;
-  const uint8_t one_bit = 0x80;
-  tail.update(&one_bit, 1);
-  const uint8_t zero = 0;
-  while (tail.buffer_len_ != 56) tail.update(&zero, 1);
-  uint8_t length_be[8];
-  for (int i = 0; i < 8; ++i) length_be[i] = static_cast<uint8_t>(bit_length >> (56 - 8 * i));
-  tail.update(length_be, 8);
-  Digest out{};
-  for (int i = 0; i < 8; ++i) {
-    out[4 * i] = static_cast<uint8_t>(tail.h_[i] >> 24);
-    out[4 * i + 1] = static_cast<uint8_t>(tail.h_[i] >> 16);
-    out[4 * i + 2] = static_cast<uint8_t>(tail.h_[i] >> 8);
-    out[4 * i + 3] = static_cast<uint8_t>(tail.h_[i]);
+  Sha256 finishing(*this);  // EVP_DigestFinal_ex ends a context: finish a copy
+  Digest d{};
+  unsigned int n = 0;
+  if (EVP_DigestFinal_ex(finishing.ctx_.get(), d.data(), &n) != 1 || n != d.size()) {
+    throw std::runtime_error("SHA-256: final failed");
   }
-  return out;
-}
-
-std::string Sha256::to_hex(const Digest& d) {
-  static const char* const kHex = "0123456789abcdef";
-  std::string s(64, '0');
-  for (size_t i = 0; i < d.size(); ++i) {
-    s[2 * i] = kHex[d[i] >> 4];
-    s[2 * i + 1] = kHex[d[i] & 0xF];
-  }
-  return s;
+  return d;
 }
 
 std::string Sha256::hex_digest() const { return to_hex(digest()); }
+
+std::string Sha256::to_hex(const Digest& d) {
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  s.reserve(2 * d.size());
+  for (uint8_t b : d) {
+    s.push_back(digits[b >> 4]);
+    s.push_back(digits[b & 0xF]);
+  }
+  return s;
+}
 
 }  // namespace trunk::sim

@@ -1,12 +1,15 @@
-// SHA-256 (FIPS 180-4), incremental. Small and dependency-free so that the twin's trajectory hash is the
-// same wherever the twin is built. The context is a plain value: copying it forks the hash (used when a
-// settled twin is cloned to start many runs).
+// SHA-256 (FIPS 180-4), incremental, from OpenSSL's libcrypto (EVP interface). The context is a value:
+// copying it forks the hash (used when a settled twin is cloned to start many runs). libcrypto's
+// failures (out of memory) are std::runtime_error.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
+
+struct evp_md_ctx_st;  // OpenSSL's EVP_MD_CTX, kept out of this header
 
 namespace trunk::sim {
 
@@ -14,23 +17,25 @@ class Sha256 {
  public:
   using Digest = std::array<uint8_t, 32>;
 
-  Sha256() { reset(); }
-  void reset();
+  Sha256();
+  Sha256(const Sha256& other);
+  Sha256& operator=(const Sha256& other);
+  Sha256(Sha256&&) noexcept = default;
+  Sha256& operator=(Sha256&&) noexcept = default;
+  ~Sha256() = default;
+
   void update(const void* data, size_t n_bytes);
   // Digest of everything given so far; the context itself is left unchanged (more updates may follow).
   Digest digest() const;
   std::string hex_digest() const;
-  uint64_t bytes_hashed() const { return length_bytes_; }
 
   static std::string to_hex(const Digest& d);
 
  private:
-  void compress(const uint8_t block[64]);
-
-  std::array<uint32_t, 8> h_{};
-  std::array<uint8_t, 64> buffer_{};
-  size_t buffer_len_ = 0;
-  uint64_t length_bytes_ = 0;
+  struct FreeContext {
+    void operator()(evp_md_ctx_st* ctx) const;
+  };
+  std::unique_ptr<evp_md_ctx_st, FreeContext> ctx_;
 };
 
 }  // namespace trunk::sim

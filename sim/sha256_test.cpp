@@ -13,7 +13,8 @@ std::string sha_of(const std::string& s) {
   return h.hex_digest();
 }
 
-// Test vectors of FIPS 180-4 / NIST CSRC examples.
+// Published vectors: FIPS 180-2 appendix B ("abc", the 448-bit two-block message, a million 'a'), and the
+// empty message (NIST CSRC examples).
 TEST(Sha256, EmptyMessage) {
   EXPECT_EQ(sha_of(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
 }
