@@ -68,9 +68,8 @@ target_link_libraries(e2e_test PRIVATE trunk_can_e2e GTest::gtest_main)
 target_compile_options(e2e_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(e2e_test PROPERTIES LABELS unit)
 
-add_executable(codec_vectors_test codec_vectors_test.cpp codec_roundtrip_test.cpp test_support/mini_json.cpp)
-target_link_libraries(codec_vectors_test PRIVATE trunk_can_codec trunk_can_e2e GTest::gtest_main)
-target_include_directories(codec_vectors_test PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+add_executable(codec_vectors_test codec_vectors_test.cpp codec_roundtrip_test.cpp)
+target_link_libraries(codec_vectors_test PRIVATE trunk_can_codec trunk_can_e2e nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_options(codec_vectors_test PRIVATE ${TRUNK_WARNINGS})
 target_compile_definitions(codec_vectors_test PRIVATE
   TRUNK_CAN_TEST_VECTORS="${CMAKE_CURRENT_SOURCE_DIR}/test_vectors.json")

@@ -6,25 +6,33 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <fstream>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "e2e/e2e.hpp"
-#include "test_support/mini_json.hpp"
 #include "trunk_can_reflect.hpp"
 
 namespace trunk::can {
 namespace {
 
-using test::JsonValue;
+using Json = nlohmann::json;
 
-const JsonValue& vectors_doc() {
-  static const JsonValue doc = test::read_json_file(TRUNK_CAN_TEST_VECTORS);
-  return doc;
+const Json& vectors() {
+  static const Json doc = [] {
+    std::ifstream in(TRUNK_CAN_TEST_VECTORS);
+    if (!in) throw std::runtime_error("cannot read " + std::string(TRUNK_CAN_TEST_VECTORS));
+    return Json::parse(in);
+  }();
+  return doc.at("vectors");
 }
 
-const std::vector<JsonValue>& vectors() { return vectors_doc().at("vectors").array; }
+std::string text(const Json& v, const char* key) { return v.at(key).get<std::string>(); }
+double number(const Json& v, const char* key) { return v.at(key).get<double>(); }
 
 std::vector<uint8_t> from_hex(const std::string& hex) {
   std::vector<uint8_t> out;
@@ -55,82 +63,82 @@ double tolerance(const reflect::SignalInfo& sig, double value) {
   return sig.scale / 2.0 + ulp;
 }
 
-std::string label(const JsonValue& v) { return v.at("message").string + " / " + v.at("case").string; }
+std::string label(const Json& v) { return text(v, "message") + " / " + text(v, "case"); }
 
 TEST(CodecVectors, FileIsWellFormedAndCoversEveryMessage) {
   ASSERT_FALSE(vectors().empty());
   for (const reflect::MessageInfo& m : reflect::kMessages) {
     int n = 0;
-    for (const JsonValue& v : vectors()) n += (v.at("message").string == m.meta->name) ? 1 : 0;
+    for (const Json& v : vectors()) n += (text(v, "message") == m.meta->name) ? 1 : 0;
     EXPECT_GE(n, 3) << m.meta->name << ": expected at least min, max and one hand case";
   }
-  for (const JsonValue& v : vectors()) {
+  for (const Json& v : vectors()) {
     SCOPED_TRACE(label(v));
-    const reflect::MessageInfo* m = reflect::find_message(v.at("message").string.c_str());
+    const reflect::MessageInfo* m = reflect::find_message(text(v, "message").c_str());
     ASSERT_NE(m, nullptr) << "vector for a message not in the DBC";
-    EXPECT_EQ(static_cast<uint32_t>(v.at("frame_id").number), m->meta->frame_id);
-    EXPECT_EQ(static_cast<uint8_t>(v.at("dlc").number), m->meta->dlc);
-    EXPECT_EQ(from_hex(v.at("data").string).size(), m->meta->dlc);
-    const JsonValue& sigs = v.at("signals");
-    EXPECT_EQ(sigs.object.size(), m->signal_count) << "every signal of the message must be given";
-    for (const auto& kv : sigs.object) EXPECT_NE(reflect::find_signal(*m, kv.first.c_str()), nullptr) << kv.first;
+    EXPECT_EQ(static_cast<uint32_t>(number(v, "frame_id")), m->meta->frame_id);
+    EXPECT_EQ(static_cast<uint8_t>(number(v, "dlc")), m->meta->dlc);
+    EXPECT_EQ(from_hex(text(v, "data")).size(), m->meta->dlc);
+    const Json& sigs = v.at("signals");
+    EXPECT_EQ(sigs.size(), m->signal_count) << "every signal of the message must be given";
+    for (const auto& kv : sigs.items()) EXPECT_NE(reflect::find_signal(*m, kv.key().c_str()), nullptr) << kv.key();
   }
 }
 
 TEST(CodecVectors, PackingThePhysicalValuesGivesTheBytes) {
-  for (const JsonValue& v : vectors()) {
+  for (const Json& v : vectors()) {
     SCOPED_TRACE(label(v));
-    const reflect::MessageInfo* m = reflect::find_message(v.at("message").string.c_str());
+    const reflect::MessageInfo* m = reflect::find_message(text(v, "message").c_str());
     ASSERT_NE(m, nullptr);
     reflect::AnyMessage msg;
     ASSERT_EQ(m->init(&msg), 0);
-    for (const auto& kv : v.at("signals").object) {
-      const reflect::SignalInfo* s = reflect::find_signal(*m, kv.first.c_str());
+    for (const auto& kv : v.at("signals").items()) {
+      const reflect::SignalInfo* s = reflect::find_signal(*m, kv.key().c_str());
       ASSERT_NE(s, nullptr);
-      s->set_physical(&msg, kv.second.number);
+      s->set_physical(&msg, kv.value().get<double>());
     }
     uint8_t out[8] = {};
     ASSERT_EQ(m->pack(out, &msg, sizeof out), m->meta->dlc);
-    EXPECT_EQ(to_hex(out, m->meta->dlc), v.at("data").string);
+    EXPECT_EQ(to_hex(out, m->meta->dlc), text(v, "data"));
   }
 }
 
 TEST(CodecVectors, UnpackingTheBytesGivesThePhysicalValues) {
-  for (const JsonValue& v : vectors()) {
+  for (const Json& v : vectors()) {
     SCOPED_TRACE(label(v));
-    const reflect::MessageInfo* m = reflect::find_message(v.at("message").string.c_str());
+    const reflect::MessageInfo* m = reflect::find_message(text(v, "message").c_str());
     ASSERT_NE(m, nullptr);
-    const std::vector<uint8_t> data = from_hex(v.at("data").string);
+    const std::vector<uint8_t> data = from_hex(text(v, "data"));
     reflect::AnyMessage msg;
     ASSERT_EQ(m->unpack(&msg, data.data(), data.size()), 0);
-    for (const auto& kv : v.at("signals").object) {
-      const reflect::SignalInfo* s = reflect::find_signal(*m, kv.first.c_str());
+    for (const auto& kv : v.at("signals").items()) {
+      const reflect::SignalInfo* s = reflect::find_signal(*m, kv.key().c_str());
       ASSERT_NE(s, nullptr);
-      const double want = kv.second.number;
-      EXPECT_NEAR(s->get_physical(&msg), want, tolerance(*s, want)) << kv.first;
+      const double want = kv.value().get<double>();
+      EXPECT_NEAR(s->get_physical(&msg), want, tolerance(*s, want)) << kv.key();
       // The raw value is the nearest step (computed here in double, independently of the float codec).
-      EXPECT_EQ(s->get_raw(&msg), std::llround((want - s->offset) / s->scale)) << kv.first;
+      EXPECT_EQ(s->get_raw(&msg), std::llround((want - s->offset) / s->scale)) << kv.key();
     }
   }
 }
 
 TEST(CodecVectors, E2EFramesCarryTheRightCrcAndDataId) {
   int protected_vectors = 0;
-  for (const JsonValue& v : vectors()) {
+  for (const Json& v : vectors()) {
     SCOPED_TRACE(label(v));
-    const reflect::MessageInfo* m = reflect::find_message(v.at("message").string.c_str());
+    const reflect::MessageInfo* m = reflect::find_message(text(v, "message").c_str());
     ASSERT_NE(m, nullptr);
-    const JsonValue* id = v.find("e2e_data_id");
+    const bool has_id = v.contains("e2e_data_id");
     if (!m->meta->e2e_protected()) {
-      EXPECT_EQ(id, nullptr);
+      EXPECT_FALSE(has_id);
       continue;
     }
     ++protected_vectors;
-    ASSERT_NE(id, nullptr);
-    EXPECT_EQ(static_cast<uint16_t>(id->number), m->meta->e2e_data_id);
-    const std::vector<uint8_t> data = from_hex(v.at("data").string);
+    ASSERT_TRUE(has_id);
+    EXPECT_EQ(static_cast<uint16_t>(number(v, "e2e_data_id")), m->meta->e2e_data_id);
+    const std::vector<uint8_t> data = from_hex(text(v, "data"));
     EXPECT_EQ(e2e_crc(m->meta->e2e_data_id, data.data(), m->meta->dlc), data[0]);
-    EXPECT_EQ(e2e_counter(data.data()), static_cast<uint8_t>(v.at("signals").at("AliveCounter").number));
+    EXPECT_EQ(e2e_counter(data.data()), static_cast<uint8_t>(number(v.at("signals"), "AliveCounter")));
     E2EReceiver rx(m->meta->e2e_data_id, m->meta->dlc, m->meta->e2e_max_delta);
     EXPECT_EQ(rx.check(data.data(), m->meta->dlc), E2EStatus::Initial);
   }
@@ -159,26 +167,3 @@ TEST(CodecVectors, HandEncodedFrames) {
 
 }  // namespace
 }  // namespace trunk::can
-
-namespace trunk::test {
-namespace {
-
-TEST(MiniJson, ParsesTheShapesTheVectorsUse) {
-  const JsonValue v = parse_json(R"({"a": [1, -2.5e-3, "x\"y"], "b": {"c": true, "d": null}})");
-  EXPECT_DOUBLE_EQ(v.at("a").array[1].number, -2.5e-3);
-  EXPECT_EQ(v.at("a").array[2].string, "x\"y");
-  EXPECT_TRUE(v.at("b").at("c").boolean);
-  EXPECT_EQ(v.at("b").at("d").type, JsonValue::Type::Null);
-  EXPECT_EQ(v.find("zz"), nullptr);
-}
-
-TEST(MiniJson, MalformedInputIsAClearError) {
-  for (const char* bad : {"", "{", "{\"a\" 1}", "[1,]", "[1 2]", "\"open", "{\"a\": 1} x", "tru"}) {
-    EXPECT_THROW(parse_json(bad), std::runtime_error) << bad;
-  }
-  EXPECT_THROW(read_json_file("/nonexistent/vectors.json"), std::runtime_error);
-  EXPECT_THROW(parse_json("{}").at("missing"), std::runtime_error);
-}
-
-}  // namespace
-}  // namespace trunk::test

@@ -39,6 +39,7 @@ add_executable(trunk_sim_tests
   contact_model_test.cpp
   robot_spec_test.cpp
   run_monitor_test.cpp
+  run_result_json_test.cpp
   sha256_test.cpp
   twin_config_test.cpp
   twin_test.cpp

@@ -1,56 +1,77 @@
 #include "run_result_json.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <iomanip>
-#include <sstream>
+#include <limits>
 
 namespace trunk::sim {
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(17) << v;
-  return os.str();
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// Text of a JSON value; strings that are not UTF-8 get U+FFFD instead of an exception.
+std::string dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
+
+Json optional_value(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
+
+}  // namespace
+
+double float_shortest_decimal(double v) {
+  if (!(std::fabs(v) <= std::numeric_limits<float>::max())) return v;  // NaN, infinite or beyond float
+  const float f = static_cast<float>(v);
+  if (static_cast<double>(f) != v) return v;
+  char text[32];
+  const std::to_chars_result written = std::to_chars(text, text + sizeof text, f);
+  double shortest = v;
+  std::from_chars(text, written.ptr, shortest);
+  return shortest;
 }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
+Json run_json(const RunResult& run, const TwinConfig& tw, const RunJsonExtras& x) {
+  Json j;
+  j["outcome"] = outcome_name(run.outcome);
+  j["success"] = run.success;
+  j["failure_detail"] = run.failure_detail;
+  j["t_failure_s"] = optional_value(run.t_failure_s);
+  // The torque the twin applies is the hip drive's command, a float in the HIP_CMD frame.
+  j["peak_hip_torque_Nm"] = float_shortest_decimal(run.peak_hip_torque_Nm);
+  j["peak_hip_torque_t_s"] = run.peak_hip_torque_t_s;
+  j["peak_trunk_torque_Nm"] = run.peak_trunk_torque_Nm;
+  j["static"] = run.is_static;
+  j["t_upright_s"] = optional_value(run.t_upright_s);
+  j["t_end_s"] = run.t_end_s;
+  j["steps"] = run.physics_steps;
+  j["cycles"] = x.cycles;
+  j["wall_s"] = x.wall_s;
+  j["total_mass_kg"] = run.total_mass_kg;
+  j["settled_vertical_force_N"] = run.settled_vertical_force_N;
+  j["trajectory_sha256"] = run.trajectory_sha256;
+  j["firmware_state"] = x.firmware_state;
+  j["firmware_faults"] = x.firmware_faults;
+  j["firmware_rx_rejected"] = x.firmware_rx_rejected ? Json(*x.firmware_rx_rejected) : Json(nullptr);
+  Json& p = j["params"];
+  p["model"] = tw.robot.trunk.name;
+  p["k_low"] = optional_value(x.k_low_Nm_rad);
+  p["ts"] = tw.ts_s;
+  p["k_high"] = optional_value(x.k_high_Nm_rad);
+  p["kd"] = tw.trunk_damping_Nms_rad;
+  p["tension_tau"] = tw.tension_tau_s;
+  p["support"] = support_mode_name(tw.support);
+  p["dt"] = tw.dt_s;
+  p["dt_support"] = tw.dt_support_s;
+  p["control_period_us"] = std::llround(tw.control_period_s * 1e6);
+  return j;
 }
 
-std::string json_optional(const std::optional<double>& v) { return v ? json_number(*v) : "null"; }
+std::string json_number(double v) { return dump(Json(v)); }
+std::string json_string(const std::string& s) { return dump(Json(s)); }
+std::string json_optional(const std::optional<double>& v) { return dump(optional_value(v)); }
 
 std::string run_json_open(const RunResult& run, const TwinConfig& tw, const RunJsonExtras& x) {
-  std::ostringstream js;
-  js << "{\"outcome\": " << json_string(outcome_name(run.outcome)) << ", \"success\": " << (run.success ? "true" : "false")
-     << ", \"failure_detail\": " << json_string(run.failure_detail) << ", \"t_failure_s\": " << json_optional(run.t_failure_s)
-     << ", \"peak_hip_torque_Nm\": " << json_number(run.peak_hip_torque_Nm)
-     << ", \"peak_hip_torque_t_s\": " << json_number(run.peak_hip_torque_t_s) << ", \"peak_trunk_torque_Nm\": [";
-  for (size_t i = 0; i < run.peak_trunk_torque_Nm.size(); ++i) js << (i ? ", " : "") << json_number(run.peak_trunk_torque_Nm[i]);
-  js << "], \"static\": " << (run.is_static ? "true" : "false") << ", \"t_upright_s\": " << json_optional(run.t_upright_s)
-     << ", \"t_end_s\": " << json_number(run.t_end_s) << ", \"steps\": " << run.physics_steps << ", \"cycles\": " << x.cycles
-     << ", \"wall_s\": " << json_number(x.wall_s) << ", \"total_mass_kg\": " << json_number(run.total_mass_kg)
-     << ", \"settled_vertical_force_N\": " << json_number(run.settled_vertical_force_N)
-     << ", \"trajectory_sha256\": " << json_string(run.trajectory_sha256)
-     << ", \"firmware_state\": " << json_string(x.firmware_state) << ", \"firmware_faults\": " << x.firmware_faults
-     << ", \"firmware_rx_rejected\": " << (x.firmware_rx_rejected ? std::to_string(*x.firmware_rx_rejected) : "null")
-     << ", \"params\": {\"model\": " << json_string(tw.robot.trunk.name) << ", \"k_low\": " << json_optional(x.k_low_Nm_rad)
-     << ", \"ts\": " << json_number(tw.ts_s) << ", \"k_high\": " << json_optional(x.k_high_Nm_rad)
-     << ", \"kd\": " << json_number(tw.trunk_damping_Nms_rad) << ", \"tension_tau\": " << json_number(tw.tension_tau_s)
-     << ", \"support\": " << json_string(support_mode_name(tw.support)) << ", \"dt\": " << json_number(tw.dt_s)
-     << ", \"dt_support\": " << json_number(tw.dt_support_s)
-     << ", \"control_period_us\": " << std::llround(tw.control_period_s * 1e6) << "}";
-  return js.str();
+  std::string text = dump(run_json(run, tw, x));
+  text.pop_back();  // the closing brace
+  return text;
 }
 
 }  // namespace trunk::sim

@@ -1,19 +1,22 @@
 // The JSON object of one run, as `trunk-sim run --json` prints it: one writer for SIL and HIL, so both
-// carry the same keys in the same order (HIL appends its own after them).
+// carry the same keys in the same order (HIL appends its own after them). Numbers in shortest round-trip
+// form (nlohmann-json); a value that holds a float is written as the float's shortest decimal.
 #pragma once
 
 #include <cstdint>
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "run_monitor.hpp"
 #include "twin_config.hpp"
 
 namespace trunk::sim {
 
-std::string json_number(double v);                      // null when not finite
-std::string json_string(const std::string& s);          // quoted; control characters become spaces
-std::string json_optional(const std::optional<double>& v);
+// A double holding a single-precision value (decoded from a CAN frame), as the double nearest to that
+// float's shortest decimal: 646.29998779296875 (= 646.3f) gives 646.3. Any other double is returned as it is.
+double float_shortest_decimal(double v);
 
 // What the run's JSON holds beyond the twin's RunResult and config.
 struct RunJsonExtras {
@@ -25,8 +28,14 @@ struct RunJsonExtras {
   std::optional<double> k_low_Nm_rad, k_high_Nm_rad;  // as sent in the START (null: never sent)
 };
 
-// The run's keys without the closing brace: "{\"outcome\": ..., \"params\": {...}" — append further
-// ", \"key\": value" pairs and then "}".
+// The run's object: "outcome", "success", ..., "params": {...}; add further keys to it and dump().
+nlohmann::ordered_json run_json(const RunResult& run, const TwinConfig& twin, const RunJsonExtras& extras);
+
+// For a writer that appends its keys as text (the HIL report): the values as JSON text, and the run's
+// object without its closing brace — append ", \"key\": value" pairs and then "}".
+std::string json_number(double v);  // null when not finite
+std::string json_string(const std::string& s);
+std::string json_optional(const std::optional<double>& v);
 std::string run_json_open(const RunResult& run, const TwinConfig& twin, const RunJsonExtras& extras);
 
 }  // namespace trunk::sim
