@@ -1,41 +1,66 @@
 #include "twin_cli_options.hpp"
 
+#include <CLI/CLI.hpp>
+
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <iostream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
 namespace trunk::sim {
 
-const char* twin_options_usage() {
-  return R"(robot:
-  --model NAME            trunk preset A, B, C or rigid (default A)
-  --links L1,L2,...       a user trunk: link lengths in m from the hip (replaces --model)
-  --masses M1,M2,...      its link masses in kg (default: 40 kg/m times each length)
-  --head-mass KG          head point mass (default 5)
-  --point-mass-links      trunk links without rotational inertia (point masses at their centres)
-trunk and winch:
-  --ts TS                 transition time Ts (the support is removed at Ts, the run ends at 8*Ts + hold)
-  --kd KD                 trunk joint damping, N.m.s/rad (default 10)
-  --tension-tau TAU       winch first-order lag time constant (default 0: ideal)
-contacts:
-  --support MODE          arm+ground (default), arm, ground, trunk, both, none
-  --keep-support          never remove the support (default: removed at t = Ts)
-  --friction LAW          two-branch (default) or regularised
-  --contact-integration M implicit (default: the contact law at each point's end-of-step velocity),
-                          implicit-damping, or explicit (needs --dt-support <= 0.0000625)
-run protocol:
-  --settle S              settling time before t = 0 (default 1.0)
-  --hold S                simulated time after 8*Ts (default 2.0)
-  --pitch-limit-deg DEG   lower-body pitch beyond which the run is a fall (default: off)
-  --upright-fraction F    head at least F*trunk length above the hip counts as upright (default 0.8)
-  --no-stop-at-failure    keep simulating after a failure (the outcome stays the first failure's)
-integration:
-  --dt S                  physics step after the support is removed (default 0.0005)
-  --dt-support S          physics step while the support is present (default 0.0005)
-  --control-hz HZ         controller rate (default 1000); its period must be a multiple of both steps
-)";
+namespace {
+
+// Wide enough for "--contact-integration M=implicit" before its description.
+constexpr size_t kHelpNameColumn = 36;
+
+// CLI11's help with the usage line first and one blank line (not two) between option groups.
+class HelpFormatter : public CLI::Formatter {
+ public:
+  std::string make_help(const CLI::App* app, std::string name, CLI::AppFormatMode mode) const override {
+    return make_usage(app, std::move(name)) + "\n" + make_description(app) + "\n" + make_groups(app, mode);
+  }
+  std::string make_group(std::string group, bool is_positional, std::vector<const CLI::Option*> opts) const override {
+    return CLI::Formatter::make_group(std::move(group), is_positional, std::move(opts)).substr(1);
+  }
+};
+
+}  // namespace
+
+void configure_cli(CLI::App& app) {
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  app.allow_extras();  // unknown options are reported by parse_cli, in its words
+  auto formatter = std::make_shared<HelpFormatter>();
+  formatter->column_width(kHelpNameColumn);
+  app.formatter(formatter);
+  app.set_help_flag("-h,--help", "print this help and exit");
+}
+
+bool parse_cli(CLI::App& app, const std::vector<std::string>& args) {
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return false;
+  } catch (const CLI::ParseError& e) {
+    throw std::invalid_argument(e.what());
+  }
+  const std::vector<std::string> unknown = app.remaining();
+  if (!unknown.empty()) {
+    throw std::invalid_argument("unknown option '" + unknown.front() + "' (try: " + app.get_name() + " --help)");
+  }
+  return true;
+}
+
+std::string cli_number_text(double v) {
+  char text[32];
+  const std::to_chars_result written = std::to_chars(text, text + sizeof text, v, std::chars_format::general);
+  return std::string(text, written.ptr);
 }
 
 double parse_cli_number(const std::string& option, const std::string& text) {
@@ -59,56 +84,96 @@ std::vector<double> parse_cli_list(const std::string& option, const std::string&
   return out;
 }
 
-bool apply_twin_option(const std::string& a, const std::function<std::string()>& next, TwinConfig& tw,
-                       TwinCliState& st) {
-  auto number = [&]() { return parse_cli_number(a, next()); };
-  if (a == "--model") {
-    st.model = next();
-  } else if (a == "--links") {
-    st.links_m = parse_cli_list(a, next());
-  } else if (a == "--masses") {
-    st.masses_kg = parse_cli_list(a, next());
-  } else if (a == "--head-mass") {
-    st.head_mass_kg = number();
-  } else if (a == "--point-mass-links") {
-    st.point_mass_links = true;
-  } else if (a == "--ts") {
-    tw.ts_s = number();
-    st.have_ts = true;
-  } else if (a == "--kd") {
-    tw.trunk_damping_Nms_rad = number();
-  } else if (a == "--tension-tau") {
-    tw.tension_tau_s = number();
-  } else if (a == "--support") {
-    tw.support = parse_support_mode(next());
-  } else if (a == "--keep-support") {
-    tw.remove_support_at_ts = false;
-  } else if (a == "--friction") {
-    tw.contact.friction_law = parse_friction_law(next());
-  } else if (a == "--contact-integration") {
-    tw.contact_integration = parse_contact_integration(next());
-  } else if (a == "--settle") {
-    tw.settle_s = number();
-  } else if (a == "--hold") {
-    tw.hold_s = number();
-  } else if (a == "--pitch-limit-deg") {
-    const double deg = number();
-    if (!(deg > 0.0 && deg < 90.0)) throw std::invalid_argument("--pitch-limit-deg must be in (0, 90)");
-    tw.lower_body_pitch_limit_rad = deg * kPi / 180.0;
-  } else if (a == "--upright-fraction") {
-    tw.upright_head_fraction = number();
-  } else if (a == "--no-stop-at-failure") {
-    tw.stop_at_failure = false;
-  } else if (a == "--dt") {
-    tw.dt_s = number();
-  } else if (a == "--dt-support") {
-    tw.dt_support_s = number();
-  } else if (a == "--control-hz") {
-    st.control_hz = number();
-  } else {
-    return false;
-  }
-  return true;
+CLI::Option* add_number_option(CLI::App& app, const std::string& name, const std::string& value_name,
+                               std::function<void(double)> set, const std::string& description) {
+  auto take = [name, set = std::move(set)](const std::string& text) { set(parse_cli_number(name, text)); };
+  return app.add_option_function<std::string>(name, take, description)->type_name(value_name);
+}
+
+void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
+  auto number = [&app](const std::string& name, const std::string& value_name, double& target,
+                       const std::string& description) {
+    return add_number_option(app, name, value_name, [&target](double v) { target = v; }, description)
+        ->default_str(cli_number_text(target));
+  };
+  auto text = [&app](const std::string& name, const std::string& value_name,
+                     std::function<void(const std::string&)> set, const std::string& description) {
+    return app.add_option_function<std::string>(name, std::move(set), description)->type_name(value_name);
+  };
+  auto list = [&](const std::string& name, const std::string& value_name, std::vector<double>& target,
+                  const std::string& description) {
+    return text(name, value_name, [name, &target](const std::string& s) { target = parse_cli_list(name, s); },
+                description);
+  };
+
+  const std::string robot = "robot";
+  text("--model", "NAME", [&st](const std::string& s) { st.model = s; }, "trunk preset A, B, C or rigid")
+      ->default_str(st.model)
+      ->group(robot);
+  list("--links", "L1,L2,...", st.links_m, "a user trunk: link lengths in m from the hip (replaces --model)")
+      ->group(robot);
+  list("--masses", "M1,M2,...", st.masses_kg,
+       "its link masses in kg (default: " + cli_number_text(kTrunkMassPerLength_kg_m) + " kg/m times each length)")
+      ->group(robot);
+  number("--head-mass", "KG", st.head_mass_kg, "head point mass, kg")->group(robot);
+  app.add_flag_callback("--point-mass-links", [&st] { st.point_mass_links = true; },
+                        "trunk links without rotational inertia (point masses at their centres)")
+      ->group(robot);
+
+  const std::string trunk = "trunk and winch";
+  add_number_option(app, "--ts", "TS", [&](double v) {
+                      tw.ts_s = v;
+                      st.have_ts = true;
+                    },
+                    "transition time Ts in s, required (the support is removed at Ts,\n"
+                    "the run ends at 8*Ts + hold)")
+      ->group(trunk);
+  number("--kd", "KD", tw.trunk_damping_Nms_rad, "trunk joint damping, N.m.s/rad")->group(trunk);
+  number("--tension-tau", "TAU", tw.tension_tau_s, "winch first-order lag time constant in s (0: ideal)")->group(trunk);
+
+  const std::string contacts = "contacts";
+  text("--support", "MODE", [&tw](const std::string& s) { tw.support = parse_support_mode(s); },
+       "arm+ground, arm, ground, trunk, both or none")
+      ->default_str(support_mode_name(tw.support))
+      ->group(contacts);
+  app.add_flag_callback("--keep-support", [&tw] { tw.remove_support_at_ts = false; },
+                        "never remove the support (default: removed at t = Ts)")
+      ->group(contacts);
+  text("--friction", "LAW", [&tw](const std::string& s) { tw.contact.friction_law = parse_friction_law(s); },
+       "two-branch or regularised")
+      ->default_str(tw.contact.friction_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised")
+      ->group(contacts);
+  text("--contact-integration", "M",
+       [&tw](const std::string& s) { tw.contact_integration = parse_contact_integration(s); },
+       "implicit (the contact law at each point's end-of-step velocity),\n"
+       "implicit-damping, or explicit (needs --dt-support <= 0.0000625)")
+      ->default_str(contact_integration_name(tw.contact_integration))
+      ->group(contacts);
+
+  const std::string protocol = "run protocol";
+  number("--settle", "S", tw.settle_s, "settling time before t = 0, s")->group(protocol);
+  number("--hold", "S", tw.hold_s, "simulated time after 8*Ts, s")->group(protocol);
+  add_number_option(app, "--pitch-limit-deg", "DEG",
+                    [&tw](double deg) {
+                      if (!(deg > 0.0 && deg < 90.0)) {
+                        throw std::invalid_argument("--pitch-limit-deg must be in (0, 90)");
+                      }
+                      tw.lower_body_pitch_limit_rad = deg * kPi / 180.0;
+                    },
+                    "lower-body pitch in degrees beyond which the run is a fall (default: off)")
+      ->group(protocol);
+  number("--upright-fraction", "F", tw.upright_head_fraction,
+         "head at least F*trunk length above the hip counts as upright")
+      ->group(protocol);
+  app.add_flag_callback("--no-stop-at-failure", [&tw] { tw.stop_at_failure = false; },
+                        "keep simulating after a failure (the outcome stays the first failure's)")
+      ->group(protocol);
+
+  const std::string integration = "integration";
+  number("--dt", "S", tw.dt_s, "physics step after the support is removed, s")->group(integration);
+  number("--dt-support", "S", tw.dt_support_s, "physics step while the support is present, s")->group(integration);
+  number("--control-hz", "HZ", st.control_hz, "controller rate, Hz; its period must be a multiple of both steps")
+      ->group(integration);
 }
 
 void finish_twin_options(TwinConfig& tw, TwinCliState& st) {

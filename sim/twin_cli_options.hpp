@@ -1,6 +1,8 @@
-// The twin's physical parameters as command-line options, one definition for `trunk-sim run` and
-// `trunk-twin` (same names, same checks, same help text). Bad values: std::invalid_argument with a
-// one-line message naming the option.
+// The twin's physical parameters as command-line options (CLI11), one definition for `trunk-sim run` and
+// `trunk-twin` (same names, same checks, same help), and what the twin's programs share in parsing:
+// `--opt value` and `--opt=value`, the last of a repeated option wins, help generated with each
+// option's unit and default. Bad options and values: std::invalid_argument with a one-line message
+// naming the option.
 #pragma once
 
 #include <functional>
@@ -8,6 +10,11 @@
 #include <vector>
 
 #include "twin_config.hpp"
+
+namespace CLI {
+class App;
+class Option;
+}  // namespace CLI
 
 namespace trunk::sim {
 
@@ -21,16 +28,26 @@ struct TwinCliState {
   bool have_ts = false;
 };
 
-// The help lines of these options.
-const char* twin_options_usage();
+// The twin programs' common settings for a new app (before its options are added).
+void configure_cli(CLI::App& app);
 
-double parse_cli_number(const std::string& option, const std::string& text);
+// Parses `args` (no program name) into `app`. Returns false after printing the help on stdout (--help).
+// Throws std::invalid_argument with one line for an unknown option, a missing value or a bad value.
+bool parse_cli(CLI::App& app, const std::vector<std::string>& args);
+
+// "1000", "0.0005": a default as the help shows it (shortest round-trip form).
+std::string cli_number_text(double v);
+
+double parse_cli_number(const std::string& option, const std::string& text);  // finite, the whole text
 std::vector<double> parse_cli_list(const std::string& option, const std::string& text);
 
-// If `option` is one of the twin's options: takes its value from next() (when it has one), applies it to
-// `config` / `state` and returns true. Returns false for any other option.
-bool apply_twin_option(const std::string& option, const std::function<std::string()>& next, TwinConfig& config,
-                       TwinCliState& state);
+// An option taking one number (parse_cli_number), handed to `set` when given.
+CLI::Option* add_number_option(CLI::App& app, const std::string& name, const std::string& value_name,
+                               std::function<void(double)> set, const std::string& description);
+
+// The twin's options, in the help groups robot, trunk and winch, contacts, run protocol, integration.
+// Parsing writes into `config` and `state`, which must outlive the parse.
+void add_twin_options(CLI::App& app, TwinConfig& config, TwinCliState& state);
 
 // After the last option: the trunk (preset, or --links with --masses defaulting to 40 kg/m), the head
 // mass, the point-mass option and the control period (a whole number of µs).

@@ -2,48 +2,30 @@
 //   trunk-sim run --model A --kp 200 --ts 0.15 [--json] [--trace FILE.csv] [options]
 // Every model.md parameter is an option (trunk-sim run --help). Bad parameters: one error line on
 // stderr, exit status 2. ./trunk sim wraps this program and adds --plot and --animate.
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
-#include <map>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "sil/sil_runner.hpp"
+#include <CLI/CLI.hpp>
+
 #include "run_result_json.hpp"
+#include "sil/sil_runner.hpp"
 #include "twin_cli_options.hpp"
 
 namespace {
 
 using trunk::sim::SilConfig;
 
-const char* kUsageHead = R"(usage: trunk-sim run [options]
-
-One transition of model.md in SIL: the firmware core and the Bullet twin exchanging the real CAN
-frames. Times in seconds, stiffness in N.m/rad.
-
-transition (sent to the firmware in the host's START command):
-  --kp K_LOW              trunk stiffness during the transition (required unless --model rigid)
-                          (--ts, below, is sent too: 0.01..60 s on a 1 ms grid)
-  --k-high K_HIGH         stiffness before and after (default 5000)
-firmware:
-  --hip-torque-limit NM   hip torque saturation (default: none)
-output:
-  --json                  print one JSON object with the outcome and metrics
-  --trace FILE.csv        write the time series, one row per control cycle
-)";
-
-void print_usage() {
-  std::fputs(kUsageHead, stdout);
-  std::fputs(trunk::sim::twin_options_usage(), stdout);
-}
+const char* kDescription =
+    "One transition of model.md in SIL: the firmware core and the Bullet twin exchanging the real CAN\n"
+    "frames. Times in seconds, stiffness in N.m/rad.";
 
 [[noreturn]] void fail(const std::string& message) {
   std::fprintf(stderr, "trunk-sim: error: %s\n", message.c_str());
@@ -54,56 +36,63 @@ struct Options {
   SilConfig sil;
   bool json = false;
   std::string trace_path;
-  bool have_kp = false, have_ts = false;
 };
+
+// The options of `trunk-sim run`: the twin's (twin_cli_options.hpp), the START's and the firmware's.
+void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
+  const std::string transition = "transition (sent to the firmware in the host's START command)";
+  trunk::sim::add_number_option(app, "--kp", "K_LOW",
+                                [&](double v) {
+                                  o.sil.k_low_Nm_rad = v;
+                                  have_kp = true;
+                                },
+                                "trunk stiffness during the transition, N.m/rad (required unless --model rigid)\n"
+                                "(--ts is sent too: 0.01..60 s on a 1 ms grid)")
+      ->group(transition);
+  trunk::sim::add_number_option(app, "--k-high", "K_HIGH", [&](double v) { o.sil.k_high_Nm_rad = v; },
+                                "stiffness before and after, N.m/rad")
+      ->default_str(trunk::sim::cli_number_text(o.sil.k_high_Nm_rad))
+      ->group(transition);
+  trunk::sim::add_number_option(app, "--hip-torque-limit", "NM",
+                                [&](double limit) {
+                                  if (!(limit > 0.0)) {
+                                    throw std::invalid_argument(
+                                        "--hip-torque-limit must be > 0 N.m (leave it out for no limit)");
+                                  }
+                                  o.sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(limit);
+                                },
+                                "hip torque saturation, N.m (default: none)")
+      ->group("firmware");
+  const std::string output = "output";
+  app.add_flag("--json", o.json, "print one JSON object with the outcome and metrics")->group(output);
+  app.add_option("--trace", o.trace_path, "write the time series, one row per control cycle")
+      ->type_name("FILE.csv")
+      ->group(output);
+}
 
 Options parse(int argc, char** argv) {
   Options o;
-  std::vector<std::string> args(argv + 1, argv + argc);
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  CLI::App app{kDescription, "trunk-sim run"};
+  trunk::sim::configure_cli(app);
+  bool have_kp = false;
+  add_run_options(app, o, have_kp);
+  auto& tw = o.sil.twin;
+  trunk::sim::TwinCliState twin_args;
+  trunk::sim::add_twin_options(app, tw, twin_args);
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    print_usage();
+    std::cout << app.help();
     std::exit(0);
   }
   if (args[0] != "run") fail("unknown command '" + args[0] + "' (try: trunk-sim run --help)");
-  trunk::sim::TwinCliState twin_args;
-  auto& tw = o.sil.twin;
   try {
-    for (size_t i = 1; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= args.size()) fail(a + " needs a value");
-        return args[++i];
-      };
-      auto number = [&]() { return trunk::sim::parse_cli_number(a, value()); };
-      if (a == "--help" || a == "-h") {
-        print_usage();
-        std::exit(0);
-      } else if (trunk::sim::apply_twin_option(a, value, tw, twin_args)) {
-        // the twin's physical parameters (twin_cli_options.hpp)
-      } else if (a == "--kp") {
-        o.sil.k_low_Nm_rad = number();
-        o.have_kp = true;
-      } else if (a == "--k-high") {
-        o.sil.k_high_Nm_rad = number();
-      } else if (a == "--hip-torque-limit") {
-        const double limit = number();
-        if (!(limit > 0.0)) fail("--hip-torque-limit must be > 0 N.m (leave it out for no limit)");
-        o.sil.firmware.hip_pd.torque_limit_Nm = static_cast<float>(limit);
-      } else if (a == "--json") {
-        o.json = true;
-      } else if (a == "--trace") {
-        o.trace_path = value();
-      } else {
-        fail("unknown option '" + a + "' (try: trunk-sim run --help)");
-      }
-    }
+    if (!trunk::sim::parse_cli(app, std::vector<std::string>(args.begin() + 1, args.end()))) std::exit(0);
     trunk::sim::finish_twin_options(tw, twin_args);
   } catch (const std::invalid_argument& e) {
     fail(e.what());
   }
-  o.have_ts = twin_args.have_ts;
-  if (!o.have_ts) fail("--ts is required (the transition time Ts in s)");
-  if (!o.have_kp) {
+  if (!twin_args.have_ts) fail("--ts is required (the transition time Ts in s)");
+  if (!have_kp) {
     if (tw.robot.trunk.link_count() > 1) fail("--kp is required for a trunk with joints (K_low in N.m/rad)");
     o.sil.k_low_Nm_rad = o.sil.k_high_Nm_rad;  // rigid: no trunk joint, the stiffness is irrelevant
   }

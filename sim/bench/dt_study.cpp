@@ -6,17 +6,18 @@
 //                      [--integration explicit|implicit-damping|implicit] [--support-dts 1,0.5,0.25,0.125 (ms)]
 //                      [--versus-explicit 0.03125 (ms)] [--models A,B,C,rigid]
 // --versus-explicit also compares every dt_support_s level with the explicit contact integration at that
-// (fine) dt_support_s: the limit both integrations approach.
+// (fine) dt_support_s: the limit both integrations approach. Options as `--opt value` or `--opt=value`.
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
-#include <cstring>
 #include <exception>
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "reference_controller.hpp"
 #include "twin.hpp"
+#include "twin_cli_options.hpp"
 
 using namespace trunk::sim;
 
@@ -34,7 +35,7 @@ struct Result {
 
 FrictionLaw g_law = FrictionLaw::TwoBranch;
 ContactIntegration g_integration = TwinConfig{}.contact_integration;
-std::vector<double> g_support_dts = {1e-3, 0.5e-3, 0.25e-3, 0.125e-3};
+std::vector<double> g_support_dts_ms = {1.0, 0.5, 0.25, 0.125};
 double g_kd = kTrunkDamping_Nms_rad;
 bool g_only_dt = false, g_only_support = false;
 double g_versus_explicit_s = 0.0;
@@ -89,26 +90,43 @@ void compare(const char* what, double a, double b, const std::vector<Case>& case
   }
 }
 
+// The study's options; returns false after --help.
+bool parse_options(int argc, char** argv, bool& quick) {
+  CLI::App app{"The physics-step study: each step size against its half (outcomes, peak hip torque).",
+               "trunk_sim_dt_study"};
+  configure_cli(app);
+  app.add_flag("--quick", quick, "2 K_low x 2 Ts per model instead of 5 x 9");
+  app.add_flag_callback("--regularised", [] { g_law = FrictionLaw::Regularised; }, "regularised friction law");
+  add_number_option(app, "--kd", "KD", [](double v) { g_kd = v; }, "trunk joint damping, N.m.s/rad")
+      ->default_str(cli_number_text(g_kd));
+  app.add_flag("--only-dt", g_only_dt, "vary dt_s only");
+  app.add_flag("--only-support", g_only_support, "vary dt_support_s only");
+  app.add_option_function<std::string>(
+         "--integration", [](const std::string& s) { g_integration = parse_contact_integration(s); },
+         "contact integration: explicit, implicit-damping or implicit")
+      ->type_name("M")
+      ->default_str(contact_integration_name(g_integration));
+  std::string default_support_dts;
+  for (double ms : g_support_dts_ms) {
+    default_support_dts += (default_support_dts.empty() ? "" : ",") + cli_number_text(ms);
+  }
+  app.add_option_function<std::string>(
+         "--support-dts", [](const std::string& s) { g_support_dts_ms = parse_cli_list("--support-dts", s); },
+         "the dt_support_s levels, ms")
+      ->type_name("MS,MS,...")
+      ->default_str(default_support_dts);
+  add_number_option(app, "--versus-explicit", "MS", [](double ms) { g_versus_explicit_s = ms * 1e-3; },
+                    "also compare every dt_support_s level with the explicit integration at this step, ms\n"
+                    "(default: off)");
+  app.add_option("--models", g_models, "trunk models, comma-separated")->type_name("A,B,...")->capture_default_str();
+  return parse_cli(app, std::vector<std::string>(argv + 1, argv + argc));
+}
+
 }  // namespace
 
 int study(int argc, char** argv) {
   bool quick = false;
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
-    if (std::strcmp(argv[i], "--regularised") == 0) g_law = FrictionLaw::Regularised;
-    if (std::strcmp(argv[i], "--kd") == 0 && i + 1 < argc) g_kd = std::atof(argv[++i]);
-    if (std::strcmp(argv[i], "--only-dt") == 0) g_only_dt = true;
-    if (std::strcmp(argv[i], "--only-support") == 0) g_only_support = true;
-    if (std::strcmp(argv[i], "--models") == 0 && i + 1 < argc) g_models = argv[++i];
-    if (std::strcmp(argv[i], "--versus-explicit") == 0 && i + 1 < argc) g_versus_explicit_s = std::atof(argv[++i]) * 1e-3;
-    if (std::strcmp(argv[i], "--integration") == 0 && i + 1 < argc) g_integration = parse_contact_integration(argv[++i]);
-    if (std::strcmp(argv[i], "--support-dts") == 0 && i + 1 < argc) {
-      g_support_dts.clear();
-      for (char* tok = std::strtok(argv[++i], ","); tok != nullptr; tok = std::strtok(nullptr, ",")) {
-        g_support_dts.push_back(std::atof(tok) * 1e-3);
-      }
-    }
-  }
+  if (!parse_options(argc, argv, quick)) return 0;
   std::vector<Case> cases;
   const std::vector<double> ks = quick ? std::vector<double>{200, 1000} : std::vector<double>{200, 600, 1000, 1500, 2000};
   const std::vector<double> tss =
@@ -143,7 +161,8 @@ int study(int argc, char** argv) {
   }
   if (g_only_dt) return 0;
   const double dt_s = TwinConfig{}.dt_s;
-  const std::vector<double>& dss = g_support_dts;
+  std::vector<double> dss;
+  for (double ms : g_support_dts_ms) dss.push_back(ms * 1e-3);
   std::vector<std::vector<Result>> by_ds;
   for (double ds : dss) by_ds.push_back(run_all(cases, ds, dt_s));
   for (size_t i = 0; i + 1 < dss.size(); ++i) {
@@ -163,7 +182,7 @@ int main(int argc, char** argv) {
   try {
     return study(argc, argv);
   } catch (const std::exception& e) {  // a bad option value or step size: TwinConfig's one-line message
-    std::fprintf(stderr, "trunk_sim_dt_study: %s\n", e.what());
+    std::fprintf(stderr, "trunk_sim_dt_study: error: %s\n", e.what());
     return 2;
   }
 }

@@ -1,7 +1,7 @@
 // trunk-twin's command line: the twin's physical parameters (the same option names as
 // `trunk-sim run`; the firmware's own parameters — K_low, K_high, the hip torque limit — are not
 // here: they reach the firmware over CAN or as its own options) and the HIL session's options.
-// Bad options: HilOptionError with a one-line message.
+// Bad options: HilOptionError with a one-line message. Parsed with CLI11 (twin_cli_options.hpp).
 #pragma once
 
 #include <cstdint>
@@ -41,9 +41,9 @@ struct TwinOptions {
   std::string result_path;
 };
 
-// argv[1..] (no program name). --help prints the usage and exits 0.
+// argv[1..] (no program name), `--opt value` or `--opt=value`. --help prints the usage and exits 0.
 TwinOptions parse_twin_options(const std::vector<std::string>& args);
-const char* twin_usage();
+std::string twin_usage();  // the generated help: every option with its unit and default
 
 // Applies a trunk preset name ("A", "B", "C", "rigid") to the config.
 void apply_model(TwinConfig& config, const std::string& model);
