@@ -21,6 +21,7 @@
 
 #include "batch/batch_runner.hpp"
 #include "batch/sweep_point.hpp"
+#include "run_result_json.hpp"
 
 namespace py = pybind11;
 using trunk::sim::PointResult;
@@ -111,7 +112,7 @@ py::dict result_to_dict(const PointResult& r) {
   d["success"] = run.success;
   d["failure_detail"] = run.failure_detail;
   d["t_failure_s"] = run.t_failure_s ? number_or_none(*run.t_failure_s) : py::none();
-  d["peak_hip_torque_Nm"] = number_or_none(run.peak_hip_torque_Nm);
+  d["peak_hip_torque_Nm"] = number_or_none(trunk::sim::float_shortest_decimal(run.peak_hip_torque_Nm));  // as the JSON
   d["peak_hip_torque_t_s"] = number_or_none(run.peak_hip_torque_t_s);
   py::list trunk;
   for (double v : run.peak_trunk_torque_Nm) trunk.append(number_or_none(v));
