@@ -10,9 +10,6 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-// Text of a JSON value; strings that are not UTF-8 get U+FFFD instead of an exception.
-std::string dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
-
 Json optional_value(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
 
 }  // namespace
@@ -64,14 +61,6 @@ Json run_json(const RunResult& run, const TwinConfig& tw, const RunJsonExtras& x
   return j;
 }
 
-std::string json_number(double v) { return dump(Json(v)); }
-std::string json_string(const std::string& s) { return dump(Json(s)); }
-std::string json_optional(const std::optional<double>& v) { return dump(optional_value(v)); }
-
-std::string run_json_open(const RunResult& run, const TwinConfig& tw, const RunJsonExtras& x) {
-  std::string text = dump(run_json(run, tw, x));
-  text.pop_back();  // the closing brace
-  return text;
-}
+std::string json_text(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
 
 }  // namespace trunk::sim

@@ -28,14 +28,10 @@ struct RunJsonExtras {
   std::optional<double> k_low_Nm_rad, k_high_Nm_rad;  // as sent in the START (null: never sent)
 };
 
-// The run's object: "outcome", "success", ..., "params": {...}; add further keys to it and dump().
+// The run's object: "outcome", "success", ..., "params": {...}; add further keys to it, then json_text().
 nlohmann::ordered_json run_json(const RunResult& run, const TwinConfig& twin, const RunJsonExtras& extras);
 
-// For a writer that appends its keys as text (the HIL report): the values as JSON text, and the run's
-// object without its closing brace — append ", \"key\": value" pairs and then "}".
-std::string json_number(double v);  // null when not finite
-std::string json_string(const std::string& s);
-std::string json_optional(const std::optional<double>& v);
-std::string run_json_open(const RunResult& run, const TwinConfig& twin, const RunJsonExtras& extras);
+// A document as one line of JSON text; a string that is not UTF-8 gets U+FFFD instead of an exception.
+std::string json_text(const nlohmann::ordered_json& j);
 
 }  // namespace trunk::sim

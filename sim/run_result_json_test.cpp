@@ -35,16 +35,18 @@ TEST(RunResultJson, AFloatValueIsWrittenAsTheFloatsShortestDecimal) {
 }
 
 TEST(RunResultJson, DoublesInShortestRoundTripForm) {
-  EXPECT_EQ(json_number(0.15), "0.15");
-  EXPECT_EQ(json_number(0.1 + 0.2), "0.30000000000000004");
-  EXPECT_EQ(json_number(std::numeric_limits<double>::infinity()), "null");
+  using Json = nlohmann::ordered_json;
+  EXPECT_EQ(json_text(Json(0.15)), "0.15");
+  EXPECT_EQ(json_text(Json(0.1 + 0.2)), "0.30000000000000004");
+  EXPECT_EQ(json_text(Json(std::numeric_limits<double>::infinity())), "null");
   const nlohmann::ordered_json j = run_json(a_run(), a_config(), {});
   EXPECT_EQ(j["params"]["ts"].dump(), "0.15");
   EXPECT_EQ(j["peak_trunk_torque_Nm"].dump(), "[0.1,2.5]");
 }
 
 TEST(RunResultJson, ControlCharactersAreEscaped) {
-  EXPECT_EQ(json_string("a\"b\\c\nd\x01"), "\"a\\\"b\\\\c\\nd\\u0001\"");
+  EXPECT_EQ(json_text(nlohmann::ordered_json("a\"b\\c\nd\x01")), "\"a\\\"b\\\\c\\nd\\u0001\"");
+  EXPECT_EQ(json_text(nlohmann::ordered_json("bad \xff byte")), "\"bad \xef\xbf\xbd byte\"");  // U+FFFD
   RunResult r = a_run();
   r.failure_detail = "line\tbreak";
   EXPECT_EQ(nlohmann::json::parse(run_json(r, a_config(), {}).dump())["failure_detail"], "line\tbreak");
@@ -63,14 +65,15 @@ TEST(RunResultJson, KeysInTheOrderTrunkSimPrintsThem) {
   EXPECT_EQ(params, "model k_low ts k_high kd tension_tau support dt dt_support control_period_us ");
 }
 
-TEST(RunResultJson, TheOpenObjectTakesFurtherKeys) {
+TEST(RunResultJson, TheObjectTakesFurtherKeys) {
   RunJsonExtras x;
   x.k_low_Nm_rad = 200.0;
-  const std::string text = run_json_open(a_run(), a_config(), x) + ", \"mode\": \"lockstep\"}";
-  const nlohmann::json j = nlohmann::json::parse(text);
-  EXPECT_EQ(j["mode"], "lockstep");
-  EXPECT_EQ(j["params"]["k_low"], 200.0);
-  EXPECT_TRUE(j["params"]["k_high"].is_null());
+  nlohmann::ordered_json j = run_json(a_run(), a_config(), x);
+  j["mode"] = "lockstep";
+  const nlohmann::json back = nlohmann::json::parse(json_text(j));
+  EXPECT_EQ(back["mode"], "lockstep");
+  EXPECT_EQ(back["params"]["k_low"], 200.0);
+  EXPECT_TRUE(back["params"]["k_high"].is_null());
 }
 
 }  // namespace

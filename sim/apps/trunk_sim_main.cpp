@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
     extras.firmware_rx_rejected = r.firmware_rx.rejected;
     extras.k_low_Nm_rad = o.sil.k_low_Nm_rad;
     extras.k_high_Nm_rad = o.sil.k_high_Nm_rad;
-    std::cout << trunk::sim::run_json(run, o.sil.twin, extras).dump() << std::endl;
+    std::cout << trunk::sim::json_text(trunk::sim::run_json(run, o.sil.twin, extras)) << std::endl;
   } else {
     std::cout << "outcome " << trunk::sim::outcome_name(run.outcome)
               << (run.failure_detail.empty() ? "" : " (" + run.failure_detail + ")") << "\n"

@@ -1,9 +1,7 @@
 #include "hil/hil_report.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -21,15 +19,6 @@ Json percentiles_json(const Percentiles& p) {
 }
 
 Json optional_json(const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); }
-
-// A value the bus carries as a float, as the double nearest the float's shortest decimal: written as
-// 646.3, not as the float's exact 646.29998779296875.
-double float_decimal(float v) {
-  char text[32];
-  const std::to_chars_result end = std::to_chars(text, text + sizeof text - 1, v);
-  *end.ptr = '\0';
-  return std::strtod(text, nullptr);
-}
 
 }  // namespace
 
@@ -59,10 +48,10 @@ std::string report_json(const HilReport& r) {
     extras.k_low_Nm_rad = r.start->k_low_Nm_rad;
     extras.k_high_Nm_rad = r.start->k_high_Nm_rad;
   }
-  Json js = Json::parse(run_json_open(r.run, r.twin, extras) + "}");
-  if (r.start) {
-    js["params"]["k_low"] = float_decimal(static_cast<float>(r.start->k_low_Nm_rad));
-    js["params"]["k_high"] = float_decimal(static_cast<float>(r.start->k_high_Nm_rad));
+  Json js = run_json(r.run, r.twin, extras);
+  if (r.start) {  // the START carries them as floats
+    js["params"]["k_low"] = float_shortest_decimal(static_cast<float>(r.start->k_low_Nm_rad));
+    js["params"]["k_high"] = float_shortest_decimal(static_cast<float>(r.start->k_high_Nm_rad));
   }
   js["mode"] = hil_mode_name(r.mode);
   js["time_scale"] = r.time_scale;
@@ -91,7 +80,7 @@ std::string report_json(const HilReport& r) {
                      {"cycles_without_winch_cmd", r.nodes.cycles_without_winch_cmd}};
   js["lcm_states_published"] = r.lcm_states_published;
   js["lcm_publish_failures"] = r.lcm_publish_failures;
-  return js.dump(-1, ' ', false, Json::error_handler_t::replace);
+  return json_text(js);
 }
 
 trunk_lcm::lcmt_run_result run_result_message(const HilReport& r) {
