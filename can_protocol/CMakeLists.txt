@@ -20,6 +20,8 @@
 set(TRUNK_CAN_DBC "${CMAKE_CURRENT_SOURCE_DIR}/trunk.dbc")
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/generated")
 set(meta_script "${CMAKE_CURRENT_SOURCE_DIR}/gen_can_meta.py")
+# The generator reads the DBC through the protocol's own Python package (python/trunk_can_protocol).
+set(protocol_python "${CMAKE_CURRENT_SOURCE_DIR}/python")
 
 set(TRUNK_CAN_GENERATED_DIR "${gen_dir}" CACHE INTERNAL "Generated CAN codec and meta headers")
 set(TRUNK_CAN_CODEC_SOURCES "${gen_dir}/trunk_can.c" CACHE INTERNAL "Generated CAN codec sources")
@@ -37,9 +39,11 @@ add_custom_command(
 
 add_custom_command(
   OUTPUT "${gen_dir}/trunk_can_meta.hpp" "${gen_dir}/trunk_can_reflect.hpp"
-  COMMAND ${TRUNK_PYTHON} "${meta_script}" --dbc "${TRUNK_CAN_DBC}"
+  COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${protocol_python}"
+          ${TRUNK_PYTHON} "${meta_script}" --dbc "${TRUNK_CAN_DBC}"
           --meta "${gen_dir}/trunk_can_meta.hpp" --reflect "${gen_dir}/trunk_can_reflect.hpp"
-  DEPENDS "${TRUNK_CAN_DBC}" "${meta_script}" "${CMAKE_SOURCE_DIR}/host_tools/trunk_tools/dbc.py"
+  DEPENDS "${TRUNK_CAN_DBC}" "${meta_script}" "${protocol_python}/trunk_can_protocol/__init__.py"
+          "${protocol_python}/trunk_can_protocol/dbc.py"
   COMMENT "generating trunk_can_meta.hpp and trunk_can_reflect.hpp from trunk.dbc"
   VERBATIM)
 

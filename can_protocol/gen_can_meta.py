@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Generate trunk_can_meta.hpp (and trunk_can_reflect.hpp) from the DBC.
 
-trunk_can_meta.hpp: per message constexpr frame id, DLC, send type, cycle time, minimum interval of event
-frames, E2E data id and max delta counter (0 if unprotected). Firmware-safe (no heap, no RTTI).
+trunk_can_meta.hpp: the bus bit rate (the DBC's Baudrate); per message constexpr frame id, DLC, send type,
+cycle time, minimum interval of event frames, E2E data id and max delta counter (0 if unprotected); per
+signal its physical range (k<Message><Signal>Range); per signal with a value table (VAL_) a constexpr
+<message>_<signal>_name(value) that returns the DBC's name, "?" for a value it does not name.
+Firmware-safe (no heap, no RTTI).
 
 trunk_can_reflect.hpp: a table of every message and signal (name, scaling, raw range) with accessors that
 go through the cantools-generated codec (trunk_can.h) — so tests and tools can pack/unpack by name without
@@ -18,11 +21,8 @@ import argparse
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host_tools"))
-
-from cantools.database.can.c_source import camel_to_snake_case  # noqa: E402  (the C generator's own naming)
-
-from trunk_tools import dbc as dbc_mod  # noqa: E402
+from cantools.database.can.c_source import camel_to_snake_case  # the C generator's own naming
+from trunk_can_protocol import dbc as dbc_mod
 
 DATABASE_NAME = "trunk_can"
 
@@ -35,6 +35,51 @@ def const_name(msg_name: str) -> str:
 def c_double(x: float) -> str:
     text = repr(float(x))
     return text if any(c in text for c in ".en") else text + ".0"
+
+
+def raw_range(sig) -> tuple[int, int]:
+    """The range of the raw field (length bits, signed or not)."""
+    if sig.is_signed:
+        return -(1 << (sig.length - 1)), (1 << (sig.length - 1)) - 1
+    return 0, (1 << sig.length) - 1
+
+
+def physical_range(sig) -> tuple[float, float]:
+    """The DBC's [min|max] of a signal; where it gives none, what the raw field can carry."""
+    raw_min, raw_max = raw_range(sig)
+    lo = sig.minimum if sig.minimum is not None else raw_min * sig.scale + sig.offset
+    hi = sig.maximum if sig.maximum is not None else raw_max * sig.scale + sig.offset
+    return lo, hi
+
+
+def generate_ranges(db) -> list[str]:
+    out = ["// Each signal's physical range, as the DBC gives it ([min|max]).",
+           "struct SignalRange {", "  double minimum;", "  double maximum;", "};", ""]
+    names = set()
+    for msg in db.messages:
+        for sig in msg.signals:
+            name = f"{const_name(msg.name)}{sig.name}Range"
+            if name in names:
+                raise dbc_mod.DbcError(f"{msg.name}.{sig.name}: two signals map to the C++ constant {name}")
+            names.add(name)
+            lo, hi = physical_range(sig)
+            out.append(f"inline constexpr SignalRange {name}{{{c_double(lo)}, {c_double(hi)}}};")
+    return out + [""]
+
+
+def generate_value_names(db) -> list[str]:
+    out = []
+    for msg in db.messages:
+        for sig in msg.signals:
+            if not sig.choices:
+                continue
+            out += [f"// {msg.name}.{sig.name}: the DBC's value names (VAL_); \"?\" for a value it does not name.",
+                    f"constexpr const char* {camel_to_snake_case(msg.name)}_{camel_to_snake_case(sig.name)}_name"
+                    "(uint32_t value) {",
+                    "  switch (value) {"]
+            out += [f"    case {int(v)}u: return \"{name}\";" for v, name in sorted(sig.choices.items())]
+            out += ["    default: return \"?\";", "  }", "}", ""]
+    return out
 
 
 def generate_meta(db, dbc_name: str) -> str:
@@ -94,6 +139,8 @@ def generate_meta(db, dbc_name: str) -> str:
         "  return nullptr;",
         "}",
         "",
+        *generate_ranges(db),
+        *generate_value_names(db),
         "}  // namespace meta",
         "}  // namespace trunk::can",
         "",
@@ -165,10 +212,8 @@ def generate_reflect(db, dbc_name: str) -> str:
             s = camel_to_snake_case(sig.name)
             if sig.is_float:
                 raise dbc_mod.DbcError(f"{msg.name}.{sig.name}: float signals are not supported")
-            raw_min = -(1 << (sig.length - 1)) if sig.is_signed else 0
-            raw_max = (1 << (sig.length - 1)) - 1 if sig.is_signed else (1 << sig.length) - 1
-            lo = sig.minimum if sig.minimum is not None else raw_min * sig.scale + sig.offset
-            hi = sig.maximum if sig.maximum is not None else raw_max * sig.scale + sig.offset
+            raw_min, raw_max = raw_range(sig)
+            lo, hi = physical_range(sig)
             out.append(
                 f"    {{\"{sig.name}\", {c_double(sig.scale)}, {c_double(sig.offset)}, {c_double(lo)}, {c_double(hi)}, "
                 f"{sig.start}, {sig.length}, {'true' if sig.is_signed else 'false'}, {raw_min}LL, {raw_max}LL, "

@@ -2,7 +2,7 @@
 """Produce can_protocol/test_vectors.json ONCE: signal values <-> frame bytes for every message of the DBC.
 
 The bytes come from cantools' encoder (double precision, the DBC's scaling), the E2E CRC/counter of the
-command frames from trunk_tools.e2e. The committed JSON is the reference: the C++ test
+command frames from trunk_can_protocol.e2e. The committed JSON is the reference: the C++ test
 (codec_vectors_test.cpp, the generated float codec) and pytest (cantools) both check it byte for byte, so
 a codec or DBC change that alters bytes fails them. Regenerating it is a deliberate act (--force) to be
 reviewed in the diff.
@@ -19,11 +19,10 @@ import math
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "host_tools"))
+from trunk_can_protocol import dbc as dbc_mod
+from trunk_can_protocol import e2e
 
-from trunk_tools import dbc as dbc_mod  # noqa: E402
-from trunk_tools import e2e  # noqa: E402
+HERE = Path(__file__).resolve().parent
 
 # Hand-picked cases per message: (case name, signal values). Signals not given are 0; Crc and
 # AliveCounter of E2E frames are filled in by protect(); "_counter" is the alive counter to use.

@@ -1,22 +1,21 @@
 """Shared fixtures: where the CMake build is (./trunk uses build/; TRUNK_BUILD_DIR overrides)."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
-from trunk_tools import REPO_ROOT
+from trunk_tools import build_tree
 
 
 @pytest.fixture(scope="session")
 def build_dir() -> Path:
-    return Path(os.environ.get("TRUNK_BUILD_DIR", REPO_ROOT / "build")).resolve()
+    return build_tree.build_dir()
 
 
 @pytest.fixture(scope="session")
 def trunk_sim(build_dir: Path) -> Path:
-    exe = build_dir / "sim" / "apps" / "trunk-sim"
+    exe = build_tree.trunk_sim(build_dir)
     if not exe.exists():
         pytest.fail(f"{exe} is missing: build first (./trunk setup)")
     return exe

@@ -11,14 +11,14 @@ import uuid
 import can
 import pytest
 
-from trunk_tools import dbc as dbc_mod
-from trunk_tools.bus_load import worst_case_frame_bits
-from trunk_tools.can_decode import FrameDecoder, format_decoded
-from trunk_tools.candump_log import CandumpError, measured_load, read_candump
-from trunk_tools.e2e import E2EStatus, Receiver, protect
-from trunk_tools.frame_bits import crc15, frame_bits, stuff_bits
-from trunk_tools.host_command import HostCommandError, HostCommander, encode_host_cmd
-from trunk_tools import can_command, can_log, can_monitor
+from trunk_can_protocol import dbc as dbc_mod
+from trunk_tools.protocol.bus_load import worst_case_frame_bits
+from trunk_tools.protocol.decode import FrameDecoder, format_decoded
+from trunk_tools.protocol.candump_log import CandumpError, measured_load, read_candump
+from trunk_can_protocol.e2e import E2EStatus, Receiver, protect
+from trunk_tools.protocol.frame_bits import crc15, frame_bits, stuff_bits
+from trunk_tools.bus.host_command import HostCommandError, HostCommander, encode_host_cmd
+from trunk_tools.bus import command as can_command, log as can_log, monitor as can_monitor
 
 DB = dbc_mod.load_db()
 HOST_CMD = DB.get_message_by_name("HOST_CMD")

@@ -14,6 +14,7 @@ ROOT = HOST_TOOLS.parent
 sys.path.insert(0, str(HOST_TOOLS))
 
 from trunk_tools import firmware_size as fs  # noqa: E402
+from trunk_tools.build_tree import child_env, firmware_arm_manifest  # noqa: E402
 
 
 @pytest.mark.parametrize("symbol, reason", [
@@ -66,7 +67,7 @@ def test_stack_usage_lines_keep_cxx_names_whole():
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(HOST_TOOLS))
+    env = child_env()
     return subprocess.run([sys.executable, "-m", "trunk_tools.firmware_size", *args], capture_output=True,
                           text=True, env=env, check=False)
 
@@ -79,8 +80,8 @@ def test_cli_without_an_arm_build_says_what_to_do(tmp_path):
 
 def arm_build() -> Path | None:
     for build in (os.environ.get("TRUNK_BUILD_DIR"), ROOT / "build"):
-        if build and (Path(build) / fs.MANIFEST).is_file():
-            manifest = Path(build) / fs.MANIFEST
+        if build and firmware_arm_manifest(build).is_file():
+            manifest = firmware_arm_manifest(build)
             import json
             if Path(json.loads(manifest.read_text())["image"]).is_file():
                 return Path(build)

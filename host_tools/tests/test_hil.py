@@ -16,11 +16,12 @@ from pathlib import Path
 
 import pytest
 
-from trunk_tools import hil
-from trunk_tools.can_decode import FrameDecoder
-from trunk_tools.can_log import convert, read_log
-from trunk_tools.candump_log import read_candump
-from trunk_tools.hil_trace import trace_from_lcm_log
+from trunk_tools import build_tree
+from trunk_tools.hil import cli as hil
+from trunk_tools.protocol.decode import FrameDecoder
+from trunk_tools.bus.log import convert, read_log
+from trunk_tools.protocol.candump_log import read_candump
+from trunk_tools.hil.trace import trace_from_lcm_log
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -33,7 +34,7 @@ SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "h
 
 @pytest.fixture(scope="module")
 def session(build_dir):
-    for exe in (build_dir / "firmware/linux/trunk-fw", build_dir / "sim/hil/trunk-twin"):
+    for exe in (build_tree.trunk_fw(build_dir), build_tree.trunk_twin(build_dir)):
         if not exe.is_file():
             pytest.fail(f"{exe} is missing: build first (./trunk setup)")
     try:
@@ -146,7 +147,7 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
         assert len(read_log(tmp_path / f"bus{suffix}")) == n
     # The twin published one state per cycle; lcm-logger's log holds them all, the last at the run's end.
     assert r["twin"]["lcm_states_published"] == r["twin"]["cycles"] and r["twin"]["lcm_publish_failures"] == 0
-    tr = trace_from_lcm_log(d / "lcm.log", 0.15, build_dir / "sim" / "lcm" / "python")
+    tr = trace_from_lcm_log(d / "lcm.log", 0.15, build_tree.lcm_python_dir(build_dir))
     assert len(tr.t) == r["twin"]["cycles"], r.get("udp_drops")
     assert tr.t[-1] == pytest.approx(r["twin"]["t_end_s"])
     assert (d / "result.json").is_file() and (d / "twin.json").is_file()
@@ -169,7 +170,7 @@ def test_firmware_stopped_mid_transition_drive_goes_to_zero_torque_and_run_fails
     # Zero torque within the drive's timeout of the last command (counted at SYNCs: one cycle of slack).
     lag = twin["drive_zero_torque_t_s"] - twin["last_command_t_s"]
     assert 0 < lag <= (DRIVE_TIMEOUT_CYCLES + 1) * PERIOD_S + 1e-9
-    tr = trace_from_lcm_log(out_dir(session, "fw_stop") / "lcm.log", 0.15, build_dir / "sim" / "lcm" / "python")
+    tr = trace_from_lcm_log(out_dir(session, "fw_stop") / "lcm.log", 0.15, build_tree.lcm_python_dir(build_dir))
     after = tr["hip_torque_Nm"][tr.t > twin["drive_zero_torque_t_s"] + 1e-9]
     assert len(after) > 0 and all(x == 0.0 for x in after)
     # The run went on to its end (the robot without hip torque), it did not hang.

@@ -10,10 +10,10 @@ from pathlib import Path
 import lcm
 import pytest
 
-from trunk_tools import REPO_ROOT
-from trunk_tools.hil_session import twin_state_t_s
-from trunk_tools.hil_trace import read_states, states_to_rows, theta_d, trace_from_lcm_log, write_csv
-from trunk_tools.trace import TraceError, read_trace
+from trunk_tools.build_tree import REPO_ROOT
+from trunk_tools.hil.lcm_link import twin_state_t_s
+from trunk_tools.hil.trace import read_states, states_to_rows, theta_d, trace_from_lcm_log, write_csv
+from trunk_tools.sim.trace import TraceError, read_trace
 
 LCM_DIR = REPO_ROOT / "sim" / "lcm"
 

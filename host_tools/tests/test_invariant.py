@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from trunk_tools import REPO_ROOT
+from trunk_tools.build_tree import REPO_ROOT
 
 RECORDER = REPO_ROOT / "tests" / "invariant" / "record.py"
 

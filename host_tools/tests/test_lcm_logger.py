@@ -14,7 +14,7 @@ import time
 import lcm
 import pytest
 
-from trunk_tools.hil_session import lcm_tool
+from trunk_tools.hil.lcm_link import lcm_tool
 
 URL = "udpm://239.255.76.67:7699?ttl=0"  # a port of its own: nothing else on this host publishes there
 

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from trunk_can_protocol import DBC_PATH
+from trunk_can_protocol import dbc as dbc_mod
+from trunk_can_protocol import e2e
 
-from trunk_tools import DBC_PATH, REPO_ROOT  # noqa: E402
-from trunk_tools import dbc as dbc_mod  # noqa: E402
-from trunk_tools import e2e  # noqa: E402
+from trunk_tools.build_tree import REPO_ROOT, child_env
 
 VECTORS_PATH = REPO_ROOT / "can_protocol" / "test_vectors.json"
 GEN_META = REPO_ROOT / "can_protocol" / "gen_can_meta.py"
@@ -216,7 +216,7 @@ def test_load_db_reports_missing_and_corrupt_files(tmp_path):
 def run_gen_meta(dbc_path, tmp_path):
     return subprocess.run([sys.executable, str(GEN_META), "--dbc", str(dbc_path), "--meta",
                            str(tmp_path / "meta.hpp"), "--reflect", str(tmp_path / "reflect.hpp")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, env=child_env())
 
 
 def test_meta_generator_emits_every_message(db, tmp_path):

@@ -1,8 +1,7 @@
-"""trunk_tools.bus_load: the worst-case formula by hand, the project's bus within 60 %, the command line."""
+"""trunk_tools.protocol.bus_load: the worst-case formula by hand, the project's bus within 60 %, the command line."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -12,8 +11,9 @@ import pytest
 HOST_TOOLS = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(HOST_TOOLS))
 
-from trunk_tools import bus_load  # noqa: E402
-from trunk_tools import dbc as dbc_mod  # noqa: E402
+from trunk_tools.build_tree import child_env  # noqa: E402
+from trunk_tools.protocol import bus_load  # noqa: E402
+from trunk_can_protocol import dbc as dbc_mod  # noqa: E402
 
 
 def test_worst_case_frame_bits_by_hand():
@@ -88,8 +88,8 @@ def test_cyclic_frame_without_cycle_time_is_an_error(tmp_path):
 
 
 def cli(*args):
-    env = dict(os.environ, PYTHONPATH=str(HOST_TOOLS))
-    return subprocess.run([sys.executable, "-m", "trunk_tools.bus_load", *args], capture_output=True,
+    env = child_env()
+    return subprocess.run([sys.executable, "-m", "trunk_tools.protocol.bus_load", *args], capture_output=True,
                           text=True, env=env, timeout=120)
 
 

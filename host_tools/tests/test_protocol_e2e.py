@@ -1,4 +1,4 @@
-"""trunk_tools.e2e: CRC-8 SAE J1850 and the receiver, mirroring can_protocol/e2e/e2e_test.cpp."""
+"""trunk_can_protocol.e2e: CRC-8 SAE J1850 and the receiver, mirroring can_protocol/e2e/e2e_test.cpp."""
 from __future__ import annotations
 
 import sys
@@ -8,7 +8,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from trunk_tools.e2e import E2EStatus, Receiver, counter_of, crc8_sae_j1850, e2e_crc, protect  # noqa: E402
+from trunk_can_protocol.e2e import E2EStatus, Receiver, counter_of, crc8_sae_j1850, e2e_crc, protect  # noqa: E402
 
 S = E2EStatus
 DATA_ID = 0x1202

@@ -11,7 +11,8 @@ import pytest
 
 from test_sweep import HOST_TOOLS, SHORT, sweep, sweep_env
 
-from trunk_tools.report_data import NOT_RUN, load_maps
+from trunk_tools.report.data import load_maps
+from trunk_tools.sweep.labels import NOT_RUN
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from trunk_tools import REPO_ROOT
+from trunk_tools.build_tree import REPO_ROOT, child_env
 
 REQUIRED_KEYS = {
     "outcome", "success", "peak_hip_torque_Nm", "peak_hip_torque_t_s", "peak_trunk_torque_Nm", "static",
@@ -74,10 +74,10 @@ def test_bad_parameters_get_one_clear_line_and_exit_2(trunk_sim, args, words):
 def test_plot_and_animation_are_written(trunk_sim, build_dir, tmp_path):
     png, gif, csv = tmp_path / "run.png", tmp_path / "run.gif", tmp_path / "trace.csv"
     proc = subprocess.run(
-        [sys.executable, "-m", "trunk_tools.sim_cli", "--build", str(build_dir), "run", "--model", "A",
+        [sys.executable, "-m", "trunk_tools.sim", "--build", str(build_dir), "run", "--model", "A",
          "--kp", "300", "--ts", "0.2", "--hold", "0.3", "--plot", str(png), "--animate", str(gif),
          "--trace", str(csv)],
-        capture_output=True, text=True, timeout=300, cwd=REPO_ROOT / "host_tools")
+        capture_output=True, text=True, timeout=300, env=child_env())
     assert proc.returncode == 0, proc.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")

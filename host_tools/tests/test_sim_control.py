@@ -9,7 +9,7 @@ import threading
 import lcm
 import pytest
 
-from trunk_tools import sim_control as sc
+from trunk_tools.hil import sim_control as sc
 
 URL = "udpm://239.255.76.67:7698?ttl=0"  # a port of its own
 

@@ -13,18 +13,16 @@ from pathlib import Path
 
 import pytest
 
-from trunk_tools import REPO_ROOT
-from trunk_tools.sweep_db import KEY_NAMES, row_result
+from trunk_tools import build_tree
+from trunk_tools.build_tree import REPO_ROOT, child_env
+from trunk_tools.sweep.db import KEY_NAMES, row_result
 
 HOST_TOOLS = REPO_ROOT / "host_tools"
 SHORT = ["--hold", "0.3", "--settle", "0.3"]
 
 
 def sweep_env(build_dir: Path) -> dict:
-    env = dict(os.environ)
-    env["TRUNK_BUILD_DIR"] = str(build_dir)
-    env["PYTHONPATH"] = str(HOST_TOOLS) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
+    return dict(child_env(), TRUNK_BUILD_DIR=str(build_dir))
 
 
 def sweep(build_dir: Path, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
@@ -34,7 +32,7 @@ def sweep(build_dir: Path, *args: str, timeout: float = 300) -> subprocess.Compl
 
 @pytest.fixture(scope="module")
 def binding(build_dir: Path) -> Path:
-    d = build_dir / "sim" / "batch"
+    d = build_tree.native_module_dir(build_dir)
     if not list(d.glob("trunk_sil_native*.so")):
         pytest.fail(f"the SIL binding is missing in {d}: build first (./trunk setup)")
     return d

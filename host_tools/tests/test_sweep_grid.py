@@ -6,8 +6,8 @@ from decimal import Decimal
 
 import pytest
 
-from trunk_tools.sweep_adaptive import AdaptiveParams, evaluate_map, infer, initial_columns, refine
-from trunk_tools.sweep_grid import SweepError, SweepSpec, check_resolution, parse_range
+from trunk_tools.sweep.adaptive import AdaptiveParams, evaluate_map, infer, initial_columns, refine
+from trunk_tools.sweep.grid import SweepError, SweepSpec, check_resolution, parse_range
 
 
 def test_range_is_inclusive_and_exact():

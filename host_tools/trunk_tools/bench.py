@@ -7,16 +7,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import subprocess
 import sys
 from pathlib import Path
 
-# (program relative to the build dir, what it measures)
-BENCHMARKS = [
-    ("sim/trunk_sim_bench", "Bullet twin: physics step and whole runs"),
-    ("sim/sil/trunk_sil_bench", "SIL: firmware + codecs + twin, whole runs"),
-]
+from .build_tree import BENCHMARKS
+
 
 
 def machine_line() -> str:
@@ -28,7 +26,6 @@ def machine_line() -> str:
                 break
     except OSError:
         pass
-    import os
     return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
 
 
@@ -49,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repetitions", type=int, default=5, help="repetitions per benchmark (median quoted)")
     ap.add_argument("--filter", default=None, help="Google Benchmark regex filter")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
-                    "(sweep_bench.py)")
+                    "(sweep/bench.py)")
     args = ap.parse_args(argv)
     if args.repetitions < 1:
         ap.error("--repetitions must be >= 1")
@@ -71,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
                             and isinstance(v, (int, float)))
             print(f"  {name:50s} {b['real_time']:12.3f} {b['time_unit']}{extra}")
     if args.sweep:
-        from .sweep_bench import main as sweep_bench
+        from .sweep.bench import main as sweep_bench
         print()
         if sweep_bench(["--build", str(args.build)]) != 0:
             return 1

@@ -15,21 +15,21 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import REPO_ROOT
-from .plots import animate_run, plot_run
-from .trace import read_trace
+from . import build_tree
+from .report.run_plots import animate_run, plot_run
+from .sim import trunk_sim
+from .sim.trace import read_trace
 
 CASE = ["--model", "A", "--kp", "200", "--ts", "0.15", "--kd", "10"]
 
 
-def run_sil(exe: Path, out: Path) -> dict | None:
+def run_sil(build: Path, out: Path) -> dict | None:
     trace_path = out / "sil_trace.csv"
-    proc = subprocess.run([str(exe), "run", *CASE, "--json", "--trace", str(trace_path)], capture_output=True,
-                          text=True)
-    if proc.returncode != 0:
-        sys.stderr.write(proc.stderr)
+    try:
+        result = trunk_sim.run(build, CASE, trace=trace_path)
+    except trunk_sim.TrunkSimError as e:
+        print(f"trunk demo: {e}", file=sys.stderr)
         return None
-    result = json.loads(proc.stdout)
     (out / "sil_result.json").write_text(json.dumps(result, indent=2) + "\n")
     trace = read_trace(trace_path)
     title = f"SIL, model A, K_low 200, Ts 0.15 s, Kd 10: {result['outcome']}"
@@ -41,19 +41,20 @@ def run_sil(exe: Path, out: Path) -> dict | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="trunk demo", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", type=Path, default=REPO_ROOT / "build", help="CMake build directory")
-    ap.add_argument("--out", type=Path, default=REPO_ROOT / "out", help="output folder (default: out/)")
+    ap.add_argument("--build", type=Path, default=build_tree.build_dir(), help="CMake build directory")
+    ap.add_argument("--out", type=Path, default=build_tree.OUT_DIR, help="output folder (default: out/)")
     ap.add_argument("--sil-only", action="store_true", help="skip the HIL run")
     args = ap.parse_args(argv)
-    exe = args.build / "sim" / "apps" / "trunk-sim"
-    if not exe.exists():
-        print(f"trunk demo: {exe} is missing: run ./trunk setup", file=sys.stderr)
+    try:
+        trunk_sim.executable(args.build)
+    except trunk_sim.TrunkSimError as e:
+        print(f"trunk demo: {e}", file=sys.stderr)
         return 2
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
 
     print("trunk demo 1/2: SIL, model A, K_low 200 N·m/rad, Ts 0.15 s, Kd 10 (firmware + twin over the CAN protocol)")
-    sil = run_sil(exe, out)
+    sil = run_sil(args.build, out)
     if sil is None:
         return 1
     print(f"  outcome {sil['outcome']} ({'static' if sil['static'] else 'dynamic'}), peak hip torque "
@@ -70,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         cmd = [sys.executable, "-m", "trunk_tools.hil", "--build", str(args.build), *CASE, "--lockstep",
                "--record", str(hil_dir), "--plot", str(hil_dir / "plot.png"),
                "--animate", str(hil_dir / "animation.gif")]
-        status = subprocess.run(cmd).returncode
+        status = subprocess.run(cmd, env=build_tree.child_env()).returncode
         if status == 0:
             written += [hil_dir / n for n in ("plot.png", "animation.gif", "candump.log", "lcm.log", "result.json")]
         else:

@@ -29,7 +29,8 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-MANIFEST = Path("firmware") / "arm" / "firmware_arm_manifest.json"
+from .build_tree import firmware_arm_manifest
+
 
 HEAP_SYMBOLS = frozenset({
     "malloc", "free", "calloc", "realloc", "reallocf", "memalign", "aligned_alloc", "posix_memalign",
@@ -149,7 +150,7 @@ def run(cmd: list[str]) -> str:
 
 
 def load_manifest(build: Path) -> dict:
-    path = build / MANIFEST
+    path = firmware_arm_manifest(build)
     if not path.is_file():
         raise FirmwareSizeError(
             f"no ARM build in {build} ({path} is missing): configure with -DTRUNK_BUILD_ARM=ON (the default) "

@@ -76,7 +76,7 @@ def run_json(build: Path, args: list[str]) -> dict:
 def sweep_rows(build: Path) -> list[dict]:
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "s.sqlite"
-        env = dict(os.environ, PYTHONPATH=str(ROOT / "host_tools"))
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(str(ROOT / p) for p in ("host_tools", "can_protocol/python")))
         proc = subprocess.run([sys.executable, "-m", "trunk_tools.sweep", "--build", str(build), *SWEEP,
                                "--db", str(db)], capture_output=True, text=True, env=env)
         if proc.returncode != 0:

@@ -1,0 +1,133 @@
+"""Bus logger and replayer (python-can's writers and readers).
+
+    python -m trunk_tools.bus.log record FILE.asc|FILE.blf|FILE.log [-i .. -c ..] [--duration S] [--count N]
+    python -m trunk_tools.bus.log replay FILE [-i .. -c ..] [--speed X | --fast] [--skip S]
+    python -m trunk_tools.bus.log convert IN OUT          (e.g. a candump .log to .blf)
+
+The format follows the file's suffix (.asc Vector ASCII, .blf Vector binary, .log candump -L, .csv).
+Replayed command frames keep their recorded E2E counters: a firmware that heard them once rejects them
+as repeated, as it should.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import can
+from can.util import channel2int
+
+from .args import BusOpenError, add_bus_arguments, open_bus
+
+
+def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, count: int | None = None) -> int:
+    """Writes what the bus carries to `path` until duration/count; returns the number of frames."""
+    n = 0
+    end = time.monotonic() + duration_s if duration_s else None
+    with can.Logger(str(path)) as writer:
+        while count is None or n < count:
+            timeout = 0.2 if end is None else min(0.2, end - time.monotonic())
+            if timeout <= 0:
+                break
+            m = bus.recv(timeout=timeout)
+            if m is not None:
+                # BLF stores 16-bit channel numbers, taken from the digits of the channel's name: a name
+                # whose digits do not fit (e.g. "test-…1234567") goes on the writer's default channel.
+                c = channel2int(m.channel)
+                if c is not None and not 0 <= c <= 0xFFFF:
+                    m.channel = None
+                writer(m)
+                n += 1
+    return n
+
+
+def read_log(path: str | Path) -> list[can.Message]:
+    return list(can.LogReader(str(path)))
+
+
+def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s: float = 0.0) -> int:
+    """Sends the file's frames with their recorded spacing (speed 2 = twice as fast; None = back to back)."""
+    messages = read_log(path)
+    if not messages:
+        return 0
+    t0 = messages[0].timestamp
+    start = time.monotonic()
+    n = 0
+    for m in messages:
+        rel = m.timestamp - t0
+        if rel < skip_s:
+            continue
+        if speed:
+            delay = (rel - skip_s) / speed - (time.monotonic() - start)
+            if delay > 0:
+                time.sleep(delay)
+        bus.send(can.Message(arbitration_id=m.arbitration_id, is_extended_id=m.is_extended_id,
+                             is_remote_frame=m.is_remote_frame, dlc=m.dlc, data=m.data))
+        n += 1
+    return n
+
+
+def convert(src: str | Path, dst: str | Path) -> int:
+    n = 0
+    with can.Logger(str(dst)) as writer:
+        for m in can.LogReader(str(src)):
+            writer(m)
+            n += 1
+    return n
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="can-log", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("record", help="record the bus to a file")
+    r.add_argument("file")
+    r.add_argument("--duration", type=float, help="stop after S seconds (default: until Ctrl-C)")
+    r.add_argument("--count", type=int, help="stop after N frames")
+    add_bus_arguments(r)
+    pl = sub.add_parser("replay", help="send a recorded file onto the bus")
+    pl.add_argument("file")
+    pl.add_argument("--speed", type=float, default=1.0, help="time scale (default 1: as recorded)")
+    pl.add_argument("--fast", action="store_true", help="back to back, ignoring the timestamps")
+    pl.add_argument("--skip", type=float, default=0.0, help="skip the first S seconds of the file")
+    add_bus_arguments(pl)
+    c = sub.add_parser("convert", help="convert between log formats")
+    c.add_argument("src")
+    c.add_argument("dst")
+    a = p.parse_args(argv)
+    try:
+        if a.command == "convert":
+            print(f"{convert(a.src, a.dst)} frames written to {a.dst}")
+            return 0
+        if a.command == "replay" and not Path(a.file).is_file():
+            print(f"can-log: error: {a.file} does not exist", file=sys.stderr)
+            return 2
+        if a.command == "replay" and not (a.fast or a.speed > 0):
+            print("can-log: error: --speed must be > 0", file=sys.stderr)
+            return 2
+        bus = open_bus(a)
+    except BusOpenError as e:
+        print(f"can-log: error: {e}", file=sys.stderr)
+        return 2
+    except (OSError, ValueError) as e:
+        print(f"can-log: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        if a.command == "record":
+            n = record(bus, a.file, a.duration, a.count)
+            print(f"{n} frames recorded to {a.file}")
+        else:
+            n = replay(bus, a.file, None if a.fast else a.speed, a.skip)
+            print(f"{n} frames replayed from {a.file}")
+    except KeyboardInterrupt:
+        pass
+    except (OSError, ValueError) as e:
+        print(f"can-log: error: {e}", file=sys.stderr)
+        return 2
+    finally:
+        bus.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

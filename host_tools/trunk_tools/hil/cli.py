@@ -1,0 +1,264 @@
+"""`./trunk hil`: one transition with the firmware (trunk-fw) and the twin (trunk-twin) as two nodes on a
+SocketCAN bus, started by a host command over CAN, with the recorders running.
+
+    ./trunk hil --model A --kp 200 --ts 0.15 [--lockstep | --realtime] [--json] [--record DIR]
+                [--plot FILE.png] [--animate FILE.gif] [--trace FILE.csv] [physical options as `sim run`]
+
+The bus: native vcan where the kernel has SocketCAN (in a private network namespace when run as root),
+otherwise the micro-VM of hil/vm.py, booted once for the whole session; `transport` says which. The twin gets
+the physical parameters as its options; the firmware gets only its board configuration and, over CAN,
+the host's START (K_low, Ts, K_high). --json prints the `sim run` object plus transport, cycles,
+late/missing frames, cycle jitter, the measured bus load and, in lockstep, the SIL run's hash on the same
+machine (`equals_sil`). Exit status 0 when the session went as planned, 1 when it failed (reported),
+2 for bad options or no way to get a bus.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from .. import build_tree
+from . import vm as vm_mod
+from .vcan import interface_exists, kernel_has_can
+
+# Options forwarded to the twin (and to the SIL comparison run), as `trunk-sim run` names them.
+TWIN_VALUE_OPTIONS = ["--model", "--links", "--masses", "--head-mass", "--kd", "--tension-tau", "--support",
+                      "--friction", "--settle", "--hold", "--pitch-limit-deg", "--upright-fraction", "--dt",
+                      "--dt-support"]
+TWIN_FLAG_OPTIONS = ["--point-mass-links", "--keep-support", "--no-stop-at-failure"]
+# Software emulation runs the nodes ~70x slower than the host and stalls the whole VM now and then: measured
+# up to 230 ms (p99 of the cycle 45-80 ms at 20 ms cycles). At 60, the drive's 5-cycle command timeout is
+# 300 ms of wall time, the firmware's 10-cycle watchdogs 600 ms: a stall is late frames, not a lost node.
+VM_TIME_SCALE = 60.0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="trunk hil", description=__doc__.split("\n")[0])
+    p.add_argument("--build", type=Path, default=build_tree.build_dir(), help=argparse.SUPPRESS)
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--lockstep", dest="mode", action="store_const", const="lockstep",
+                      help="the twin waits for the firmware each cycle: deterministic, = SIL bit for bit (default)")
+    mode.add_argument("--realtime", dest="mode", action="store_const", const="realtime",
+                      help="both nodes paced by the wall clock; zero-order hold; late/missing frames counted")
+    p.set_defaults(mode="lockstep")
+    t = p.add_argument_group("transition (the host's START over CAN)")
+    t.add_argument("--kp", type=float, help="K_low [N.m/rad] (required unless --model rigid)")
+    t.add_argument("--ts", type=float, required=True, help="Ts [s]")
+    t.add_argument("--k-high", type=float, default=5000.0, help="K_high [N.m/rad] (default 5000)")
+    ph = p.add_argument_group("robot and run protocol (to the twin, as `sim run`)")
+    for o in TWIN_VALUE_OPTIONS:
+        ph.add_argument(o)
+    for o in TWIN_FLAG_OPTIONS:
+        ph.add_argument(o, action="store_true")
+    fw = p.add_argument_group("board (to the firmware)")
+    fw.add_argument("--control-hz", help="control rate (firmware and twin; default 1000)")
+    fw.add_argument("--hip-torque-limit", help="firmware hip torque saturation [N.m]")
+    s = p.add_argument_group("session")
+    s.add_argument("--transport", choices=["auto", "native", "vm"], default="auto")
+    s.add_argument("--time-scale", type=float,
+                   help=f"real time: pace the nodes X times slower than the wall clock (default 1; {VM_TIME_SCALE:g} "
+                        "in the VM, whose emulated CPU cannot keep 1 kHz)")
+    s.add_argument("--no-compare-sil", action="store_true", help="lockstep: skip the SIL run on the same machine")
+    s.add_argument("--timeout", type=float, default=600.0, help="give up on the session after S (default 600)")
+    o = p.add_argument_group("output")
+    o.add_argument("--json", action="store_true", help="print one JSON object")
+    o.add_argument("--record", type=Path, help="keep candump.log, lcm.log, result.json (and the nodes' logs) in DIR")
+    o.add_argument("--plot", type=Path, help="hip and trunk torques and angles (PNG), from the LCM log")
+    o.add_argument("--animate", type=Path, help="stick figure (GIF), from the LCM log")
+    o.add_argument("--trace", type=Path, help="the LCM log as a trunk-sim-style CSV trace")
+    return p
+
+
+def scenario_from_args(a: argparse.Namespace, out: Path) -> dict:
+    physical: list[str] = []
+    for opt in TWIN_VALUE_OPTIONS:
+        v = getattr(a, opt[2:].replace("-", "_"))
+        if v is not None:
+            physical += [opt, str(v)]
+    for opt in TWIN_FLAG_OPTIONS:
+        if getattr(a, opt[2:].replace("-", "_")):
+            physical.append(opt)
+    rigid = (a.model or "").lower() == "rigid"
+    if a.kp is None and not rigid:
+        raise SystemExit("trunk hil: error: --kp is required for a trunk with joints (K_low in N.m/rad)")
+    k_low = a.kp if a.kp is not None else a.k_high
+    twin_args = physical + ["--ts", str(a.ts)]
+    fw_args = ["--silence-ms", "3000"]
+    sil_args = physical + ["--ts", str(a.ts), "--kp", str(k_low), "--k-high", str(a.k_high)]
+    if a.control_hz:
+        twin_args += ["--control-hz", a.control_hz]
+        fw_args += ["--control-hz", a.control_hz]
+        sil_args += ["--control-hz", a.control_hz]
+    if a.hip_torque_limit:
+        fw_args += ["--hip-torque-limit", a.hip_torque_limit]
+        sil_args += ["--hip-torque-limit", a.hip_torque_limit]
+    if a.mode == "realtime" and a.time_scale and a.time_scale != 1.0:
+        twin_args += ["--time-scale", str(a.time_scale)]
+        fw_args += ["--time-scale", str(a.time_scale)]
+    return {"name": "hil", "out": str(out), "mode": a.mode, "twin_args": twin_args, "fw_args": fw_args,
+            "start": {"k_low": k_low, "ts": a.ts, "k_high": a.k_high}, "record": True,
+            "sil_args": None if a.mode == "realtime" or a.no_compare_sil else sil_args,
+            "timeout_s": max(60.0, a.timeout - 60.0)}
+
+
+def choose_transport(requested: str) -> tuple[str, str]:
+    """('native' | 'vm', why). SystemExit(2) when neither is possible."""
+    native_ok = kernel_has_can() and (os.geteuid() == 0 or interface_exists("vcan0"))
+    if requested == "native" or (requested == "auto" and native_ok):
+        if not native_ok:
+            raise SystemExit("trunk hil: error: this kernel has no SocketCAN (or no vcan0 and not root)")
+        return "native", "the kernel has SocketCAN"
+    s = vm_mod.support()
+    if not s.ok:
+        raise SystemExit(f"trunk hil: error: the kernel has no SocketCAN and the micro-VM is not ready: {s.reason}")
+    return "vm", "the kernel has no SocketCAN: micro-VM with Debian's kernel"
+
+
+def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, console: Path) -> dict:
+    """Runs hil/session.py with the spec natively or in one VM boot. Returns facts about the run itself."""
+    spec_path.write_text(json.dumps(spec, indent=1))
+    py = sys.executable
+    cmd = [py, "-m", "trunk_tools.hil.session", str(spec_path)]
+    t0 = time.monotonic()
+    if transport == "native":
+        if os.geteuid() == 0 and shutil.which("unshare"):
+            cmd = ["unshare", "-n", *cmd]  # a private network namespace: its own vcan0 and LCM multicast
+        else:
+            spec["setup_bus"] = False
+            spec_path.write_text(json.dumps(spec, indent=1))
+        with console.open("w") as f:
+            code = subprocess.run(cmd, env=build_tree.child_env(), stdout=f, stderr=subprocess.STDOUT,
+                                  timeout=timeout_s).returncode
+        return {"exit": code, "wall_s": time.monotonic() - t0}
+    rwdirs = sorted({spec_path.parent, *(Path(sc["out"]).parent for sc in spec["scenarios"])})
+    exec_cmd = f"PYTHONPATH={shlex.quote(build_tree.python_path())} {py} -m trunk_tools.hil.session {spec_path}"
+    r = vm_mod.run(exec_cmd, list(rwdirs), console, timeout_s)
+    return {"exit": r.exit_code, "wall_s": r.wall_s, "kvm": r.kvm}
+
+
+def compose(result: dict, transport: str, why: str, session: dict) -> dict:
+    """The `sim run` object of the twin, with the firmware's own view and the HIL figures."""
+    twin = result.get("twin")
+    if twin is None:
+        out = {"outcome": "running", "success": False, "hil_ok": False,
+               "hil_failure": "trunk-twin wrote no result (see its stderr in the record)"}
+    else:
+        out = dict(twin)
+    fw = result.get("fw")
+    if fw:
+        out["firmware_state"] = fw["state"]
+        out["firmware_faults"] = fw["fault_flags"]
+        out["firmware_rx_rejected"] = fw["rx"]["rejected"]
+        out["firmware_loop"] = fw["loop"]
+    bus = result.get("bus") or {}
+    out["bus_load_percent"] = bus.get("load_nominal_percent")
+    out["bus_load_wall_percent"] = bus.get("load_wall_percent")
+    out["bus_frames"] = bus.get("frames")
+    out["transport"] = transport
+    out["transport_reason"] = why
+    out["session_wall_s"] = session["wall_s"]
+    if transport == "vm":
+        out["vm_kvm"] = session.get("kvm", False)
+    sil = result.get("sil")
+    if sil is not None:
+        out["sil_trajectory_sha256"] = sil.get("trajectory_sha256")
+        out["equals_sil"] = sil.get("trajectory_sha256") == out.get("trajectory_sha256")
+        if not out["equals_sil"] and out.get("hil_ok"):
+            out["hil_ok"] = False
+            out["hil_failure"] = "lockstep HIL and SIL trajectories differ on the same machine"
+    notes = list(result.get("notes", []))
+    if notes:
+        out["session_notes"] = notes
+        if out.get("hil_ok"):
+            out["hil_ok"] = False
+            out["hil_failure"] = notes[0]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = build_parser()
+    a = p.parse_args(argv)
+    if a.time_scale is not None and not 1.0 <= a.time_scale <= 1000.0:
+        p.error("--time-scale must be in 1..1000")
+    for f in (a.plot, a.animate, a.trace):
+        if f is not None and not f.resolve().parent.is_dir():
+            p.error(f"folder '{f.parent}' does not exist")
+    transport, why = choose_transport(a.transport)
+    if a.mode == "realtime" and a.time_scale is None:
+        a.time_scale = VM_TIME_SCALE if transport == "vm" else 1.0
+    build = a.build.resolve()
+    for exe in (build_tree.trunk_fw(build), build_tree.trunk_twin(build)):
+        if not exe.is_file():
+            print(f"trunk hil: error: {exe} is missing: run ./trunk setup", file=sys.stderr)
+            return 2
+    tmp = None
+    if a.record:
+        out = a.record.resolve()
+        out.mkdir(parents=True, exist_ok=True)
+    else:
+        tmp = tempfile.mkdtemp(prefix="trunk-hil-")
+        out = Path(tmp) / "run"
+    session_dir = Path(tempfile.mkdtemp(prefix="trunk-hil-session-"))
+    try:
+        spec = {"build": str(build), "iface": "vcan0", "summary": str(session_dir / "summary.json"),
+                "scenarios": [scenario_from_args(a, out)]}
+        print(f"trunk hil: {a.mode} on vcan0 via {transport} ({why})", file=sys.stderr)
+        session = run_session(spec, session_dir / "spec.json", transport, a.timeout, session_dir / "console.log")
+        try:
+            result = json.loads((out / "result.json").read_text())
+        except (OSError, ValueError):
+            tail = (session_dir / "console.log").read_text()[-3000:] if (session_dir / "console.log").exists() else ""
+            print(f"trunk hil: error: the session produced no result (exit {session['exit']}).\n{tail}",
+                  file=sys.stderr)
+            return 1
+        res = compose(result, transport, why, session)
+        if a.record:
+            (out / "hil.json").write_text(json.dumps(res, indent=1))
+        if a.plot or a.animate or a.trace:
+            from ..report.run_plots import animate_run, plot_run
+            from .trace import trace_from_lcm_log, write_csv
+
+            types = build_tree.lcm_python_dir(build)
+            title = (f"HIL {a.mode}: model {res.get('params', {}).get('model', '?')}, K_low {res['params']['k_low']:g}, "
+                     f"Ts {a.ts:g} s: {res['outcome']}") if res.get("params") else "HIL run"
+            if a.trace:
+                write_csv(out / "lcm.log", a.ts, a.trace, types)
+                print(f"trace: {a.trace}", file=sys.stderr)
+            if a.plot or a.animate:
+                tr = trace_from_lcm_log(out / "lcm.log", a.ts, types)
+                if a.plot:
+                    plot_run(tr, a.plot, a.ts, title)
+                    print(f"plot: {a.plot}", file=sys.stderr)
+                if a.animate:
+                    animate_run(tr, a.animate, title)
+                    print(f"animation: {a.animate}", file=sys.stderr)
+        if a.json:
+            print(json.dumps(res))
+        else:
+            print(f"transport {transport}; {a.mode}; outcome {res.get('outcome')}; "
+                  f"peak hip torque {res.get('peak_hip_torque_Nm', float('nan')):.1f} N.m; "
+                  f"cycles {res.get('cycles')}; late {res.get('late_frames')}, missing {res.get('missing_frames')}; "
+                  f"bus load {res.get('bus_load_percent') or 0:.1f} %")
+            if "equals_sil" in res:
+                print(f"trajectory_sha256 {res.get('trajectory_sha256')} ({'=' if res['equals_sil'] else '!='} SIL)")
+            if not res.get("hil_ok"):
+                print(f"HIL session failed: {res.get('hil_failure')}")
+        if a.record:
+            print(f"record: {out}", file=sys.stderr)
+        return 0 if res.get("hil_ok") else 1
+    finally:
+        shutil.rmtree(session_dir, ignore_errors=True)
+        if tmp:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,144 @@
+"""The HIL transition scenario: the recorders (candump, lcm-logger), trunk-fw, the host script and
+trunk-twin on the session's bus; the transition started with a HOST_CMD over CAN when the twin waits at
+t = 0; the scenario's fault applied (a node killed mid-transition); everything torn down whatever
+happens. Writes OUT/result.json (the twin's JSON, the firmware's summary, the host's view, the measured
+bus load), OUT/candump.log and OUT/lcm.log when recorded, and the nodes' stderr.
+
+SCENARIO: {"name": str, "out": DIR, "mode": "lockstep"|"realtime", "twin_args": [...], "fw_args": [...],
+           "start": {"k_low": .., "ts": .., "k_high": ..}, "record": bool, "sil_args": [...] | null,
+           "kill": null | {"node": "fw"|"twin", "at_t_s": t, "after_s": s}, "timeout_s": s}
+"""
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+
+from trunk_can_protocol import dbc as dbc_mod
+
+from ...protocol.candump_log import CandumpError, measured_load, read_candump
+from ...sim import trunk_sim
+from ..host_script import HostScript, session_db
+from ..lcm_link import lcm_tool
+from ..processes import Proc, binaries, read_json, udp_counters, wait_drained
+from ..vcan import CANDUMP_RCVBUF
+
+
+def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
+    out = Path(sc["out"])
+    out.mkdir(parents=True, exist_ok=True)
+    bins = binaries(build)
+    mode = sc.get("mode", "lockstep")
+    record = sc.get("record", True)
+    kill = sc.get("kill")
+    timeout_s = float(sc.get("timeout_s", 120.0))
+    start = sc["start"]
+    procs: list[Proc] = []
+    host = None
+    t_session = time.monotonic()
+    result: dict = {"scenario": sc.get("name", out.name), "mode": mode}
+    udp_before = udp_counters()
+    notes: list[str] = []
+    try:
+        if record:
+            procs.append(Proc("candump", ["candump", "-L", "-r", str(CANDUMP_RCVBUF), iface], out, stdout=out / "candump.log"))
+            procs.append(Proc("lcm-logger", [str(lcm_tool("lcm-logger")), "-f", "-q", str(out / "lcm.log")], out))
+        t_host = time.monotonic()
+        host = HostScript(iface, build, want_t=kill is not None)
+        result["host_init_s"] = time.monotonic() - t_host
+        fw = Proc("trunk-fw", [str(bins["fw"]), "--iface", iface, f"--{mode}", "--status-file",
+                               str(out / "fw_status.json"), *sc.get("fw_args", [])], out)
+        procs.append(fw)
+        time.sleep(0.2)  # recorders and the firmware up before the robot
+        twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", iface, f"--{mode}", "--result",
+                                   str(out / "twin.json"), *sc.get("twin_args", [])], out)
+        procs.append(twin)
+        started = False
+        killed_at = None
+        deadline = time.monotonic() + timeout_s
+        while twin.alive():
+            if time.monotonic() > deadline:
+                notes.append(f"trunk-twin still running after {timeout_s:g} s: killed (hang)")
+                twin.send_signal(signal.SIGKILL)
+                break
+            host.pump(10)
+            host.read_fw_frames()
+            st = host.twin_state
+            if not started and st is not None and st.state == "waiting_start":
+                answer_t = time.time()
+                host.commander.send("start", k_low=start["k_low"], ts=start["ts"], k_high=start["k_high"])
+                result["host_start_sent_unix_s"] = answer_t
+                started = True
+            if kill and killed_at is None and host.twin_t_s is not None and host.twin_t_s >= kill["at_t_s"]:
+                victim = fw if kill["node"] == "fw" else twin
+                victim.send_signal(signal.SIGKILL)
+                killed_at = host.twin_t_s
+                result["killed"] = {"node": kill["node"], "at_twin_t_s": killed_at}
+                if kill["node"] == "twin":
+                    break
+            if not fw.alive() and (not kill or kill["node"] != "fw"):
+                notes.append("trunk-fw ended by itself")
+                break
+        twin.p.wait(timeout=10)
+        result["twin_exit"] = twin.p.returncode
+        if kill and kill["node"] == "twin":
+            # The robot is gone: give the firmware's watchdogs their time, watching its frames.
+            end = time.monotonic() + float(kill.get("after_s", 3.0))
+            while time.monotonic() < end:
+                host.read_fw_frames()
+                time.sleep(0.02)
+        host.read_fw_frames()
+        result["fw_exit"] = fw.stop(signal.SIGTERM) if fw.alive() else fw.p.returncode
+        if not started:
+            notes.append("the twin never reported waiting_start: no START was sent")
+    finally:
+        if host is not None:
+            host.close()
+        if record:
+            # Both recorders may lag behind under emulation: let their logs stop growing first.
+            wait_drained(out / "candump.log")
+            wait_drained(out / "lcm.log")
+        for p in reversed(procs):
+            p.stop(signal.SIGINT if p.name in ("candump", "lcm-logger") else signal.SIGTERM)
+        # How each process ended: a recorder killed after its grace time may have lost its buffered tail.
+        result["processes"] = {p.name: {"exit": p.p.returncode, "killed": p.killed} for p in procs}
+        udp_after = udp_counters()
+        result["udp_drops"] = {k: udp_after[k] - udp_before.get(k, 0) for k in udp_after if k != "InDatagrams"}
+    if sc.get("sil_args") is not None:
+        result["sil"] = run_sil(build, sc["sil_args"])
+    result["session_wall_s"] = time.monotonic() - t_session
+    result["notes"] = notes
+    result["twin"] = read_json(out / "twin.json")
+    result["fw"] = read_json(out / "fw_status.json")
+    result["fw_status_seen_by_host"] = host.fw_status_log[-20:] if host is not None else []
+    result["stderr"] = {p.name: p.stderr_text()[-4000:] for p in procs}
+    if record and (out / "candump.log").is_file():
+        result["bus"] = bus_figures(out / "candump.log", result["twin"])
+    (out / "result.json").write_text(json.dumps(result, indent=1))
+    return result
+
+
+def run_sil(build: Path, args: list[str]) -> dict:
+    """The SIL run of the same parameters on this machine (trunk-sim), for the lockstep comparison."""
+    try:
+        return trunk_sim.run(build, args)
+    except trunk_sim.TrunkSimError as e:
+        return {"error": str(e)}
+
+
+def bus_figures(candump: Path, twin: dict | None) -> dict:
+    try:
+        frames = read_candump(candump)
+    except CandumpError as e:
+        return {"error": str(e)}
+    if not frames:
+        return {"frames": 0}
+    bitrate_bps = dbc_mod.bitrate_bps(session_db())
+    wall = measured_load(frames)
+    fig = {"frames": wall.frames, "bits": wall.bits, "log_span_s": wall.duration_s,
+           "load_wall_percent": wall.percent(bitrate_bps)}
+    if twin and twin.get("cycles"):
+        sim_s = twin["cycles"] * twin["params"]["control_period_us"] * 1e-6
+        fig["load_nominal_percent"] = 100.0 * wall.bits / (sim_s * bitrate_bps)
+    return fig

@@ -1,0 +1,260 @@
+"""`./trunk report --db out/sweeps.sqlite --out out/report`: PNG figures and one HTML page from a sweep
+database.
+
+The page shows the feasibility map of every trunk model (K_low against Ts; success static / dynamic
+and each failure kind in its own colour), a zoom on Ts <= 0.75 s with the rigid trunk's feasible Ts
+marked, the Kd = 1 / 10 / 50 comparison of model A, hip and trunk-joint torque traces over 0..2*Ts for
+chosen runs next to the rigid trunk's hip torque (re-run with `trunk-sim run --trace`: the stored
+row's trajectory hash is checked), the quickest successful Ts per model and per K_low against the
+rigid trunk's, the peak hip torques, and -- when the database holds them -- the tau_T and hip torque
+limit studies. Maps of adaptive sweeps show the inferred points with the run ones dotted.
+
+    --trace MODEL:K_LOW:TS[:KD]   add a chosen run (repeatable); by default the quickest success of
+                                  each model at Kd 10
+"""
+from __future__ import annotations
+
+import argparse
+import html
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import build_tree
+from ..sim import trunk_sim
+from ..sim.trace import read_trace
+from ..sweep.grid import KEY_NAMES
+from ..sweep.labels import LABEL_TEXT, LABELS
+from . import figures as figs
+from .data import Map, is_base, load_maps, reference_fixed
+
+PROG = "trunk report"
+
+
+def trunk_sim_args(p: dict) -> list[str]:
+    """`trunk-sim run` options for a stored point (every key parameter, numbers round-tripping)."""
+    a = ["--model", p["model"], "--ts", repr(p["ts"]), "--kd", repr(p["kd"]), "--k-high", repr(p["k_high"]),
+         "--tension-tau", repr(p["tension_tau"]), "--support", p["support"], "--friction", p["friction"],
+         "--settle", repr(p["settle"]), "--hold", repr(p["hold"]), "--upright-fraction", repr(p["upright_fraction"]),
+         "--dt", repr(p["dt"]), "--dt-support", repr(p["dt_support"]),
+         "--control-hz", repr(1e6 / p["control_period_us"])]
+    if p["model"] != "rigid":
+        a += ["--kp", repr(p["k_low"])]
+    if p["hip_torque_limit"]:
+        a += ["--hip-torque-limit", repr(p["hip_torque_limit"])]
+    if p["pitch_limit_deg"]:
+        a += ["--pitch-limit-deg", repr(p["pitch_limit_deg"])]
+    return a
+
+
+def rerun_with_trace(build_dir: Path, point: dict, csv: Path) -> dict:
+    return trunk_sim.run(build_dir, trunk_sim_args(point), trace=csv, timeout_s=600)
+
+
+def _fmt(v, unit: str = "", digits: int = 3) -> str:
+    if v is None:
+        return "–"
+    return f"{v:.{digits}g}{(' ' + unit) if unit else ''}"
+
+
+def summary_rows(maps: list[Map], rigid: Map | None) -> list[dict]:
+    rq = rigid.quickest() if rigid is not None else None
+    out = []
+    for m in maps + ([rigid] if rigid is not None and rigid not in maps else []):
+        q = m.quickest()
+        row_q = m.rows.get((q[1], q[0])) if q else None
+        succ = [r for r in m.rows.values() if r["success"]]
+        peaks = [r["peak_hip_torque_Nm"] for r in succ if r["peak_hip_torque_Nm"] is not None]
+        out.append({
+            "map": m.name(), "points": m.labels.size, "runs": len(m.rows), "inferred": int(m.inferred.sum()),
+            "success": int(m.success().sum()),
+            "static": int((m.labels == "success_static").sum()),
+            "quickest_ts": q[0] if q else None, "quickest_k": (q[1] if q and m.model != "rigid" else None),
+            "quickest_vs_rigid": (q[0] / rq[0] if q and rq else None),
+            "peak_hip_quickest": row_q["peak_hip_torque_Nm"] if row_q else None,
+            "peak_hip_min": min(peaks) if peaks else None, "peak_hip_max": max(peaks) if peaks else None,
+        })
+    return out
+
+
+def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: bool = True) -> Path:
+    maps = load_maps(db)
+    if not maps:
+        raise ValueError(f"{db} holds no runs")
+    out.mkdir(parents=True, exist_ok=True)
+    fixed = reference_fixed(maps)
+    base = {m.model: m for m in maps if is_base(m, fixed)}
+    rigid = base.get("rigid")
+    jointed = [base[k] for k in ("A", "B", "C") if k in base] + \
+              [m for k, m in sorted(base.items()) if k not in ("A", "B", "C", "rigid")]
+    sections: list[str] = []
+    notes: list[str] = []
+
+    def img(path: Path, caption: str) -> str:
+        return (f'<figure><img src="{html.escape(path.name)}" alt="{html.escape(caption)}">'
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+    # feasibility maps, every model at the article's conditions
+    parts = []
+    for m in jointed + ([rigid] if rigid else []):
+        f = figs.map_figure(m, out / f"map_{m.model}_kd{m.group['kd']:g}.png", f"Feasibility map, {m.name()}")
+        cap = f"{m.name()}: {int(m.success().sum())} of {m.labels.size} points succeed"
+        if m.adaptive:
+            cap += f"; {int(m.inferred.sum())} points inferred by adaptive refinement (dots: runs)"
+        parts.append(img(f, cap))
+    if parts:
+        sections.append("<h2>Feasibility maps (Kd = 10, ideal winch, no hip limit)</h2>" + "".join(parts))
+
+    if jointed:
+        f = figs.zoom_figure(jointed, rigid, out / "zoom_ts075.png")
+        rq = rigid.quickest() if rigid else None
+        sections.append("<h2>Quick transitions: Ts ≤ 0.75 s</h2>" + img(
+            f, "The blue band marks the Ts at which the rigid trunk succeeds"
+               + (f"; its quickest success is Ts = {rq[0]:g} s" if rq else "; it never succeeds in this range")))
+
+    kd_maps = [m for m in maps if m.model == "A" and is_base(m, fixed, kd=None) and m.group["kd"] in (1.0, 10.0, 50.0)]
+    if len(kd_maps) > 1:
+        f = figs.kd_figure(sorted(kd_maps, key=lambda m: m.group["kd"]), out / "kd_A.png")
+        sections.append("<h2>Model A: trunk damping Kd = 1 / 10 / 50</h2>" + img(f, "Same grid, three Kd"))
+
+    if jointed or rigid:
+        f = figs.quickest_figure(jointed, rigid, out / "quickest_ts.png")
+        f2 = figs.peak_hip_figure(jointed, rigid, out / "peak_hip_torque.png")
+        sections.append("<h2>Quickest transitions and peak hip torques</h2>" + img(
+            f, "Quickest successful Ts per K_low, against the rigid trunk's") + img(
+            f2, "Peak |hip torque| of the successful runs"))
+
+    # torque traces of chosen runs, re-run with the trace
+    if with_traces:
+        exe = build_tree.trunk_sim(build_dir)
+        chosen: list[tuple[Map, float, float]] = []
+        for spec in traces:
+            parts_ = spec.split(":")
+            try:
+                model, k, t = parts_[0], float(parts_[1]), float(parts_[2])
+                kd = float(parts_[3]) if len(parts_) > 3 else 10.0
+            except (IndexError, ValueError):
+                raise ValueError(f"--trace takes MODEL:K_LOW:TS[:KD], got '{spec}'") from None
+            cand = [m for m in maps if m.model == model and m.group["kd"] == kd and is_base(m, fixed, kd=None)]
+            if model == "rigid":
+                k = fixed["k_high"]
+            if not cand or (k, t) not in cand[0].rows:
+                raise ValueError(f"--trace {spec}: no such run in {db}")
+            chosen.append((cand[0], k, t))
+        if not traces:
+            for m in jointed:
+                q = m.quickest()
+                if q:
+                    chosen.append((m, q[1], q[0]))
+        if not exe.exists():
+            notes.append(f"torque traces skipped: {exe} is missing")
+        elif chosen:
+            parts = []
+            with tempfile.TemporaryDirectory() as tmp:
+                for m, k, t in chosen:
+                    row = m.rows[(k, t)]
+                    point = {n: row[n] for n in row.keys() if n in KEY_NAMES}
+                    csv = Path(tmp) / "run.csv"
+                    res = rerun_with_trace(build_dir, point, csv)
+                    if res["trajectory_sha256"] != row["trajectory_sha256"]:
+                        notes.append(f"{m.name()}, K_low {k:g}, Ts {t:g}: the re-run's trajectory differs from the "
+                                     f"stored row's (the code changed since: {row['code_version']})")
+                    tr = read_trace(csv)
+                    # the rigid trunk at the same Ts and conditions, for its hip torque
+                    rp = dict(point, model="rigid", k_low=fixed["k_high"])
+                    rcsv = Path(tmp) / "rigid.csv"
+                    rres = rerun_with_trace(build_dir, rp, rcsv)
+                    rtr = read_trace(rcsv)
+                    title = (f"{m.name()}, K_low {k:g} N·m/rad, Ts {t:g} s: {res['outcome']}; rigid trunk at the "
+                             f"same Ts: {rres['outcome']}")
+                    name = f"trace_{m.model}_kd{m.group['kd']:g}_k{k:g}_ts{t:g}.png"
+                    f = figs.trace_figure(tr, rtr, t, title, out / name)
+                    parts.append(img(f, title))
+            sections.append("<h2>Torques over 0..2·Ts of chosen runs</h2>" + "".join(parts))
+
+    # beyond the article: tau_T and the hip torque limit, each series over the grid its maps share
+    for param, label, unit in (("tension_tau", "winch time constant τT", "s"),
+                               ("hip_torque_limit", "hip torque limit", "N·m")):
+        other = "hip_torque_limit" if param == "tension_tau" else "tension_tau"
+        members: dict[str, list[Map]] = {}
+        for m in maps:
+            g = m.group
+            if all(g[n] == v for n, v in fixed.items()) and g[other] == 0.0:
+                members.setdefault(f"model {g['model']}, Kd {g['kd']:g}", []).append(m)
+        series: dict[str, list] = {}
+        for name, ms in members.items():
+            if len({m.group[param] for m in ms}) < 2:
+                continue
+            ks = set.intersection(*(set(m.k) for m in ms))
+            tss = set.intersection(*(set(m.ts) for m in ms))
+            for m in ms:
+                ri = [r for r, k in enumerate(m.k) if k in ks]
+                ci = [j for j, t in enumerate(m.ts) if t in tss]
+                sub = m.success()[np.ix_(ri, ci)]
+                q = [m.ts[j] for j in ci if sub[:, ci.index(j)].any()]
+                series.setdefault(name, []).append((m.group[param], int(sub.sum()), sub.size, min(q) if q else None))
+        if series:
+            f = figs.beyond_figure(series, f"{label} [{unit}]",
+                                   f"Feasible region against the {label} (over the grid the maps share)",
+                                   out / f"beyond_{param}.png", zero_is_none=param == "hip_torque_limit")
+            sections.append(f"<h2>Beyond the article: the {html.escape(label)}</h2>" + img(
+                f, f"How the feasible region shrinks with the {label}"))
+
+    # the table
+    rows = summary_rows(jointed + [m for m in maps if m not in jointed and m is not rigid], rigid)
+    head = ("<tr><th>map</th><th>points</th><th>runs</th><th>inferred</th><th>success</th><th>static</th>"
+            "<th>quickest Ts</th><th>at K_low</th><th>÷ rigid's</th><th>peak τh there</th>"
+            "<th>peak τh of successes</th></tr>")
+    body = "".join(
+        f"<tr><td>{html.escape(r['map'])}</td><td>{r['points']}</td><td>{r['runs']}</td><td>{r['inferred']}</td>"
+        f"<td>{r['success']} ({100 * r['success'] / max(r['points'], 1):.1f} %)</td><td>{r['static']}</td>"
+        f"<td>{_fmt(r['quickest_ts'], 's')}</td><td>{_fmt(r['quickest_k'], '', 4)}</td>"
+        f"<td>{_fmt(r['quickest_vs_rigid'], '', 3)}</td><td>{_fmt(r['peak_hip_quickest'], 'N·m', 4)}</td>"
+        f"<td>{_fmt(r['peak_hip_min'], '', 4)} … {_fmt(r['peak_hip_max'], 'N·m', 4)}</td></tr>" for r in rows)
+    legend = ", ".join(f"<span style='background:{figs.COLOURS[l]};padding:0 0.6em'>&nbsp;</span> "
+                       f"{html.escape(LABEL_TEXT[l])}" for l in LABELS)
+    page = f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>Trunk transition: feasibility report</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}
+table{{border-collapse:collapse;font-size:0.9em}}td,th{{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}}
+td:first-child,th:first-child{{text-align:left}}figure{{margin:1em 0}}img{{max-width:100%}}
+figcaption{{font-size:0.9em;color:#555}}.note{{color:#a50}}</style></head><body>
+<h1>Trunk transition: feasibility report</h1>
+<p>From <code>{html.escape(str(db))}</code>, {sum(len(m.rows) for m in maps)} stored runs in {len(maps)} map(s);
+made {time.strftime('%Y-%m-%d %H:%M')}. Colours: {legend}. <em>Static</em>: the centre of mass stayed over
+the foot whenever the support carried no load.</p>
+{''.join(f'<p class="note">{html.escape(n)}</p>' for n in notes)}
+<p>Conditions of the main maps: {html.escape(', '.join(f'{k} {v:g}' if isinstance(v, float) else f'{k} {v}' for k, v in fixed.items()))}.</p>
+<h2>Summary</h2><table>{head}{body}</table>
+<p>Quickest Ts and peak torques come from run points only (never inferred ones).</p>
+{''.join(sections)}
+</body></html>
+"""
+    index = out / "index.html"
+    index.write_text(page, encoding="utf-8")
+    return index
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"))
+    ap.add_argument("--out", type=Path, default=Path("out/report"))
+    ap.add_argument("--trace", action="append", default=[], help="MODEL:K_LOW:TS[:KD], a run to trace (repeatable)")
+    ap.add_argument("--no-traces", action="store_true", help="no re-runs for the torque traces")
+    ap.add_argument("--build", type=Path, default=None)
+    args = ap.parse_args(argv)
+    try:
+        index = build(args.db, args.out, build_tree.build_dir(args.build), args.trace,
+                      with_traces=not args.no_traces)
+    except (ValueError, FileNotFoundError, RuntimeError) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    print(f"{PROG}: {index}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

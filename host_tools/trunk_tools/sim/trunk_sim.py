@@ -1,0 +1,33 @@
+"""trunk-sim, the SIL program, as every host tool runs it: `trunk-sim run ARGS --json [--trace CSV]`, the
+result as a dict."""
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+from .. import build_tree
+
+
+class TrunkSimError(RuntimeError):
+    """trunk-sim is missing or did not give a result."""
+
+
+def executable(build: Path | str | None = None) -> Path:
+    try:
+        return build_tree.require(build_tree.trunk_sim(build))
+    except build_tree.BuildMissing as e:
+        raise TrunkSimError(str(e)) from None
+
+
+def run(build: Path | str | None, args: list[str], trace: Path | None = None,
+        timeout_s: float | None = None) -> dict:
+    """The JSON result of `trunk-sim run ARGS` (with --trace when given). A run that ends in a failure
+    outcome is a result; TrunkSimError when the program itself fails."""
+    cmd = [str(executable(build)), "run", *args, "--json"]
+    if trace is not None:
+        cmd += ["--trace", str(trace)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+    if proc.returncode != 0:
+        raise TrunkSimError(proc.stderr.strip() or f"trunk-sim exited with {proc.returncode}")
+    return json.loads(proc.stdout)

@@ -1,0 +1,214 @@
+"""The sweep database (SQLite, WAL): one row per SIL run, keyed by every parameter.
+
+Table `runs`: the key parameters (grid.KEY_COLUMNS, UNIQUE together, so a point can never be
+stored twice), the outcome and every metric of `trunk-sim run --json` under the same names (the trunk
+joints' peak torques as a JSON list), an `error` text for a run that could not complete, and the code
+version (git describe, commit, SHA-256 of the binary, whether it started from a settled snapshot).
+Table `sweeps`: one row per sweep invocation (its grid, mode and counts), for the report and for
+resuming adaptive refinement. Table `meta`: schema version.
+
+Only one process writes (the sweep's main process); each batch of results is one transaction, so a
+sweep killed at any moment leaves only whole rows. Rows go in with INSERT OR IGNORE and a generous
+busy_timeout, so two sweeps into the same database neither corrupt it nor duplicate a point.
+"""
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from pathlib import Path
+
+from .grid import KEY_COLUMNS, KEY_NAMES, point_key
+
+SCHEMA_VERSION = 1
+BUSY_TIMEOUT_MS = 60_000
+
+# Result fields of `trunk-sim run --json` (besides `params`), with their SQL types.
+RESULT_COLUMNS = (
+    ("outcome", "TEXT NOT NULL"), ("success", "INTEGER NOT NULL"), ("failure_detail", "TEXT"),
+    ("t_failure_s", "REAL"), ("peak_hip_torque_Nm", "REAL"), ("peak_hip_torque_t_s", "REAL"),
+    ("peak_trunk_torque_Nm", "TEXT"), ("static", "INTEGER"), ("t_upright_s", "REAL"), ("t_end_s", "REAL"),
+    ("steps", "INTEGER"), ("cycles", "INTEGER"), ("wall_s", "REAL"), ("total_mass_kg", "REAL"),
+    ("settled_vertical_force_N", "REAL"), ("trajectory_sha256", "TEXT"), ("firmware_state", "TEXT"),
+    ("firmware_faults", "INTEGER"), ("firmware_rx_rejected", "INTEGER"),
+)
+RESULT_NAMES = tuple(n for n, _ in RESULT_COLUMNS)
+BOOL_RESULTS = ("success", "static")
+META_COLUMNS = (
+    ("error", "TEXT"), ("code_version", "TEXT NOT NULL"), ("git_commit", "TEXT"), ("binary_sha256", "TEXT"),
+    ("settle_snapshot", "INTEGER"), ("sweep_id", "INTEGER"), ("worker", "TEXT"), ("created_at", "REAL"),
+)
+ROW_NAMES = KEY_NAMES + RESULT_NAMES + tuple(n for n, _ in META_COLUMNS)
+
+
+def _q(name: str) -> str:
+    return f'"{name}"'
+
+
+def connect(path: Path | str, readonly: bool = False) -> sqlite3.Connection:
+    path = Path(path)
+    if readonly:
+        if not path.exists():
+            raise FileNotFoundError(f"no sweep database at {path}")
+        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=BUSY_TIMEOUT_MS / 1000)
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        con = sqlite3.connect(path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None)
+        con.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+        # Two sweeps opening a new database at once: SQLite does not call the busy handler for the
+        # switch to WAL (it would risk a deadlock), so the loser gets "database is locked" at once.
+        mode = _retry_locked(lambda: con.execute("PRAGMA journal_mode = WAL").fetchone()[0])
+        if mode.lower() != "wal":
+            raise RuntimeError(f"{path}: cannot switch to WAL mode (got {mode})")
+        con.execute("PRAGMA synchronous = FULL")
+        _retry_locked(lambda: _create(con))
+    con.row_factory = sqlite3.Row
+    return con
+
+
+def _retry_locked(op, seconds: float = BUSY_TIMEOUT_MS / 1000):
+    """Runs op(), again while SQLite answers 'database is locked', for up to `seconds`."""
+    deadline = time.monotonic() + seconds
+    delay = 0.01
+    while True:
+        try:
+            return op()
+        except sqlite3.OperationalError as e:
+            if "locked" not in str(e) or time.monotonic() > deadline:
+                raise
+            time.sleep(delay)
+            delay = min(delay * 2, 0.5)
+
+
+def _create(con: sqlite3.Connection) -> None:
+    cols = [f"{_q(n)} {t} NOT NULL" for n, t in KEY_COLUMNS]
+    cols += [f"{_q(n)} {t}" for n, t in RESULT_COLUMNS]
+    cols += [f"{_q(n)} {t}" for n, t in META_COLUMNS]
+    con.execute("BEGIN IMMEDIATE")
+    try:
+        con.execute(f"CREATE TABLE IF NOT EXISTS runs (id INTEGER PRIMARY KEY, {', '.join(cols)}, "
+                    f"UNIQUE ({', '.join(_q(n) for n in KEY_NAMES)}))")
+        con.execute("CREATE TABLE IF NOT EXISTS sweeps (id INTEGER PRIMARY KEY, started_at REAL, finished_at REAL, "
+                    "command TEXT, spec TEXT, adaptive INTEGER, options TEXT, code_version TEXT, "
+                    "grid_points INTEGER, ran INTEGER, status TEXT)")
+        con.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+        con.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+        con.execute("COMMIT")
+    except BaseException:
+        con.execute("ROLLBACK")
+        raise
+    v = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0]
+    if int(v) != SCHEMA_VERSION:
+        raise RuntimeError(f"the sweep database has schema version {v}, this tool writes {SCHEMA_VERSION}")
+
+
+def result_row(point: dict, result: dict, version, sweep_id: int | None, worker: str) -> tuple:
+    """One `runs` row from a point and the binding's result for it (trunk-sim's JSON fields)."""
+    row = [point[n] for n in KEY_NAMES]
+    if "error" in result:
+        row += ["error", 0] + [None] * (len(RESULT_NAMES) - 2)
+        err = result["error"]
+    else:
+        for n in RESULT_NAMES:
+            v = result[n]
+            if n == "peak_trunk_torque_Nm":
+                v = json.dumps(v)
+            elif n in BOOL_RESULTS:
+                v = int(bool(v))
+            row.append(v)
+        err = None
+    row += [err, version.label, version.commit, version.binary_sha256, int(version.settle_snapshot),
+            sweep_id, worker, time.time()]
+    return tuple(row)
+
+
+def insert_rows(con: sqlite3.Connection, rows: list[tuple], replace: bool = False, sweep_id: int | None = None) -> int:
+    """One transaction (with the sweep's run count); returns how many rows were stored. Existing
+    points are kept (or replaced)."""
+    if not rows:
+        return 0
+    verb = "INSERT OR REPLACE" if replace else "INSERT OR IGNORE"
+    sql = f"{verb} INTO runs ({', '.join(_q(n) for n in ROW_NAMES)}) VALUES ({', '.join('?' * len(ROW_NAMES))})"
+    con.execute("BEGIN IMMEDIATE")
+    try:
+        before = con.total_changes
+        con.executemany(sql, rows)
+        n = con.total_changes - before
+        if sweep_id is not None:
+            con.execute("UPDATE sweeps SET ran = ran + ? WHERE id = ?", (len(rows), sweep_id))
+        con.execute("COMMIT")
+    except BaseException:
+        con.execute("ROLLBACK")
+        raise
+    return n
+
+
+def existing(con: sqlite3.Connection, groups: list[dict] | None = None) -> dict[tuple, sqlite3.Row]:
+    """Rows by point key (all, or those of the given settling groups' fixed values)."""
+    cols = ", ".join(_q(n) for n in ROW_NAMES)
+    out: dict[tuple, sqlite3.Row] = {}
+    if groups is None:
+        for r in con.execute(f"SELECT {cols} FROM runs"):
+            out[tuple(r[n] for n in KEY_NAMES)] = r
+        return out
+    for g in groups:
+        names = [n for n in KEY_NAMES if n not in ("k_low", "ts")]
+        where = " AND ".join(f"{_q(n)} = ?" for n in names)
+        for r in con.execute(f"SELECT {cols} FROM runs WHERE {where}", [g[n] for n in names]):
+            out[tuple(r[n] for n in KEY_NAMES)] = r
+    return out
+
+
+def row_result(row) -> dict:
+    """A stored row back as `trunk-sim run --json`'s object (params included)."""
+    d = {}
+    for n in RESULT_NAMES:
+        v = row[n]
+        if n == "peak_trunk_torque_Nm":
+            v = json.loads(v) if v is not None else None
+        elif n in BOOL_RESULTS:
+            v = bool(v) if v is not None else None
+        d[n] = v
+    d["params"] = {"model": row["model"], "k_low": row["k_low"], "ts": row["ts"], "k_high": row["k_high"],
+                   "kd": row["kd"], "tension_tau": row["tension_tau"], "support": row["support"], "dt": row["dt"],
+                   "dt_support": row["dt_support"], "control_period_us": row["control_period_us"]}
+    return d
+
+
+def row_point(row) -> dict:
+    return {n: row[n] for n in KEY_NAMES}
+
+
+def start_sweep(con, command: str, spec: dict, adaptive: bool, options: dict, version_label: str,
+                grid_points: int) -> int:
+    con.execute("BEGIN IMMEDIATE")
+    cur = con.execute("INSERT INTO sweeps (started_at, command, spec, adaptive, options, code_version, grid_points, "
+                      "ran, status) VALUES (?, ?, ?, ?, ?, ?, ?, 0, 'running')",
+                      (time.time(), command, json.dumps(spec), int(adaptive), json.dumps(options), version_label,
+                       grid_points))
+    con.execute("COMMIT")
+    return int(cur.lastrowid)
+
+
+def finish_sweep(con, sweep_id: int, ran: int, status: str) -> None:
+    con.execute("BEGIN IMMEDIATE")
+    con.execute("UPDATE sweeps SET finished_at = ?, ran = ?, status = ? WHERE id = ?", (time.time(), ran, status, sweep_id))
+    con.execute("COMMIT")
+
+
+def sweeps(con) -> list[dict]:
+    out = []
+    for r in con.execute("SELECT * FROM sweeps ORDER BY id"):
+        d = dict(r)
+        d["spec"] = json.loads(d["spec"]) if d["spec"] else None
+        d["options"] = json.loads(d["options"]) if d["options"] else {}
+        out.append(d)
+    return out
+
+
+def key_of_row(row) -> tuple:
+    return tuple(row[n] for n in KEY_NAMES)
+
+
+__all__ = ["connect", "insert_rows", "existing", "result_row", "row_result", "row_point", "point_key",
+           "start_sweep", "finish_sweep", "sweeps", "KEY_NAMES", "RESULT_NAMES"]

@@ -1,0 +1,138 @@
+"""`./trunk paper`: the article's whole study set, then the report.
+
+Studies (model.md, "Studies the article makes"):
+  1. the feasibility maps of models A, B, C and the rigid trunk at Kd = 10: K_low 100:2000:100,
+     Ts 0.05:5.0:0.01 (the rigid trunk: one row over Ts);
+  2. the same map of model A at Kd = 1 and Kd = 50.
+With --beyond, also the winch time constant tau_T and the hip torque limit studies (model A, a coarser
+grid). It prints its expected duration first (from the throughput measured in the database, or the
+default figures of the project's machine), resumes like any sweep, and ends with `trunk report`.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from ..report import cli as report
+from . import cli as sweep
+from . import db as sweep_db
+from .adaptive import AdaptiveParams, evaluate_map
+from .grid import SETTLE_NAMES, point_key
+from .labels import row_label
+from .native import NativeMissing, load, module_dir
+
+PROG = "trunk paper"
+KP, TS = "100:2000:100", "0.05:5.0:0.01"
+STUDIES = [
+    ("feasibility maps, Kd 10", ["--model", "A,B,C,rigid", "--kp", KP, "--ts", TS, "--kd", "10"]),
+    ("model A, Kd 1 and 50", ["--model", "A", "--kp", KP, "--ts", TS, "--kd", "1,50"]),
+]
+BEYOND = [
+    ("model A, winch time constant", ["--model", "A", "--kp", "100:2000:100", "--ts", "0.05:2.0:0.01",
+                                      "--tension-tau", "0.01,0.02,0.05,0.1"]),
+    ("model A, hip torque limit", ["--model", "A", "--kp", "100:2000:100", "--ts", "0.05:2.0:0.01",
+                                   "--hip-torque-limit", "400,600,800,1000"]),
+]
+# Share of the full grid's run time that --adaptive needs: 9.2 % on the real Kd-10 maps of A, B, C and
+# the rigid trunk (a real adaptive sweep against their full grids: 3672 of 30256 runs, 539 s of 5850 s
+# of run time, every one of the 30256 labels the same); replaced by the replay of any complete map the
+# database holds.
+ADAPTIVE_WORK_SHARE = 0.10
+
+
+def adaptive_share_from_db(con, params: AdaptiveParams) -> float | None:
+    """Replay the refinement on every complete map in the database: its share of the run time."""
+    groups: dict[tuple, dict] = {}
+    for row in con.execute("SELECT * FROM runs WHERE error IS NULL"):
+        groups.setdefault(tuple(row[n] for n in SETTLE_NAMES), {})[(row["k_low"], row["ts"])] = row
+    full_cost = used_cost = 0.0
+    for pts in groups.values():
+        ks = sorted({k for k, _ in pts})
+        tss = sorted({t for _, t in pts})
+        if len(tss) < 100 or len(pts) != len(ks) * len(tss):
+            continue
+        ev = evaluate_map([[row_label(pts[(k, t)]) for t in tss] for k in ks], tss, params)
+        full_cost += sum(r["wall_s"] for r in pts.values())
+        used_cost += sum(pts[(ks[r], tss[j])]["wall_s"] for r, cols in enumerate(ev["run_columns"]) for j in cols)
+    return used_cost / full_cost if full_cost > 0 else None
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"))
+    ap.add_argument("--out", type=Path, default=Path("out/report"))
+    ap.add_argument("--adaptive", action="store_true", help="refine the boundaries instead of the full grids")
+    ap.add_argument("--beyond", action="store_true", help="also the tau_T and hip torque limit studies")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--scheduler", default=None)
+    ap.add_argument("--dry-run", action="store_true", help="print the plan and its expected duration only")
+    ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--build", type=Path, default=None)
+    args = ap.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        print(f"{PROG}: error: --workers must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        mod = load(module_dir(args.build))
+    except NativeMissing as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    studies = STUDIES + (BEYOND if args.beyond else [])
+    workers = args.workers or os.cpu_count() or 1
+    if args.scheduler:
+        from distributed import Client
+        with Client(args.scheduler, timeout="20s") as c:
+            workers = max(1, sum(w.get("nthreads", 1) for w in c.scheduler_info()["workers"].values()))
+
+    # expected duration: the missing points' predicted work over the workers
+    con = sweep_db.connect(args.db)
+    costs = sweep.cost_model(con)
+    parser = sweep.build_parser()
+    defaults = mod.default_point()
+    total_pts = missing_pts = 0
+    work = 0.0
+    for _, a in studies:
+        spec = sweep.build_spec(parser.parse_args(a), defaults)
+        have = sweep_db.existing(con, spec.groups())
+        for p in spec.points():
+            total_pts += 1
+            if point_key(p) not in have:
+                missing_pts += 1
+                work += sweep.predicted_wall(p, costs)
+    share = adaptive_share_from_db(con, AdaptiveParams()) if args.adaptive else None
+    con.close()
+    full_s = work / workers
+    print(f"{PROG}: {len(studies)} studies, {total_pts} grid points, {missing_pts} not yet in {args.db}")
+    print(f"{PROG}: expected duration on {workers} worker(s): full grid at most {sweep.fmt_duration(full_s)}; "
+          f"with --adaptive about {sweep.fmt_duration(full_s * (share or ADAPTIVE_WORK_SHARE))} "
+          f"({100 * (share or ADAPTIVE_WORK_SHARE):.0f} % of the work, "
+          f"{'replayed on this database' if share else 'as measured on model A'})"
+          + (" -- running adaptive" if args.adaptive else ""), flush=True)
+    if args.dry_run:
+        return 0
+    common = ["--db", str(args.db)]
+    if args.build:
+        common += ["--build", str(args.build)]
+    if args.workers:
+        common += ["--workers", str(args.workers)]
+    if args.scheduler:
+        common += ["--scheduler", args.scheduler]
+    if args.adaptive:
+        common.append("--adaptive")
+    if args.no_progress:
+        common.append("--no-progress")
+    for name, a in studies:
+        print(f"{PROG}: study: {name}", flush=True)
+        rc = sweep.main(a + common)
+        if rc != 0:
+            print(f"{PROG}: the study '{name}' stopped (exit {rc}); run ./trunk paper again to continue",
+                  file=sys.stderr)
+            return rc
+    rargs = ["--db", str(args.db), "--out", str(args.out)] + (["--build", str(args.build)] if args.build else [])
+    return report.main(rargs)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
