@@ -1,5 +1,6 @@
-"""The import structure: no circle between trunk_tools' modules (function-level imports included), and the
-protocol's Python side (can_protocol) imports nothing of the host tools."""
+"""The import structure: no circle between trunk_tools' modules (function-level imports included), nor
+between its sub-packages (each is a layer: protocol, bus, sim, sweep, report, hil), and the protocol's
+Python side (can_protocol) imports nothing of the host tools."""
 from __future__ import annotations
 
 import ast
@@ -89,6 +90,18 @@ def test_trunk_tools_has_no_import_circle():
     g = graph(modules(HOST_TOOLS_DIR, "trunk_tools"))
     assert len(g) > 40  # the walk found the package
     assert circles(g) == []
+
+
+def test_trunk_tools_sub_packages_import_each_other_one_way():
+    def part(m: str) -> str:
+        return ".".join(m.split(".")[:2])  # trunk_tools.hil.scenarios.command -> trunk_tools.hil
+
+    parts: dict[str, set[str]] = {}
+    for m, targets in graph(modules(HOST_TOOLS_DIR, "trunk_tools")).items():
+        parts.setdefault(part(m), set()).update(part(t) for t in targets if part(t) != part(m))
+    for t in {t for ts in parts.values() for t in ts}:
+        parts.setdefault(t, set())
+    assert circles(parts) == []
 
 
 def test_the_protocol_imports_nothing_of_the_host_tools():

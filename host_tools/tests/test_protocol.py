@@ -5,9 +5,9 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from cantools.database.can.c_source import camel_to_snake_case
 
 from trunk_can_protocol import DBC_PATH
 from trunk_can_protocol import dbc as dbc_mod
@@ -226,6 +226,33 @@ def test_meta_generator_emits_every_message(db, tmp_path):
     assert 'kHipCmd{"HIP_CMD", 0x202u, 4u, SendType::Cyclic, 1u, 0u, 4610u, 2u}' in meta
     assert 'kHostCmd{"HOST_CMD", 0x0A0u, 8u, SendType::Event, 0u, 100u, 4256u, 2u}' in meta
     assert f"kMessageCount = {len(db.messages)};" in meta
+
+
+def test_meta_header_carries_the_dbcs_value_names_ranges_and_bit_rate(db, tmp_path):
+    """Every VAL_ name, every [min|max] and the Baudrate, checked at compile time against cantools' reading of
+    the DBC; values the DBC does not name give "?"; the firmware's float limits come out exact."""
+    assert run_gen_meta(DBC_PATH, tmp_path).returncode == 0
+    checks = [f"static_assert(meta::kBitrate_bps == {dbc_mod.bitrate_bps(db)}u);"]
+    for msg in db.messages:
+        m = camel_to_snake_case(msg.name)
+        for sig in msg.signals:
+            rng = f"meta::k{''.join(p.capitalize() for p in msg.name.split('_'))}{sig.name}Range"
+            checks.append(f"static_assert({rng}.minimum == {sig.minimum!r} && {rng}.maximum == {sig.maximum!r});")
+            if sig.choices:
+                fn = f"meta::{m}_{camel_to_snake_case(sig.name)}_name"
+                checks += [f'static_assert(same({fn}({int(v)}u), "{n}"));' for v, n in sig.choices.items()]
+                checks.append(f'static_assert(same({fn}({max(sig.choices) + 1}u), "?"));')
+    checks += ["static_assert(static_cast<float>(meta::kHipCmdTorqueCmdRange.minimum) == -3276.8f);",
+               "static_assert(static_cast<float>(meta::kHipCmdTorqueCmdRange.maximum) == 3276.7f);",
+               "static_assert(static_cast<float>(meta::kWinchCmdTensionCmdRange.maximum) == 6553.5f);"]
+    src = tmp_path / "check.cpp"
+    src.write_text('#include "meta.hpp"\nusing namespace trunk::can;\n'
+                   "constexpr bool same(const char* a, const char* b) {\n"
+                   "  return *a == *b && (*a == 0 || same(a + 1, b + 1));\n}\n" + "\n".join(checks) + "\n")
+    r = subprocess.run(["c++", "-std=c++17", "-fsyntax-only", "-Wall", "-Werror", "-I", str(tmp_path), str(src)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert len(checks) > 60
 
 
 def test_meta_generator_rejects_an_e2e_frame_without_the_e2e_layout(tmp_path):

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from trunk_tools.build_tree import REPO_ROOT, child_env
+from trunk_tools.build_tree import child_env
 
 REQUIRED_KEYS = {
     "outcome", "success", "peak_hip_torque_Nm", "peak_hip_torque_t_s", "peak_trunk_torque_Nm", "static",

@@ -15,7 +15,8 @@ import pytest
 
 from trunk_tools import build_tree
 from trunk_tools.build_tree import REPO_ROOT, child_env
-from trunk_tools.sweep.db import KEY_NAMES, row_result
+from trunk_tools.sweep.db import row_result
+from trunk_tools.sweep.grid import KEY_NAMES
 
 HOST_TOOLS = REPO_ROOT / "host_tools"
 SHORT = ["--hold", "0.3", "--settle", "0.3"]

@@ -10,7 +10,7 @@ from test_sweep import HOST_TOOLS, sweep_env
 
 def test_paper_plans_the_article_study_set(build_dir, tmp_path):
     db = tmp_path / "p.sqlite"
-    p = subprocess.run([sys.executable, "-m", "trunk_tools.sweep.paper", "--build", str(build_dir), "--db", str(db),
+    p = subprocess.run([sys.executable, "-m", "trunk_tools.paper", "--build", str(build_dir), "--db", str(db),
                         "--dry-run", "--workers", "2"], capture_output=True, text=True, timeout=300,
                        env=sweep_env(build_dir), cwd=HOST_TOOLS)
     assert p.returncode == 0, p.stderr

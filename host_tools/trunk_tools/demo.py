@@ -16,8 +16,8 @@ import sys
 from pathlib import Path
 
 from . import build_tree
-from .report.run_plots import animate_run, plot_run
 from .sim import trunk_sim
+from .sim.run_plots import animate_run, plot_run
 from .sim.trace import read_trace
 
 CASE = ["--model", "A", "--kp", "200", "--ts", "0.15", "--kd", "10"]

@@ -19,7 +19,8 @@ import cantools
 from trunk_can_protocol import dbc as dbc_mod
 from trunk_can_protocol.e2e import COUNTER_MODULO, protect
 
-COMMANDS = {"none": 0, "start": 1, "abort": 2, "reset": 3}
+# The tools' command words -> HOST_CMD.Command's value names in the DBC (VAL_), which give the numbers.
+COMMANDS = {"none": "None", "start": "Start", "abort": "Abort", "reset": "ResetFaults"}
 
 
 class HostCommandError(ValueError):
@@ -42,7 +43,8 @@ def encode_host_cmd(db: cantools.database.can.Database, command: str, counter: i
     if command not in COMMANDS:
         raise HostCommandError(f"unknown command {command!r} (one of {', '.join(COMMANDS)})")
     msg = db.get_message_by_name("HOST_CMD")
-    values = {"Crc": 0, "AliveCounter": counter % COUNTER_MODULO, "Command": COMMANDS[command],
+    code = {str(name): value for value, name in msg.get_signal_by_name("Command").choices.items()}
+    values = {"Crc": 0, "AliveCounter": counter % COUNTER_MODULO, "Command": code[COMMANDS[command]],
               "KLow": 0.0, "Ts": 0.0, "KHigh": 0.0}
     if command == "start":
         for name, v in (("KLow", k_low), ("Ts", ts), ("KHigh", k_high)):

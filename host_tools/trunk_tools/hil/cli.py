@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         if a.record:
             (out / "hil.json").write_text(json.dumps(res, indent=1))
         if a.plot or a.animate or a.trace:
-            from ..report.run_plots import animate_run, plot_run
+            from ..sim.run_plots import animate_run, plot_run
             from .trace import trace_from_lcm_log, write_csv
 
             types = build_tree.lcm_python_dir(build)

@@ -1,5 +1,5 @@
 """The twin's LCM log (lcm-logger of TRUNK_TWIN_STATE) as a trace: the same columns as `trunk-sim run
---trace`, so the figures of `sim run --plot/--animate` (report/run_plots.py) come out of a HIL run too.
+--trace`, so the figures of `sim run --plot/--animate` (sim/run_plots.py) come out of a HIL run too.
 
 Ground truth comes from the twin; what only the firmware knows is not on LCM (the firmware never speaks
 it): hip_target_rad is model.md's closed form θd(t) for the run's Ts (the firmware computes the same law
@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(a.log, a.ts, a.csv, types)
             print(f"trace: {a.csv}")
         if a.plot or a.animate:
-            from ..report.run_plots import animate_run, plot_run
+            from ..sim.run_plots import animate_run, plot_run
 
             tr = trace_from_lcm_log(a.log, a.ts, types)
             if a.plot:

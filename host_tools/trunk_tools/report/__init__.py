@@ -1,1 +1,1 @@
-"""A sweep database as maps, their figures and HTML page, and the figures of one run."""
+"""A sweep database as maps, their figures and HTML page, and how adaptive maps agree with full ones."""

@@ -16,7 +16,7 @@ import numpy as np
 from ..sweep import db as sweep_db
 from ..sweep.adaptive import infer
 from ..sweep.labels import NOT_RUN, UNKNOWN, row_label
-from ..sweep.grid import KEY_NAMES, SETTLE_NAMES, SweepSpec
+from ..sweep.grid import SETTLE_NAMES, SweepSpec
 from ..sweep.native import load, module_dir
 
 @dataclass
@@ -129,7 +129,3 @@ def is_base(m: Map, fixed: dict, kd: float | None = 10.0) -> bool:
     g = m.group
     return (all(g[n] == v for n, v in fixed.items()) and g["tension_tau"] == 0.0 and g["hip_torque_limit"] == 0.0
             and (kd is None or g["kd"] == kd))
-
-
-def key_point(row) -> dict:
-    return {n: row[n] for n in KEY_NAMES}

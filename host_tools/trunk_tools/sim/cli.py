@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         result = json.loads(proc.stdout)
         if want_json:
             sys.stdout.write(proc.stdout)
-        from ..report.run_plots import animate_run, plot_run
+        from .run_plots import animate_run, plot_run
         from .trace import read_trace
 
         tr = read_trace(trace)

@@ -1,2 +1,2 @@
 """SIL sweeps over parameter grids into SQLite: grid, database, executors, native binding, adaptive
-refinement, outcome labels, throughput bench, the article's study set."""
+refinement, outcome labels, throughput bench."""

@@ -16,7 +16,7 @@ the label its two run neighbours share (`infer`). The runs stored are ordinary r
 a later full sweep into the same database runs only the points refinement skipped.
 
 `evaluate_map` replays the procedure on a complete map (labels looked up, not run) and reports the runs
-it needs and the agreement of its inferred map with the full one (adaptive_check.py runs it on a
+it needs and the agreement of its inferred map with the full one (report/adaptive_check.py runs it on a
 database).
 """
 from __future__ import annotations

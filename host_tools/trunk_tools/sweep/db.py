@@ -18,7 +18,7 @@ import sqlite3
 import time
 from pathlib import Path
 
-from .grid import KEY_COLUMNS, KEY_NAMES, point_key
+from .grid import KEY_COLUMNS, KEY_NAMES
 
 SCHEMA_VERSION = 1
 BUSY_TIMEOUT_MS = 60_000
@@ -175,9 +175,6 @@ def row_result(row) -> dict:
     return d
 
 
-def row_point(row) -> dict:
-    return {n: row[n] for n in KEY_NAMES}
-
 
 def start_sweep(con, command: str, spec: dict, adaptive: bool, options: dict, version_label: str,
                 grid_points: int) -> int:
@@ -204,11 +201,3 @@ def sweeps(con) -> list[dict]:
         d["options"] = json.loads(d["options"]) if d["options"] else {}
         out.append(d)
     return out
-
-
-def key_of_row(row) -> tuple:
-    return tuple(row[n] for n in KEY_NAMES)
-
-
-__all__ = ["connect", "insert_rows", "existing", "result_row", "row_result", "row_point", "point_key",
-           "start_sweep", "finish_sweep", "sweeps", "KEY_NAMES", "RESULT_NAMES"]

@@ -11,18 +11,18 @@ database's key columns). The rigid trunk has no trunk joint: its K_low axis coll
 """
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, field
 from decimal import Decimal, InvalidOperation
 
+from trunk_can_protocol import dbc
+
 MODELS = ("A", "B", "C", "rigid")
 
-# HOST_CMD carries Ts at 1 ms and K at 0.1 N.m/rad (can_protocol/trunk.dbc): finer values would make the
-# firmware run another schedule than the twin's.
-RESOLUTION = {"ts": Decimal("0.001"), "k_low": Decimal("0.1"), "k_high": Decimal("0.1")}
-
-# The axes a sweep may vary (CLI option -> parameter), in the order points are enumerated.
-AXES = ("model", "kd", "tension_tau", "hip_torque_limit", "k_low", "ts")
+# The HOST_CMD signal that carries each parameter to the firmware: a value finer than its scale (the DBC's)
+# would make the firmware run another schedule than the twin's.
+HOST_CMD_SIGNAL = {"ts": "Ts", "k_low": "KLow", "k_high": "KHigh"}
 
 # Every key parameter of a point (the database's unique key), with its SQL type.
 KEY_COLUMNS = (
@@ -74,10 +74,17 @@ def parse_range(option: str, text: str, max_points: int = 1_000_000) -> list[Dec
     return sorted(values)
 
 
+@functools.cache
+def resolution(name: str) -> Decimal:
+    """The step HOST_CMD carries the parameter in."""
+    msg = dbc.load_db().get_message_by_name("HOST_CMD")
+    return Decimal(repr(msg.get_signal_by_name(HOST_CMD_SIGNAL[name]).scale))
+
+
 def check_resolution(name: str, option: str, values: list[Decimal]) -> None:
-    res = RESOLUTION.get(name)
-    if res is None:
+    if name not in HOST_CMD_SIGNAL:
         return
+    res = resolution(name)
     for v in values:
         if v % res != 0:
             raise SweepError(f"{option}: {v} is not a multiple of {res} (the resolution HOST_CMD carries)")

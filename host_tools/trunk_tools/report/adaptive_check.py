@@ -1,19 +1,19 @@
-"""How well adaptive refinement (adaptive.py) maps the outcomes, checked on a database holding full grids:
+"""How well adaptive refinement (sweep/adaptive.py) maps the outcomes, checked on a database holding full grids:
 replayed there (each settling group's complete map, labels looked up, not run), or, with --adaptive-db,
 the maps a real --adaptive sweep stored (inferred points included) compared with the full ones.
 
-    python -m trunk_tools.sweep.adaptive_check --db FULL [--adaptive-db ADAPTIVE]
+    python -m trunk_tools.report.adaptive_check --db FULL [--adaptive-db ADAPTIVE]
 """
 from __future__ import annotations
 
 import argparse
 import sys
 
-from ..report.data import load_maps
-from . import db as sweep_db
-from .adaptive import AdaptiveParams, evaluate_map
-from .grid import SETTLE_NAMES
-from .labels import NOT_RUN, is_success, row_label
+from ..sweep import db as sweep_db
+from ..sweep.adaptive import AdaptiveParams, evaluate_map
+from ..sweep.grid import SETTLE_NAMES
+from ..sweep.labels import NOT_RUN, is_success, row_label
+from .data import load_maps
 
 
 def compare_databases(full_db, adaptive_db) -> int:
@@ -49,7 +49,7 @@ def compare_databases(full_db, adaptive_db) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m trunk_tools.sweep.adaptive_check",
+    ap = argparse.ArgumentParser(prog="python -m trunk_tools.report.adaptive_check",
                                  description="Replay --adaptive against a database holding full grids.")
     ap.add_argument("--db", required=True)
     ap.add_argument("--coarse", type=int, default=AdaptiveParams.coarse)

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..sim.trace import Trace  # noqa: E402
+from .trace import Trace  # noqa: E402
 
 
 def plot_run(trace: Trace, out: str | Path, ts_s: float, title: str = "") -> Path:

@@ -15,13 +15,13 @@ import os
 import sys
 from pathlib import Path
 
-from ..report import cli as report
-from . import cli as sweep
-from . import db as sweep_db
-from .adaptive import AdaptiveParams, evaluate_map
-from .grid import SETTLE_NAMES, point_key
-from .labels import row_label
-from .native import NativeMissing, load, module_dir
+from .report import cli as report
+from .sweep import cli as sweep
+from .sweep import db as sweep_db
+from .sweep.adaptive import AdaptiveParams, evaluate_map
+from .sweep.grid import SETTLE_NAMES, point_key
+from .sweep.labels import row_label
+from .sweep.native import NativeMissing, load, module_dir
 
 PROG = "trunk paper"
 KP, TS = "100:2000:100", "0.05:5.0:0.01"
