@@ -44,7 +44,7 @@ class HostScript:
         self.fw_status_log: list[dict] = []
 
     @property
-    def twin_state(self):
+    def latest_status(self):
         """The latest TRUNK_HIL_STATUS."""
         return self.status_seen[-1] if self.status_seen else None
 

@@ -8,8 +8,7 @@ from pathlib import Path
 
 from .processes import SessionError
 
-CANDUMP_RCVBUF = 64 * 1024 * 1024  # bytes; a CAN frame's socket buffer takes ~1 KB
-
+CANDUMP_RCVBUF_BYTES = 64 * 1024 * 1024  # a CAN frame's socket buffer takes ~1 KB
 
 
 def _run(cmd: list[str]) -> subprocess.CompletedProcess:
@@ -42,7 +41,7 @@ def setup_bus(iface: str) -> list[str]:
         raise SessionError(f"cannot bring {iface} up: {r.stderr.strip()}")
     # candump must not drop frames when the emulated CPU starves it for a while: a deep socket buffer.
     try:
-        Path("/proc/sys/net/core/rmem_max").write_text(str(CANDUMP_RCVBUF))
+        Path("/proc/sys/net/core/rmem_max").write_text(str(CANDUMP_RCVBUF_BYTES))
     except OSError:
         pass
     _run(["ip", "link", "set", "lo", "up"])

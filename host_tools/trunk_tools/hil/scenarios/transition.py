@@ -22,7 +22,7 @@ from ...sim import trunk_sim
 from ..host_script import HostScript, session_db
 from ..lcm_link import lcm_tool
 from ..processes import Proc, binaries, read_json, udp_counters, wait_drained
-from ..vcan import CANDUMP_RCVBUF
+from ..vcan import CANDUMP_RCVBUF_BYTES
 
 
 def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
@@ -42,7 +42,8 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
     notes: list[str] = []
     try:
         if record:
-            procs.append(Proc("candump", ["candump", "-L", "-r", str(CANDUMP_RCVBUF), iface], out, stdout=out / "candump.log"))
+            procs.append(Proc("candump", ["candump", "-L", "-r", str(CANDUMP_RCVBUF_BYTES), iface], out,
+                              stdout=out / "candump.log"))
             procs.append(Proc("lcm-logger", [str(lcm_tool("lcm-logger")), "-f", "-q", str(out / "lcm.log")], out))
         t_host = time.monotonic()
         host = HostScript(iface, build, want_t=kill is not None)
@@ -64,7 +65,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                 break
             host.pump(10)
             host.read_fw_frames()
-            st = host.twin_state
+            st = host.latest_status
             if not started and st is not None and st.state == "waiting_start":
                 answer_t = time.time()
                 host.commander.send("start", k_low=start["k_low"], ts=start["ts"], k_high=start["k_high"])
