@@ -2,8 +2,8 @@
 the adaptive refinement's neighbour rule."""
 from __future__ import annotations
 
-from trunk_tools.frame_bits import stuff_bits
-from trunk_tools.sweep_adaptive import AdaptiveParams, next_points
+from trunk_tools.protocol.frame_bits import stuff_bits
+from trunk_tools.sweep.adaptive import AdaptiveParams, next_points
 
 
 def test_a_stuff_bit_starts_the_next_run_of_equal_bits() -> None:

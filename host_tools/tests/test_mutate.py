@@ -17,7 +17,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_a_python_mutant_is_killed_and_the_source_restored(build_dir: Path) -> None:
-    src = REPO_ROOT / "host_tools" / "trunk_tools" / "frame_bits.py"
+    src = REPO_ROOT / "host_tools" / "trunk_tools" / "protocol" / "frame_bits.py"
     before = src.read_bytes()
     p = run("--only", "stuff_bit_not_in_run", "--json", "--build", str(build_dir))
     assert p.returncode == 0, p.stderr
