@@ -30,10 +30,11 @@ static_assert(meta::kEmcyFw.min_interval_ms * 1000 == 100 * kControlPeriod_us);
 
 namespace {
 
-// What the command frames can carry (raw integer range × scale of the DBC signals).
-constexpr float kHipTorqueCmdMin_Nm = -3276.8f;
-constexpr float kHipTorqueCmdMax_Nm = 3276.7f;
-constexpr float kTensionCmdMax_N = 6553.5f;
+// What the command frames can carry (the DBC signals' ranges, generated).
+constexpr float kHipTorqueCmdMin_Nm = static_cast<float>(meta::kHipCmdTorqueCmdRange.minimum);
+constexpr float kHipTorqueCmdMax_Nm = static_cast<float>(meta::kHipCmdTorqueCmdRange.maximum);
+constexpr float kTensionCmdMin_N = static_cast<float>(meta::kWinchCmdTensionCmdRange.minimum);
+constexpr float kTensionCmdMax_N = static_cast<float>(meta::kWinchCmdTensionCmdRange.maximum);
 constexpr uint8_t kFaultState = TRUNK_CAN_HIP_FB_DRIVE_STATE_FAULT_CHOICE;
 constexpr uint32_t kEmcyDetailMask = 0xFFFFFFu;  // 24-bit signal
 constexpr uint16_t kCounterMax16 = 0xFFFFu;
@@ -305,7 +306,7 @@ void FirmwareNode::publish(const Commands& commands) {
     torque_Nm = clampf(torque_Nm, kHipTorqueCmdMin_Nm, kHipTorqueCmdMax_Nm);
   }
   if (commands.tension_lookup_clamped) ++telemetry_.tension_lookup_clamped;
-  const float tension_cmd_N = clampf(commands.winch_tension_N, 0.0f, kTensionCmdMax_N);
+  const float tension_cmd_N = clampf(commands.winch_tension_N, kTensionCmdMin_N, kTensionCmdMax_N);
 
   // Frames, in identifier order.
   const uint64_t cycle = telemetry_.cycle;
@@ -326,7 +327,7 @@ void FirmwareNode::publish(const Commands& commands) {
   telemetry_.params = core_.params();
   telemetry_.t_us = core_.t_us();
   telemetry_.theta_d_rad = commands.theta_d_rad;
-  telemetry_.kp_setpoint_Nm_per_rad = commands.stiffness_setpoint_Nm_per_rad;
+  telemetry_.stiffness_setpoint_Nm_per_rad = commands.stiffness_setpoint_Nm_per_rad;
   telemetry_.tension_setpoint_N = commands.tension_setpoint_N;
   telemetry_.tension_command_N = tension_cmd_N;
   telemetry_.hip_torque_cmd_Nm = torque_Nm;

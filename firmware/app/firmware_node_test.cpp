@@ -92,7 +92,7 @@ TEST_F(FirmwareNodeTest, IdleHoldsThetaZeroUnderThePdWithTheTrunkStiff) {
   EXPECT_EQ(o.hip_enable, 1);
   EXPECT_NEAR(o.winch_tension_N, tension_for(5000.0), 0.05);  // K_high -> 2000 N
   EXPECT_EQ(o.winch_enable, 1);
-  EXPECT_FLOAT_EQ(node.telemetry().kp_setpoint_Nm_per_rad, 5000.0f);
+  EXPECT_FLOAT_EQ(node.telemetry().stiffness_setpoint_Nm_per_rad, 5000.0f);
   EXPECT_FLOAT_EQ(node.telemetry().theta_d_rad, 0.0f);
 }
 
@@ -136,7 +136,7 @@ TEST_F(FirmwareNodeTest, StartReceivedBeforeTheSyncOfCycleKMakesCycleKTimeZero) 
   FirmwareOutputs o = cycle();
   EXPECT_EQ(node.state(), NodeState::Running);
   EXPECT_EQ(node.telemetry().t_us, 0);
-  EXPECT_FLOAT_EQ(node.telemetry().kp_setpoint_Nm_per_rad, 200.0f);  // K_low from t = 0
+  EXPECT_FLOAT_EQ(node.telemetry().stiffness_setpoint_Nm_per_rad, 200.0f);  // K_low from t = 0
   ASSERT_TRUE(o.have_status);  // the result at once
   EXPECT_EQ(o.status.cmd_result, static_cast<uint8_t>(CmdResult::Accepted));
   EXPECT_EQ(o.status.state, static_cast<uint8_t>(NodeState::Running));
@@ -177,7 +177,7 @@ TEST_F(FirmwareNodeTest, WholeTransitionFollowsTheClosedFormsAndItsPhases) {
     const double th = tm.state == NodeState::Done ? kThetaMax : theta_d(t, ts);
     const double kp = tm.state == NodeState::Done ? k_high : stiffness(t, k_low, k_high, ts);
     ASSERT_NEAR(tm.theta_d_rad, th, 2e-6) << k;
-    ASSERT_NEAR(tm.kp_setpoint_Nm_per_rad, kp, 2e-3 * k_high / 1000) << k;
+    ASSERT_NEAR(tm.stiffness_setpoint_Nm_per_rad, kp, 2e-3 * k_high / 1000) << k;
     ASSERT_NEAR(tm.tension_setpoint_N, tension_for(kp), 2e-3) << k;
     ASSERT_NEAR(o.winch_tension_N, tension_for(kp), 0.5) << k;  // PI on a quantised ideal winch
     const double tau = -1000.0 * (robot.decoded_angle() - th) - 5.0 * robot.decoded_velocity();
@@ -211,7 +211,7 @@ TEST_F(FirmwareNodeTest, RefusedStartsReportTheirCodeAndChangeNothing) {
     EXPECT_EQ(node.telemetry().last_cmd_result, c.expected);
     for (int i = 0; i < 3; ++i) cycle();
     EXPECT_EQ(node.state(), NodeState::Idle);
-    EXPECT_FLOAT_EQ(node.telemetry().kp_setpoint_Nm_per_rad, 5000.0f);
+    EXPECT_FLOAT_EQ(node.telemetry().stiffness_setpoint_Nm_per_rad, 5000.0f);
     EXPECT_FLOAT_EQ(node.telemetry().theta_d_rad, 0.0f);
   }
   // The limits themselves are accepted.

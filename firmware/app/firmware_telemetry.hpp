@@ -44,7 +44,7 @@ struct FirmwareTelemetry {
 
   // Set-points and commands of the last cycle.
   float theta_d_rad = 0.0f;
-  float kp_setpoint_Nm_per_rad = 0.0f;  // the trunk's stiffness set-point (K_low … K_high)
+  float stiffness_setpoint_Nm_per_rad = 0.0f;  // the trunk's stiffness set-point (K_low … K_high)
   float tension_setpoint_N = 0.0f;
   float tension_command_N = 0.0f;
   float hip_torque_cmd_Nm = 0.0f;  // as put in HIP_CMD (before its 0.1 N·m quantisation)

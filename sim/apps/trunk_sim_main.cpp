@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
             << fw.hip_torque_cmd_Nm;
       for (double a : gt.joints.trunk_joint_angle_rad) trace << ',' << a;
       for (double t : gt.trunk_joint_torque_Nm) trace << ',' << t;
-      trace << ',' << gt.stiffness_Nm_rad << ',' << fw.kp_setpoint_Nm_per_rad << ',' << gt.tension_N << ','
+      trace << ',' << gt.stiffness_Nm_rad << ',' << fw.stiffness_setpoint_Nm_per_rad << ',' << gt.tension_N << ','
             << fw.tension_setpoint_N << ',' << gt.tension_command_N << ',' << gt.com_x_m << ',' << gt.com_y_m << ','
             << gt.joints.lower_body_pitch_rad << ',' << (gt.support_active ? 1 : 0);
       for (const auto& c : gt.contacts) trace << ',' << c.x_m << ',' << c.y_m << ',' << c.fx_N << ',' << c.fy_N;

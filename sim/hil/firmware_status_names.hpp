@@ -1,5 +1,5 @@
-// The names of the firmware's FW_STATUS values, for messages and the run report. Written by hand from the
-// DBC's value tables for now; when the generated tables exist, these two functions are what changes.
+// The names of the firmware's FW_STATUS values, for messages and the run report: the DBC's value tables,
+// generated into trunk_can_meta.hpp.
 #pragma once
 
 #include <cstdint>

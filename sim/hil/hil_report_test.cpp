@@ -27,8 +27,8 @@ TEST(HilReport, TheStartsFloatsAreWrittenAsTheirShortestDecimal) {
   EXPECT_EQ(doc["params"]["k_low"].get<double>(), 646.3);
   EXPECT_EQ(doc["params"]["k_high"].get<double>(), 4000.0);
   EXPECT_EQ(doc["params"]["ts"].get<double>(), 0.15);
-  // A double keeps its value exactly (shortest round-trip form).
-  EXPECT_EQ(doc["peak_hip_torque_Nm"].get<double>(), static_cast<double>(123.4f));
+  // The peak hip torque is the drive's float command, written as trunk-sim writes it (one writer).
+  EXPECT_EQ(doc["peak_hip_torque_Nm"].get<double>(), 123.4);
 }
 
 TEST(HilReport, StringsAreEscapedAndReadBackUnchanged) {
