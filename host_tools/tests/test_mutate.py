@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from trunk_tools import REPO_ROOT
+from trunk_tools.build_tree import REPO_ROOT
 
 MUTATE = REPO_ROOT / "tests" / "mutation" / "mutate.py"
 

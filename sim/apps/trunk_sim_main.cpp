@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 
 #include "run_result_json.hpp"
+#include "sil/sil_result_json.hpp"
 #include "sil/sil_runner.hpp"
 #include "twin_cli_options.hpp"
 
@@ -156,15 +157,7 @@ int main(int argc, char** argv) {
   }
   const auto& run = r.run;
   if (o.json) {
-    trunk::sim::RunJsonExtras extras;
-    extras.cycles = r.cycles;
-    extras.wall_s = r.wall_s;
-    extras.firmware_state = r.firmware_state;
-    extras.firmware_faults = r.firmware_faults;
-    extras.firmware_rx_rejected = r.firmware_rx.rejected;
-    extras.k_low_Nm_rad = o.sil.k_low_Nm_rad;
-    extras.k_high_Nm_rad = o.sil.k_high_Nm_rad;
-    std::cout << trunk::sim::json_text(trunk::sim::run_json(run, o.sil.twin, extras)) << std::endl;
+    std::cout << trunk::sim::json_text(trunk::sim::sil_run_json(r, o.sil)) << std::endl;
   } else {
     std::cout << "outcome " << trunk::sim::outcome_name(run.outcome)
               << (run.failure_detail.empty() ? "" : " (" + run.failure_detail + ")") << "\n"

@@ -21,7 +21,7 @@
 
 #include "batch/batch_runner.hpp"
 #include "batch/sweep_point.hpp"
-#include "run_result_json.hpp"
+#include "sil/sil_result_json.hpp"
 
 namespace py = pybind11;
 using trunk::sim::PointResult;
@@ -98,50 +98,37 @@ py::dict point_to_dict(const SweepPoint& p) {
   return d;
 }
 
-// The object `trunk-sim run --json` prints, field for field (sim/apps/trunk_sim_main.cpp).
-py::dict result_to_dict(const PointResult& r) {
-  py::dict d;
+// A JSON value as Python objects (non-finite numbers as None, as the JSON writes them: null).
+py::object to_python(const nlohmann::ordered_json& j) {
+  switch (j.type()) {
+    case nlohmann::ordered_json::value_t::object: {
+      py::dict d;
+      for (const auto& kv : j.items()) d[py::str(kv.key())] = to_python(kv.value());
+      return std::move(d);
+    }
+    case nlohmann::ordered_json::value_t::array: {
+      py::list l;
+      for (const auto& v : j) l.append(to_python(v));
+      return std::move(l);
+    }
+    case nlohmann::ordered_json::value_t::string: return py::str(j.get<std::string>());
+    case nlohmann::ordered_json::value_t::boolean: return py::bool_(j.get<bool>());
+    case nlohmann::ordered_json::value_t::number_integer: return py::int_(j.get<int64_t>());
+    case nlohmann::ordered_json::value_t::number_unsigned: return py::int_(j.get<uint64_t>());
+    case nlohmann::ordered_json::value_t::number_float: return number_or_none(j.get<double>());
+    default: return py::none();
+  }
+}
+
+// The object `trunk-sim run --json` prints (one writer: sil_result_json.hpp), or the point's error.
+py::object result_to_python(const PointResult& r) {
   if (!r.error.empty()) {
+    py::dict d;
     d["error"] = r.error;
     d["invalid"] = r.invalid;
-    return d;
+    return std::move(d);
   }
-  const auto& run = r.sil.run;
-  const auto& c = r.config;
-  d["outcome"] = trunk::sim::outcome_name(run.outcome);
-  d["success"] = run.success;
-  d["failure_detail"] = run.failure_detail;
-  d["t_failure_s"] = run.t_failure_s ? number_or_none(*run.t_failure_s) : py::none();
-  d["peak_hip_torque_Nm"] = number_or_none(trunk::sim::float_shortest_decimal(run.peak_hip_torque_Nm));  // as the JSON
-  d["peak_hip_torque_t_s"] = number_or_none(run.peak_hip_torque_t_s);
-  py::list trunk;
-  for (double v : run.peak_trunk_torque_Nm) trunk.append(number_or_none(v));
-  d["peak_trunk_torque_Nm"] = trunk;
-  d["static"] = run.is_static;
-  d["t_upright_s"] = run.t_upright_s ? number_or_none(*run.t_upright_s) : py::none();
-  d["t_end_s"] = number_or_none(run.t_end_s);
-  d["steps"] = run.physics_steps;
-  d["cycles"] = r.sil.cycles;
-  d["wall_s"] = number_or_none(r.sil.wall_s);
-  d["total_mass_kg"] = number_or_none(run.total_mass_kg);
-  d["settled_vertical_force_N"] = number_or_none(run.settled_vertical_force_N);
-  d["trajectory_sha256"] = run.trajectory_sha256;
-  d["firmware_state"] = r.sil.firmware_state;
-  d["firmware_faults"] = r.sil.firmware_faults;
-  d["firmware_rx_rejected"] = r.sil.firmware_rx.rejected;
-  py::dict params;
-  params["model"] = c.twin.robot.trunk.name;
-  params["k_low"] = number_or_none(c.k_low_Nm_rad);
-  params["ts"] = number_or_none(c.twin.ts_s);
-  params["k_high"] = number_or_none(c.k_high_Nm_rad);
-  params["kd"] = number_or_none(c.twin.trunk_damping_Nms_rad);
-  params["tension_tau"] = number_or_none(c.twin.tension_tau_s);
-  params["support"] = trunk::sim::support_mode_name(c.twin.support);
-  params["dt"] = number_or_none(c.twin.dt_s);
-  params["dt_support"] = number_or_none(c.twin.dt_support_s);
-  params["control_period_us"] = c.firmware.control_period_us;
-  d["params"] = params;
-  return d;
+  return to_python(trunk::sim::sil_run_json(r.sil, r.config));
 }
 
 }  // namespace
@@ -172,7 +159,7 @@ PYBIND11_MODULE(trunk_sil_native, m) {
           results = trunk::sim::run_batch(points);
         }
         py::list out;
-        for (const auto& r : results) out.append(result_to_dict(r));
+        for (const auto& r : results) out.append(result_to_python(r));
         return out;
       },
       py::arg("points"));
