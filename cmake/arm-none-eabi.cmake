@@ -17,7 +17,8 @@ find_program(TRUNK_ARM_SIZE ${TRUNK_ARM_PREFIX}size REQUIRED)
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
 set(TRUNK_ARM_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
-set(TRUNK_ARM_COMMON_FLAGS "${TRUNK_ARM_CPU_FLAGS} -Os -ffunction-sections -fdata-sections")
+# -ffp-contract=off: no fused multiply-adds, so the float results equal the host build's (firmware/CMakeLists.txt).
+set(TRUNK_ARM_COMMON_FLAGS "${TRUNK_ARM_CPU_FLAGS} -Os -ffunction-sections -fdata-sections -ffp-contract=off")
 set(CMAKE_C_FLAGS_INIT "${TRUNK_ARM_COMMON_FLAGS}")
 set(CMAKE_CXX_FLAGS_INIT "${TRUNK_ARM_COMMON_FLAGS} -fno-exceptions -fno-rtti")
 # -Os whatever the build type (the build types' own flags would otherwise add -O2/-O3).

@@ -2,8 +2,13 @@
 # clock interfaces with Linux and in-memory implementations), app (the node: state machine,
 # watchdog, CAN wiring). trunk_fw_core is what cross-compiles (arm/).
 
-# Firmware code is built without exceptions and RTTI on the host as on the MCU.
-set(TRUNK_FIRMWARE_FLAGS -fno-exceptions -fno-rtti)
+# Firmware code is built without exceptions and RTTI on the host as on the MCU, and without contracting
+# a*b+c into fused multiply-adds (the M4F has them, x86-64 may): the same float operations on both, so
+# that PIL on the emulated M4F reproduces SIL bit for bit (the ARM toolchain file sets the same).
+set(TRUNK_FIRMWARE_FP_FLAGS -ffp-contract=off)
+set(TRUNK_FIRMWARE_FLAGS -fno-exceptions -fno-rtti ${TRUNK_FIRMWARE_FP_FLAGS})
+# The generated codec scales every signal with a*b+c: the same rule.
+target_compile_options(trunk_can_codec PRIVATE ${TRUNK_FIRMWARE_FP_FLAGS})
 
 add_subdirectory(controllers)
 add_subdirectory(hal)

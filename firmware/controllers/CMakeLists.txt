@@ -7,6 +7,7 @@ set(TRUNK_FW_CONTROLLERS_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/hip_trajectory.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/stiffness_schedule.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/tension_loop.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/trig.cpp
   CACHE INTERNAL "Sources of trunk_fw_controllers (absolute), for the ARM cross build")
 set(TRUNK_FW_CONTROLLERS_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/..
   CACHE INTERNAL "Include root of trunk_fw_controllers (firmware/)")
@@ -14,7 +15,7 @@ set(TRUNK_FW_CONTROLLERS_INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/..
 add_library(trunk_fw_controllers STATIC ${TRUNK_FW_CONTROLLERS_SOURCES})
 target_include_directories(trunk_fw_controllers PUBLIC ${TRUNK_FW_CONTROLLERS_INCLUDE_DIR})
 target_compile_features(trunk_fw_controllers PUBLIC cxx_std_17)
-target_compile_options(trunk_fw_controllers PRIVATE ${TRUNK_WARNINGS} -fno-exceptions -fno-rtti)
+target_compile_options(trunk_fw_controllers PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
 
 add_executable(trunk_fw_controllers_test
   calibration_table_test.cpp
@@ -22,7 +23,8 @@ add_executable(trunk_fw_controllers_test
   hip_pd_controller_test.cpp
   hip_trajectory_test.cpp
   stiffness_schedule_test.cpp
-  tension_loop_test.cpp)
+  tension_loop_test.cpp
+  trig_test.cpp)
 target_link_libraries(trunk_fw_controllers_test PRIVATE trunk_fw_controllers GTest::gtest_main)
 target_compile_options(trunk_fw_controllers_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(trunk_fw_controllers_test PROPERTIES LABELS unit)

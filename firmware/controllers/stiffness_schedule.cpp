@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "controllers/duration_us.hpp"
+#include "controllers/trig.hpp"
 
 namespace trunk::fw {
 
@@ -42,7 +43,7 @@ float StiffnessSchedule::stiffness_at(int64_t t_us) const {
   // 0 < phase < 1 over the blend window of 3·Ts.
   const float phase = static_cast<float>(t_us - blend_start_us_) /
                       static_cast<float>(blend_end_us_ - blend_start_us_);
-  const float s = std::sin(0.5f * kPiF * phase);
+  const float s = sin_f32(0.5f * kPiF * phase);
   return params_.k_low + (params_.k_high - params_.k_low) * (s * s);
 }
 
