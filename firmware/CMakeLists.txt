@@ -33,8 +33,8 @@ if(TRUNK_BUILD_ARM)
   # The core's sources, from the variables each part exports, checked against the host targets
   # so that the two builds cannot drift apart.
   set(arm_sources ${TRUNK_FW_CONTROLLERS_SOURCES} ${TRUNK_FW_APP_SOURCES} ${TRUNK_CAN_CODEC_SOURCES}
-                  ${TRUNK_CAN_E2E_SOURCES})
-  foreach(tgt trunk_fw_controllers trunk_fw_core trunk_can_codec trunk_can_e2e)
+                  ${TRUNK_CAN_E2E_SOURCES} ${TRUNK_FW_HAL_SLCAN_SOURCES})
+  foreach(tgt trunk_fw_controllers trunk_fw_core trunk_can_codec trunk_can_e2e trunk_fw_hal_slcan)
     get_target_property(tgt_sources ${tgt} SOURCES)
     get_target_property(tgt_dir ${tgt} SOURCE_DIR)
     foreach(src IN LISTS tgt_sources)
@@ -66,7 +66,8 @@ if(TRUNK_BUILD_ARM)
     BUILD_ALWAYS ON  # the inner build tracks the sources itself; a no-op build is quick
     INSTALL_COMMAND ""
     DEPENDS trunk_can_generate
-    BUILD_BYPRODUCTS ${arm_dir}/libtrunk_fw_core_arm.a ${arm_dir}/trunk_fw_image.elf)
+    BUILD_BYPRODUCTS ${arm_dir}/libtrunk_fw_core_arm.a ${arm_dir}/trunk_fw_image.elf
+                     ${arm_dir}/trunk_fw_target_test.elf)
 
   set(size_cmd ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_SOURCE_DIR}/host_tools
                ${TRUNK_PYTHON} -m trunk_tools.firmware_size --build ${CMAKE_BINARY_DIR})
@@ -76,4 +77,21 @@ if(TRUNK_BUILD_ARM)
   set_tests_properties(firmware_arm.core_and_image_use_no_heap_and_no_exceptions
                        firmware_arm.symbol_check_catches_a_bad_object firmware_arm.size_report
                        PROPERTIES LABELS arm)
+
+  # The core's target tests (arm/target_test.cpp) on the emulated Cortex-M4F (QEMU mps2-an386) and the
+  # same file built for the host: both must pass, with the same digest of every float computed.
+  add_executable(trunk_fw_target_test_host arm/target_test.cpp)
+  target_link_libraries(trunk_fw_target_test_host PRIVATE trunk_fw_core trunk_fw_hal_slcan)
+  target_compile_options(trunk_fw_target_test_host PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
+  find_program(TRUNK_QEMU_ARM qemu-system-arm)
+  if(NOT TRUNK_QEMU_ARM)
+    message(WARNING "qemu-system-arm not found: the target tests will fail (./trunk setup installs it)")
+    set(TRUNK_QEMU_ARM qemu-system-arm)
+  endif()
+  set(pil_py ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_SOURCE_DIR}/host_tools ${TRUNK_PYTHON} -m)
+  add_test(NAME firmware_arm.target_tests_on_emulated_m4f_match_the_host
+           COMMAND ${pil_py} trunk_tools.pil.target_tests --qemu ${TRUNK_QEMU_ARM}
+                   --image ${arm_dir}/trunk_fw_target_test.elf --host $<TARGET_FILE:trunk_fw_target_test_host>)
+  set_tests_properties(firmware_arm.target_tests_on_emulated_m4f_match_the_host PROPERTIES LABELS "arm;target"
+                       TIMEOUT 300)
 endif()

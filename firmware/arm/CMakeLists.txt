@@ -2,8 +2,10 @@
 #   trunk_fw_core_arm  static library of exactly the host core's sources (controllers + app +
 #                      generated codec + E2E), given by the main build:
 #                        -DTRUNK_ARM_SOURCES=a.cpp|b.c|...  -DTRUNK_ARM_INCLUDE_DIRS=dir|dir|...
-#   trunk_fw_image     a linked image (vector table, start-up, main() running a FirmwareNode over a
-#                      stub CAN port) so that flash and RAM after --gc-sections can be reported
+#   trunk_fw_image     the firmware image (vector table, start-up, main() running a FirmwareNode with
+#                      its CAN port over the UART speaking SLCAN), for the board QEMU emulates as
+#                      mps2-an386; flash and RAM after --gc-sections are reported, and PIL runs it
+#   trunk_fw_target_test  the core's target tests (target_test.cpp), run under QEMU with semihosting
 #   forbidden_probe    a deliberately bad object (heap, exceptions) proving the symbol check bites
 # firmware_arm_manifest.json lists the artefacts for host_tools/trunk_tools/firmware_size.py.
 cmake_minimum_required(VERSION 3.25)
@@ -30,7 +32,7 @@ endforeach()
 
 set(warnings -Wall -Wextra)
 add_library(trunk_fw_core_arm STATIC ${TRUNK_ARM_SOURCES})
-target_include_directories(trunk_fw_core_arm PUBLIC ${TRUNK_ARM_INCLUDE_DIRS})
+target_include_directories(trunk_fw_core_arm PUBLIC ${TRUNK_ARM_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
 # Per-function stack frames (.su files next to the objects), reported by firmware_size.py.
 target_compile_options(trunk_fw_core_arm PRIVATE -fstack-usage $<$<COMPILE_LANGUAGE:CXX>:${warnings}>)
 
@@ -41,6 +43,12 @@ set(linker_script ${CMAKE_CURRENT_SOURCE_DIR}/cortex_m4f.ld)
 target_link_options(trunk_fw_image PRIVATE -nostartfiles -T${linker_script}
   -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/trunk_fw_image.map -Wl,--print-memory-usage)
 set_target_properties(trunk_fw_image PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${linker_script})
+
+add_executable(trunk_fw_target_test target_test.cpp startup.cpp)
+target_link_libraries(trunk_fw_target_test PRIVATE trunk_fw_core_arm m)
+target_compile_options(trunk_fw_target_test PRIVATE ${warnings})
+target_link_options(trunk_fw_target_test PRIVATE -nostartfiles -T${linker_script})
+set_target_properties(trunk_fw_target_test PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${linker_script})
 
 add_library(forbidden_probe OBJECT forbidden_probe.cpp)
 target_compile_options(forbidden_probe PRIVATE -fexceptions)  # after the toolchain's -fno-exceptions

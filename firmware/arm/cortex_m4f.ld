@@ -1,9 +1,11 @@
-/* Memory map of a typical Cortex-M4F part (STM32F405-like): 1 MiB flash, 128 KiB SRAM.
+/* Memory budget of a typical Cortex-M4F part (STM32F405-like): 1 MiB flash, 128 KiB SRAM, with the
+   flash at 0x0 (where the STM32 aliases it at boot and where QEMU's mps2-an386 has its code memory).
    Only what the firmware image needs: vector table, code, read-only data, initialised data
-   (copied from flash at reset), zeroed data, and the stack at the top of RAM. No heap. */
+   (copied from flash at reset), zeroed data, and the stack from the end of .bss to the top of RAM
+   (painted at reset to measure its high-water mark). No heap. */
 MEMORY
 {
-  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 1024K
+  FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 1024K
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
@@ -57,4 +59,5 @@ SECTIONS
      the symbol check (firmware_size.py --check-symbols) instead of failing with a cryptic error. */
   end = .;
   _end = .;
+  _sstack = ALIGN(8);
 }

@@ -1,74 +1,151 @@
-// The smallest honest firmware image: a FirmwareNode over a stub CAN port, stepped from the
-// SysTick interrupt's tick. The stub stands for the CAN peripheral's driver: frames come from and
-// go to memory mailboxes (volatile, so nothing is optimised away), so everything the node does
-// with a frame is linked in and the size report covers the real firmware.
+// The firmware image: the FirmwareNode with its CAN port over the board's UART speaking SLCAN
+// (hal/slcan_port.hpp; the board acts as a CANable-style adapter, so python-can's `slcan` interface or
+// the twin's PIL runner can talk to it), stepped in lockstep with the robot as the HIL firmware is
+// (FirmwareNode's header): poll; step once the cycle's SYNC, HIP_FB and WINCH_FB are in; and step on
+// its own after kSilence_us of target time without a cycle, so the watchdogs see a lost robot.
+//
+// Each step() is timed with SysTick (counts of the core clock; under QEMU's -icount shift=0 a count is
+// board::kInstructionsPerSysTick instructions). On the line's `H` command the image prints one JSON
+// line through semihosting — steps, SysTick counts per step (min/median/max), the stack's high-water
+// mark (painted at reset) — and stops (QEMU exits 0).
 #include <cstdint>
 #include <new>
 
 #include "app/firmware_node.hpp"
+#include "board.hpp"
+#include "hal/slcan_port.hpp"
 
 namespace {
 
-using trunk::fw::CanFrame;
-using trunk::fw::CanPort;
-using trunk::fw::CanStatus;
 using trunk::fw::FirmwareConfig;
 using trunk::fw::FirmwareNode;
+using trunk::fw::SerialLink;
+using trunk::fw::SlcanPort;
+namespace board = trunk::board;
 
-struct Mailbox {
-  volatile uint32_t id;
-  volatile uint8_t dlc;
-  volatile uint8_t data[8];
-  volatile uint8_t full;
-};
+// Target time without a cycle after which the node steps on its own (the HIL firmware's default).
+constexpr uint64_t kSilence_us = 1000000;
+constexpr uint64_t kSilence_counts = kSilence_us * (board::kCoreClock_Hz / 1000000u);
 
-Mailbox g_rx;
-Mailbox g_tx;
-volatile uint32_t g_tick;
-
-class StubCanPort final : public CanPort {
+class Uart0Link final : public SerialLink {
  public:
-  CanStatus send(const CanFrame& frame) override {
-    if (g_tx.full != 0u) return CanStatus::WouldBlock;
-    g_tx.id = frame.id;
-    g_tx.dlc = frame.dlc;
-    for (int i = 0; i < 8; ++i) g_tx.data[i] = frame.data[i];
-    g_tx.full = 1u;
-    return CanStatus::Ok;
+  bool read_byte(uint8_t& out) override {
+    if ((board::uart0().state & board::kUartStateRxFull) == 0u) return false;
+    out = static_cast<uint8_t>(board::uart0().data);
+    return true;
   }
-  CanStatus receive(CanFrame& out) override {
-    if (g_rx.full == 0u) return CanStatus::WouldBlock;
-    out.id = g_rx.id;
-    out.dlc = g_rx.dlc;
-    for (int i = 0; i < 8; ++i) out.data[i] = g_rx.data[i];
-    g_rx.full = 0u;
-    return CanStatus::Ok;
+  bool write_byte(uint8_t byte) override {
+    if ((board::uart0().state & board::kUartStateTxFull) != 0u) return false;
+    board::uart0().data = byte;
+    return true;
   }
   // Objects of this class live in static storage and are never deleted: a class-specific
-  // deallocation function keeps the virtual destructor from pulling in the global operator delete.
+  // deallocation function keeps a virtual destructor from pulling in the global operator delete.
   static void operator delete(void*) {}
+};
+
+// SysTick counts per step: exact min/max, median from a histogram (steps above its range counted apart).
+class StepStats {
+ public:
+  static constexpr uint32_t kBins = 2048;
+  void add(uint32_t counts) {
+    if (steps_ == 0 || counts < min_) min_ = counts;
+    if (counts > max_) max_ = counts;
+    if (counts < kBins) {
+      ++hist_[counts];
+    } else {
+      ++above_;
+    }
+    ++steps_;
+  }
+  uint32_t steps() const { return steps_; }
+  uint32_t min() const { return min_; }
+  uint32_t max() const { return max_; }
+  // The lower median; kBins when it lies above the histogram.
+  uint32_t median() const {
+    uint32_t seen = 0;
+    for (uint32_t b = 0; b < kBins; ++b) {
+      seen += hist_[b];
+      if (2u * seen >= steps_ && steps_ > 0) return b;
+    }
+    return kBins;
+  }
+
+ private:
+  uint32_t hist_[kBins] = {};
+  uint32_t above_ = 0, steps_ = 0, min_ = 0, max_ = 0;
 };
 
 // Static storage, constructed in main() and never destroyed: no static constructors/destructors,
 // no __cxa_atexit, no guard variables.
-alignas(StubCanPort) unsigned char g_port_storage[sizeof(StubCanPort)];
+alignas(Uart0Link) unsigned char g_link_storage[sizeof(Uart0Link)];
+alignas(SlcanPort) unsigned char g_port_storage[sizeof(SlcanPort)];
 alignas(FirmwareNode) unsigned char g_node_storage[sizeof(FirmwareNode)];
+StepStats g_stats;
+
+void out_uint(uint64_t v) {
+  char buf[24];
+  size_t n = sizeof buf - 1;
+  buf[n] = '\0';
+  do {
+    buf[--n] = static_cast<char>('0' + v % 10u);
+    v /= 10u;
+  } while (v != 0u);
+  board::semihost_write(buf + n);
+}
+
+void field(const char* name, uint64_t value, bool last = false) {
+  board::semihost_write("\"");
+  board::semihost_write(name);
+  board::semihost_write("\": ");
+  out_uint(value);
+  board::semihost_write(last ? "}\n" : ", ");
+}
+
+void report(const FirmwareNode& node, const SlcanPort& port) {
+  board::semihost_write("{\"target_report\": 1, ");
+  field("steps", g_stats.steps());
+  field("step_systick_min", g_stats.min());
+  field("step_systick_median", g_stats.median());
+  field("step_systick_max", g_stats.max());
+  field("instructions_per_systick", board::kInstructionsPerSysTick);
+  field("stack_high_water_bytes", board::stack_high_water_bytes());
+  field("stack_bytes", board::stack_size_bytes());
+  field("firmware_state", static_cast<uint64_t>(node.state()));
+  field("frames_in", port.counters().frames_in);
+  field("frames_out", port.counters().frames_out);
+  field("lines_refused", port.counters().lines_refused);
+  field("rx_overflows", port.counters().rx_overflows, true);
+}
 
 }  // namespace
 
-extern "C" void SysTick_Handler() { g_tick = g_tick + 1u; }
-
 int main() {
-  CanPort* port = new (g_port_storage) StubCanPort();
+  board::systick_start();
+  board::uart0_start();
+  Uart0Link* link = new (g_link_storage) Uart0Link();
+  SlcanPort* port = new (g_port_storage) SlcanPort(*link, SlcanPort::Role::Adapter);
   FirmwareNode* node = new (g_node_storage) FirmwareNode(FirmwareConfig{}, *port);
   node->init();
-  uint32_t last = g_tick;
+
+  uint64_t now = 0;  // SysTick counts since start-up
+  uint64_t last_step = 0;
+  uint32_t last_reading = board::systick_now();
   for (;;) {
-    while (g_tick == last) {
-      __asm volatile("wfi");
-    }
-    last = g_tick;
+    port->service();
+    if (port->halt_requested() && port->tx_idle()) break;
     node->poll();
-    node->step();
+    const uint32_t reading = board::systick_now();
+    now += board::systick_elapsed(last_reading, reading);
+    last_reading = reading;
+    if (node->cycle_ready() || now - last_step >= kSilence_counts) {
+      const uint32_t t0 = board::systick_now();
+      node->step();
+      const uint32_t t1 = board::systick_now();
+      g_stats.add(board::systick_elapsed(t0, t1));
+      last_step = now;
+    }
   }
+  report(*node, *port);
+  board::semihost_exit(true);
 }
