@@ -48,6 +48,7 @@ if(TRUNK_BUILD_SIM)
     add_subdirectory(sim/lcm)  # HIL: LCM types (lcm-gen) and trunk-twin
     add_subdirectory(sim/hil)
     add_subdirectory(sim/batch)
+    add_subdirectory(sim/pil)   # PIL: the firmware image under QEMU against the twin
   endif()
 endif()
 add_subdirectory(tests)

@@ -13,6 +13,7 @@
 
 #include "app/firmware_node.hpp"
 #include "board.hpp"
+#include "decimal_text.hpp"
 #include "hal/slcan_port.hpp"
 
 namespace {
@@ -84,14 +85,8 @@ alignas(FirmwareNode) unsigned char g_node_storage[sizeof(FirmwareNode)];
 StepStats g_stats;
 
 void out_uint(uint64_t v) {
-  char buf[24];
-  size_t n = sizeof buf - 1;
-  buf[n] = '\0';
-  do {
-    buf[--n] = static_cast<char>('0' + v % 10u);
-    v /= 10u;
-  } while (v != 0u);
-  board::semihost_write(buf + n);
+  char buf[board::kDecimalTextSize];
+  board::semihost_write(board::decimal_text(v, buf));
 }
 
 void field(const char* name, uint64_t value, bool last = false) {
@@ -112,6 +107,8 @@ void report(const FirmwareNode& node, const SlcanPort& port) {
   field("stack_high_water_bytes", board::stack_high_water_bytes());
   field("stack_bytes", board::stack_size_bytes());
   field("firmware_state", static_cast<uint64_t>(node.state()));
+  field("fault_flags", node.telemetry().fault_flags);
+  field("rx_rejected", node.telemetry().rx.rejected);
   field("frames_in", port.counters().frames_in);
   field("frames_out", port.counters().frames_out);
   field("lines_refused", port.counters().lines_refused);

@@ -19,6 +19,7 @@
 #include "controllers/hip_trajectory.hpp"
 #include "controllers/stiffness_schedule.hpp"
 #include "controllers/trig.hpp"
+#include "decimal_text.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/slcan_port.hpp"
 #include "trunk_can.h"
@@ -43,14 +44,8 @@ void out(const char* text) {
 }
 
 void out_uint(uint64_t v) {
-  char buf[24];
-  size_t n = sizeof buf - 1;
-  buf[n] = '\0';
-  do {
-    buf[--n] = static_cast<char>('0' + v % 10u);
-    v /= 10u;
-  } while (v != 0u);
-  out(buf + n);
+  char buf[trunk::board::kDecimalTextSize];
+  out(trunk::board::decimal_text(v, buf));
 }
 
 void out_hex64(uint64_t v) {
