@@ -49,6 +49,13 @@ class SlcanPort final : public CanPort {
 
   SlcanPort(SerialLink& link, Role role) : link_(&link), role_(role), open_(role == Role::Host) {}
 
+  // Never on the heap (a member, a local or placement-new'd into static storage): plain new is
+  // deleted, and the class's own no-op deallocation function keeps the virtual destructor from
+  // pulling the global operator delete, and with it the heap, into the MCU image.
+  static void* operator new(size_t) = delete;
+  static void* operator new(size_t, void* where) noexcept { return where; }
+  static void operator delete(void*) {}
+
   CanStatus send(const CanFrame& frame) override;
   CanStatus receive(CanFrame& out) override;
 

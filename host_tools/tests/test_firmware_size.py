@@ -51,6 +51,18 @@ def test_parse_berkeley_sizes_of_an_archive():
     assert rows[0].name.startswith("calibration_table.cpp.obj")
 
 
+def test_parse_sections_keeps_loaded_sections_and_where_they_live():
+    out = ("build/trunk_fw_image.elf  :\nsection            size        addr\n"
+           ".isr_vector          64           0\n.text             16384          64\n"
+           ".init_array           0       16448\n.data                12   536870912\n"
+           ".bss              11300   536870912\n.comment             31           0\nTotal  27791\n")
+    rows = fs.parse_sections(out)
+    assert rows == [{"section": ".isr_vector", "bytes": 64, "in": "flash"},
+                    {"section": ".text", "bytes": 16384, "in": "flash"},
+                    {"section": ".data", "bytes": 12, "in": "flash+RAM"},
+                    {"section": ".bss", "bytes": 11300, "in": "RAM"}]
+
+
 def test_parse_nm_posix_archive_members_and_elf():
     out = ("lib.a[calibration_table.cpp.obj]: memset U         \n"
            "lib.a[probe.cpp.obj]: _Znaj U\n"

@@ -3,8 +3,8 @@
 The ARM build (firmware/arm, driven by the main CMake build when TRUNK_BUILD_ARM is ON) writes
 <build>/firmware/arm/firmware_arm_manifest.json listing its artefacts:
 
-  - the linked image trunk_fw_image.elf (vector table, start-up, a FirmwareNode over a stub CAN port,
-    --gc-sections): what a board would flash. Flash = text + data, static RAM = data + bss
+  - the linked image trunk_fw_image.elf (vector table, start-up, a FirmwareNode with its CAN port over
+    the UART speaking SLCAN, --gc-sections): what a board would flash, and what PIL runs under QEMU. Flash = text + data, static RAM = data + bss
     (arm-none-eabi-size, Berkeley format). The stack is not part of static RAM; the largest stack frames
     (-fstack-usage) are listed instead.
   - the static library libtrunk_fw_core_arm.a (controllers + app + generated codec + E2E): the sum over
@@ -137,6 +137,40 @@ class Report:
     flash_bytes: int
     ram_bytes: int
     largest_stack_frames: list = field(default_factory=list)
+    sections: list = field(default_factory=list)        # the image's loaded sections, where they live
+    largest_ram_objects: list = field(default_factory=list)
+
+
+# Sections of the image that occupy memory: flash (code, constants, the copy of .data), RAM (.data, .bss).
+FLASH_SECTIONS = (".isr_vector", ".text", ".rodata", ".ARM.extab", ".ARM.exidx", ".init_array")
+RAM_SECTIONS = (".data", ".bss")
+
+
+def parse_sections(output: str) -> list[dict]:
+    """The non-empty loaded sections of `size -A` output: name, bytes, and in "flash", "RAM" or both."""
+    rows = []
+    for line in output.splitlines():
+        parts = line.split()
+        if len(parts) != 3 or not parts[1].isdigit() or int(parts[1]) == 0:
+            continue
+        name, size = parts[0], int(parts[1])
+        if name in FLASH_SECTIONS:
+            rows.append({"section": name, "bytes": size, "in": "flash"})
+        elif name == ".data":
+            rows.append({"section": name, "bytes": size, "in": "flash+RAM"})
+        elif name in RAM_SECTIONS:
+            rows.append({"section": name, "bytes": size, "in": "RAM"})
+    return rows
+
+
+def largest_ram_objects(nm: str, elf: str, top: int = 5) -> list[dict]:
+    """The largest objects in .data/.bss (nm -S): what the static RAM is made of."""
+    objs = []
+    for line in run([nm, "-S", "-C", "--size-sort", elf]).splitlines():
+        parts = line.split(None, 3)
+        if len(parts) == 4 and parts[2] in "bBdD" and len(parts[2]) == 1:
+            objs.append({"symbol": parts[3], "bytes": int(parts[1], 16)})
+    return sorted(objs, key=lambda o: -o["bytes"])[:top]
 
 
 def run(cmd: list[str]) -> str:
@@ -190,7 +224,9 @@ def measure(manifest: dict) -> Report:
     return Report(manifest.get("compiler", "arm-none-eabi-g++"), manifest.get("compiler_version", "?"),
                   manifest.get("cxx_flags", "").strip(), as_dict(img), as_dict(lib), len(lib_rows),
                   int(manifest.get("flash_bytes", 0)), int(manifest.get("ram_bytes", 0)),
-                  stack_frames(Path(manifest.get("build_dir", Path(manifest["image"]).parent))))
+                  stack_frames(Path(manifest.get("build_dir", Path(manifest["image"]).parent))),
+                  parse_sections(run([size, "-A", manifest["image"]])),
+                  largest_ram_objects(manifest["nm"], manifest["image"]))
 
 
 def check_objects(nm: str, paths: list[str]) -> list[Violation]:
@@ -239,6 +275,11 @@ def format_report(r: Report) -> str:
         "The image is the library's code that a FirmwareNode reaches after --gc-sections, plus start-up,",
         "vector table, libc/libm helpers and the node object itself (in .bss). Static RAM excludes the stack.",
     ]
+    if r.sections:
+        lines.append("Image by section: " + ", ".join(f"{x['section']} {x['bytes']} B ({x['in']})" for x in r.sections))
+    if r.largest_ram_objects:
+        lines.append("Largest static RAM objects: " + ", ".join(
+            f"{o['symbol']} {o['bytes']} B" for o in r.largest_ram_objects))
     if r.largest_stack_frames:
         lines.append("Largest stack frames (-fstack-usage): " + ", ".join(
             f"{f['function']} {f['bytes']} B" for f in r.largest_stack_frames))
