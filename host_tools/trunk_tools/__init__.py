@@ -1,4 +1,13 @@
-"""Host tools of the trunk-transition HIL stack, one sub-package per part of the architecture:
+"""Host tools of the trunk-transition HIL stack, and their Python API:
+
+    import trunk_tools
+    r = trunk_tools.run(model="A", kp=200, ts=0.15)      # a RunResult: r.outcome, r.peak_hip_torque_Nm, r.trace
+    fig = trunk_tools.plot_run(r)
+    rows = trunk_tools.sweep(model="A", kp="200:1000:200", ts=[0.15, 0.2])
+    fig = trunk_tools.feasibility_map("out/sweeps.sqlite", "A")
+
+(api.py says more; the names are loaded on first use, so `python -m trunk_tools.x` stays quick.) The
+package has one sub-package per part of the architecture:
 
     protocol  frames on the wire: bit counts, bus load, decoding, candump logs (the DBC and E2E come from
               can_protocol's trunk_can_protocol, the layer below)
@@ -10,3 +19,21 @@
 
 build_tree.py is the one module that knows where the checkout and its build keep things.
 """
+
+__all__ = ["run", "RunResult", "sweep", "plot_run", "animate_run", "RunAnimation", "feasibility_map", "Trace",
+           "read_trace"]
+
+
+def __getattr__(name: str):
+    # the API on first use (PEP 562): importing a command's module does not load numpy and matplotlib
+    if name == "sweep":  # the sub-package, callable as the sweep function (sweep/__init__.py)
+        import importlib
+        return importlib.import_module(f"{__name__}.sweep")
+    if name in __all__:
+        from . import api
+        return getattr(api, name)
+    raise AttributeError(f"module 'trunk_tools' has no attribute '{name}'")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from . import build_tree
 from .sim import trunk_sim
-from .sim.run_plots import animate_run, plot_run
+from .sim.run_plots import save_run_animation, save_run_plot
 from .sim.trace import read_trace
 
 CASE = ["--model", "A", "--kp", "200", "--ts", "0.15", "--kd", "10"]
@@ -33,8 +33,8 @@ def run_sil(build: Path, out: Path) -> dict | None:
     (out / "sil_result.json").write_text(json.dumps(result, indent=2) + "\n")
     trace = read_trace(trace_path)
     title = f"SIL, model A, K_low 200, Ts 0.15 s, Kd 10: {result['outcome']}"
-    plot_run(trace, out / "sil_plot.png", 0.15, title)
-    animate_run(trace, out / "sil_animation.gif", title)
+    save_run_plot(trace, out / "sil_plot.png", 0.15, title, result)
+    save_run_animation(trace, out / "sil_animation.gif", title)
     return result
 
 

@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         if a.record:
             (out / "hil.json").write_text(json.dumps(res, indent=1))
         if a.plot or a.animate or a.trace:
-            from ..sim.run_plots import animate_run, plot_run
+            from ..sim.run_plots import save_run_animation, save_run_plot
             from .trace import trace_from_lcm_log, write_csv
 
             types = build_tree.lcm_python_dir(build)
@@ -235,10 +235,10 @@ def main(argv: list[str] | None = None) -> int:
             if a.plot or a.animate:
                 tr = trace_from_lcm_log(out / "lcm.log", a.ts, types)
                 if a.plot:
-                    plot_run(tr, a.plot, a.ts, title)
+                    save_run_plot(tr, a.plot, a.ts, title, res)
                     print(f"plot: {a.plot}", file=sys.stderr)
                 if a.animate:
-                    animate_run(tr, a.animate, title)
+                    save_run_animation(tr, a.animate, title)
                     print(f"animation: {a.animate}", file=sys.stderr)
         if a.json:
             print(json.dumps(res))

@@ -117,13 +117,13 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(a.log, a.ts, a.csv, types)
             print(f"trace: {a.csv}")
         if a.plot or a.animate:
-            from ..sim.run_plots import animate_run, plot_run
+            from ..sim.run_plots import save_run_animation, save_run_plot
 
             tr = trace_from_lcm_log(a.log, a.ts, types)
             if a.plot:
-                print(f"plot: {plot_run(tr, a.plot, a.ts, a.title)}")
+                print(f"plot: {save_run_plot(tr, a.plot, a.ts, a.title)}")
             if a.animate:
-                print(f"animation: {animate_run(tr, a.animate, a.title)}")
+                print(f"animation: {save_run_animation(tr, a.animate, a.title)}")
     except (TraceError, LcmMissing) as e:
         print(f"hil-trace: error: {e}", file=sys.stderr)
         return 2

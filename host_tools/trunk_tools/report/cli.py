@@ -80,6 +80,25 @@ def summary_rows(maps: list[Map], rigid: Map | None) -> list[dict]:
     return out
 
 
+ZOOM_TS = 0.75
+
+
+def zoom_caption(rigid: Map | None, ts_max: float = ZOOM_TS) -> str:
+    """What the zoom figure shows of the rigid trunk: only what the database holds."""
+    if rigid is None:
+        return ("No rigid-trunk runs in the database at these conditions, so no rigid band is drawn "
+                "(sweep --model rigid to add them)")
+    sampled = [t for t in rigid.ts if t <= ts_max + 1e-9]
+    ok = [t for t, s in zip(rigid.ts, rigid.success()[0]) if s and t <= ts_max + 1e-9]
+    if not sampled:
+        return f"The rigid trunk was not run at any Ts ≤ {ts_max:g} s, so no rigid band is drawn"
+    if not ok:
+        return (f"The rigid trunk fails at every one of its {len(sampled)} sampled Ts ≤ {ts_max:g} s "
+                f"({', '.join(f'{t:g}' for t in sampled[:12])}{', …' if len(sampled) > 12 else ''} s): no band")
+    return (f"The blue band marks the sampled Ts at which the rigid trunk succeeds; its quickest success is "
+            f"Ts = {min(ok):g} s")
+
+
 def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: bool = True) -> Path:
     maps = load_maps(db)
     if not maps:
@@ -100,7 +119,8 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
     # feasibility maps, every model at the article's conditions
     parts = []
     for m in jointed + ([rigid] if rigid else []):
-        f = figs.map_figure(m, out / f"map_{m.model}_kd{m.group['kd']:g}.png", f"Feasibility map, {m.name()}")
+        f = figs.save(figs.map_figure(m, f"Feasibility map, {m.name()}", pyplot=False),
+                      out / f"map_{m.model}_kd{m.group['kd']:g}.png")
         cap = f"{m.name()}: {int(m.success().sum())} of {m.labels.size} points succeed"
         if m.adaptive:
             cap += f"; {int(m.inferred.sum())} points inferred by adaptive refinement (dots: runs)"
@@ -109,22 +129,20 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
         sections.append("<h2>Feasibility maps (Kd = 10, ideal winch, no hip limit)</h2>" + "".join(parts))
 
     if jointed:
-        f = figs.zoom_figure(jointed, rigid, out / "zoom_ts075.png")
-        rq = rigid.quickest() if rigid else None
-        sections.append("<h2>Quick transitions: Ts ≤ 0.75 s</h2>" + img(
-            f, "The blue band marks the Ts at which the rigid trunk succeeds"
-               + (f"; its quickest success is Ts = {rq[0]:g} s" if rq else "; it never succeeds in this range")))
+        f = figs.save(figs.zoom_figure(jointed, rigid, ZOOM_TS, pyplot=False), out / "zoom_ts075.png")
+        sections.append("<h2>Quick transitions: Ts ≤ 0.75 s</h2>" + img(f, zoom_caption(rigid)))
 
     kd_maps = [m for m in maps if m.model == "A" and is_base(m, fixed, kd=None) and m.group["kd"] in (1.0, 10.0, 50.0)]
     if len(kd_maps) > 1:
-        f = figs.kd_figure(sorted(kd_maps, key=lambda m: m.group["kd"]), out / "kd_A.png")
+        f = figs.save(figs.kd_figure(sorted(kd_maps, key=lambda m: m.group["kd"]), pyplot=False), out / "kd_A.png")
         sections.append("<h2>Model A: trunk damping Kd = 1 / 10 / 50</h2>" + img(f, "Same grid, three Kd"))
 
     if jointed or rigid:
-        f = figs.quickest_figure(jointed, rigid, out / "quickest_ts.png")
-        f2 = figs.peak_hip_figure(jointed, rigid, out / "peak_hip_torque.png")
+        f = figs.save(figs.quickest_figure(jointed, rigid, pyplot=False), out / "quickest_ts.png")
+        f2 = figs.save(figs.peak_hip_figure(jointed, rigid, pyplot=False), out / "peak_hip_torque.png")
         sections.append("<h2>Quickest transitions and peak hip torques</h2>" + img(
-            f, "Quickest successful Ts per K_low, against the rigid trunk's") + img(
+            f, "Quickest successful Ts per K_low" + (", against the rigid trunk's" if rigid else
+                                                      " (no rigid-trunk runs in the database to compare with)")) + img(
             f2, "Peak |hip torque| of the successful runs"))
 
     # torque traces of chosen runs, re-run with the trace
@@ -168,10 +186,11 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
                     rcsv = Path(tmp) / "rigid.csv"
                     rres = rerun_with_trace(build_dir, rp, rcsv)
                     rtr = read_trace(rcsv)
+                    stored = rigid.rows.get((fixed["k_high"], t)) if rigid is not None else None
                     title = (f"{m.name()}, K_low {k:g} N·m/rad, Ts {t:g} s: {res['outcome']}; rigid trunk at the "
-                             f"same Ts: {rres['outcome']}")
+                             f"same Ts: {rres['outcome']}" + ("" if stored is not None else " (re-run; not in the database)"))
                     name = f"trace_{m.model}_kd{m.group['kd']:g}_k{k:g}_ts{t:g}.png"
-                    f = figs.trace_figure(tr, rtr, t, title, out / name)
+                    f = figs.save(figs.trace_figure(tr, rtr, t, title, pyplot=False), out / name)
                     parts.append(img(f, title))
             sections.append("<h2>Torques over 0..2·Ts of chosen runs</h2>" + "".join(parts))
 
@@ -197,9 +216,10 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
                 q = [m.ts[j] for j in ci if sub[:, ci.index(j)].any()]
                 series.setdefault(name, []).append((m.group[param], int(sub.sum()), sub.size, min(q) if q else None))
         if series:
-            f = figs.beyond_figure(series, f"{label} [{unit}]",
-                                   f"Feasible region against the {label} (over the grid the maps share)",
-                                   out / f"beyond_{param}.png", zero_is_none=param == "hip_torque_limit")
+            f = figs.save(figs.beyond_figure(series, f"{label} [{unit}]",
+                                             f"Feasible region against the {label} (over the grid the maps share)",
+                                             zero_is_none=param == "hip_torque_limit", pyplot=False),
+                          out / f"beyond_{param}.png")
             sections.append(f"<h2>Beyond the article: the {html.escape(label)}</h2>" + img(
                 f, f"How the feasible region shrinks with the {label}"))
 

@@ -1,19 +1,19 @@
 """`./trunk sim run ...`: one SIL transition (the C++ program trunk-sim), plus figures.
 
-Every option of `trunk-sim run` is passed through (see `./trunk sim run --help`); this wrapper adds
+Every option of `trunk-sim run` is passed through (see `./trunk sim run --help`) by the same call as the
+Python API's (trunk_tools.run: sim/api.py); this wrapper adds
   --plot FILE.png      hip and trunk torques and angles over time
   --animate FILE.gif   the robot as a stick figure through the run
 """
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-from . import trunk_sim
+from . import api, trunk_sim
+from .run_plots import default_title, save_run_animation, save_run_plot
 
 EXTRA_HELP = """
 figures (added by ./trunk sim):
@@ -45,41 +45,29 @@ def main(argv: list[str] | None = None) -> int:
         if p is not None and not p.parent.exists():
             print(f"trunk sim: error: folder '{p.parent}' does not exist", file=sys.stderr)
             return 2
-    with tempfile.TemporaryDirectory() as tmp:
-        trace = ns.trace
-        if trace is None and (ns.plot or ns.animate):
-            trace = Path(tmp) / "trace.csv"
-        cmd = [str(exe), *rest]
-        if trace is not None:
-            cmd += ["--trace", str(trace)]
-        want_json = "--json" in rest
-        if (ns.plot or ns.animate) and not want_json:
-            cmd.append("--json")
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        sys.stderr.write(proc.stderr)
-        if proc.returncode != 0:
-            sys.stdout.write(proc.stdout)
-            return proc.returncode
-        if not (ns.plot or ns.animate):
-            sys.stdout.write(proc.stdout)
-            return 0
-        result = json.loads(proc.stdout)
-        if want_json:
-            sys.stdout.write(proc.stdout)
-        from .run_plots import animate_run, plot_run
-        from .trace import read_trace
-
-        tr = read_trace(trace)
-        p = result["params"]
-        title = f"model {p['model']}, K_low {p['k_low']:g}, Ts {p['ts']:g} s, Kd {p['kd']:g}: {result['outcome']}"
-        if ns.plot:
-            plot_run(tr, ns.plot, p["ts"], title)
-            print(f"plot: {ns.plot}", file=sys.stderr)
-        if ns.animate:
-            animate_run(tr, ns.animate, title)
-            print(f"animation: {ns.animate}", file=sys.stderr)
-        if not want_json:
-            print(f"outcome {result['outcome']}, peak hip torque {result['peak_hip_torque_Nm']:.1f} N·m")
+    if ns.trace is not None and not ns.trace.parent.exists():
+        print(f"trunk sim: error: folder '{ns.trace.parent}' does not exist", file=sys.stderr)
+        return 2
+    # the same call as trunk_tools.run(...): the options as trunk-sim takes them
+    try:
+        result = api.run_args([a for a in rest[1:] if a != "--json"], trace=ns.trace or bool(ns.plot or ns.animate), build=ns.build)
+    except ValueError as e:
+        print(f"trunk-sim: error: {e}", file=sys.stderr)
+        return 2
+    except trunk_sim.TrunkSimError as e:
+        print(f"trunk sim: {e}", file=sys.stderr)
+        return 1
+    if "--json" in rest:
+        print(result.json_text)
+    else:
+        print(result.summary())
+    title = default_title(result.json)
+    if ns.plot:
+        save_run_plot(result.trace, ns.plot, result.params["ts"], title, result.json)
+        print(f"plot: {ns.plot}", file=sys.stderr)
+    if ns.animate:
+        save_run_animation(result.trace, ns.animate, title)
+        print(f"animation: {ns.animate}", file=sys.stderr)
     return 0
 
 

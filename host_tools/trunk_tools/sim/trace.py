@@ -1,4 +1,6 @@
-"""Read the time-series CSV that `trunk-sim run --trace` writes (one row per control cycle)."""
+"""The time series of a run: the CSV that `trunk-sim run --trace` writes (one row per control cycle), as
+numpy arrays by column name (`trace["hip_torque_Nm"]`, `trace.hip_torque_Nm`, `trace.t`), and as a pandas
+DataFrame where pandas is installed (`trace.to_dataframe()`; pandas is not a dependency)."""
 from __future__ import annotations
 
 import csv
@@ -20,6 +22,36 @@ class Trace:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
 
+    def __getattr__(self, name: str) -> np.ndarray:
+        # a column as an attribute (trace.hip_torque_Nm); only called when no real attribute matches
+        columns = self.__dict__.get("columns")
+        if columns is not None and name in columns:
+            return columns[name]
+        raise AttributeError(f"the trace has no column or attribute '{name}'")
+
+    def __dir__(self) -> list[str]:
+        return sorted(set(super().__dir__()) | set(self.columns))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def names(self) -> list[str]:
+        """Every column, in the file's order ('phase' is the firmware's state per row, as text)."""
+        return ["phase", *self.columns]
+
+    def to_dataframe(self):
+        """The trace as a pandas DataFrame (one column per CSV column, 'phase' as text), if pandas is
+        installed; ImportError saying so otherwise."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Trace.to_dataframe() needs pandas, which the host tools do not install "
+                              "(.venv/bin/pip install pandas); the columns are numpy arrays in trace.columns") from None
+        data = {"t_s": self.t, "phase": list(self.phase)}
+        data.update({k: v for k, v in self.columns.items() if k != "t_s"})
+        return pd.DataFrame(data)
+
     def has(self, name: str) -> bool:
         return name in self.columns
 
@@ -36,6 +68,22 @@ class Trace:
     def points(self) -> list[str]:
         """Names of the contact points, in the order the twin lists them."""
         return [c[:-len("_fy_N")] for c in self.columns if c.endswith("_fy_N")]
+
+    def chain(self) -> list[str]:
+        """The trunk's points from the hip to the head (those with positions in the trace)."""
+        names = ["hip"] + [f"joint{j}" for j in range(1, self.joint_count() + 1)] + ["head"]
+        return [c for c in names if f"{c}_x_m" in self.columns]
+
+    def trunk_length_m(self) -> float:
+        """The trunk's length, hip to head along the links (rigid links: the first row's is every row's)."""
+        c = self.chain()
+        return float(sum(np.hypot(self[f"{b}_x_m"][0] - self[f"{a}_x_m"][0], self[f"{b}_y_m"][0] - self[f"{a}_y_m"][0])
+                         for a, b in zip(c, c[1:])))
+
+    def trunk_pitch_rad(self) -> np.ndarray:
+        """The trunk's pitch: the hip-to-head line's angle above the horizontal (0 in the four-legged
+        posture with the trunk pointing forward, pi/2 upright, beyond pi/2 leaning backward)."""
+        return np.arctan2(self["head_y_m"] - self["hip_y_m"], self["head_x_m"] - self["hip_x_m"])
 
 
 def read_trace(path: str | Path) -> Trace:

@@ -6,7 +6,9 @@ import json
 import subprocess
 from pathlib import Path
 
-from .. import build_tree
+# build_tree's names, not the trunk_tools package: the package's API (api.py) imports this module
+from ..build_tree import BuildMissing, require
+from ..build_tree import trunk_sim as trunk_sim_path
 
 
 class TrunkSimError(RuntimeError):
@@ -15,8 +17,8 @@ class TrunkSimError(RuntimeError):
 
 def executable(build: Path | str | None = None) -> Path:
     try:
-        return build_tree.require(build_tree.trunk_sim(build))
-    except build_tree.BuildMissing as e:
+        return require(trunk_sim_path(build))
+    except BuildMissing as e:
         raise TrunkSimError(str(e)) from None
 
 

@@ -16,7 +16,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import build_tree
+# build_tree's names, not the trunk_tools package: the package's API (api.py) imports this module
+from ..build_tree import REPO_ROOT, native_module_dir
 
 MODULE = "trunk_sil_native"
 
@@ -26,7 +27,7 @@ class NativeMissing(RuntimeError):
 
 
 def module_dir(build: Path | None = None) -> Path:
-    return build_tree.native_module_dir(build)
+    return native_module_dir(build)
 
 
 _loaded: dict[str, object] = {}
@@ -64,7 +65,7 @@ def git_describe() -> tuple[str, str]:
     """(describe, commit) of the checkout; 'unknown' outside git."""
     def git(*args: str) -> str:
         try:
-            return subprocess.run(["git", "-C", str(build_tree.REPO_ROOT), *args], capture_output=True, text=True,
+            return subprocess.run(["git", "-C", str(REPO_ROOT), *args], capture_output=True, text=True,
                                   timeout=10, check=True).stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return "unknown"
