@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import build_tree
+from ..build_tree import build_dir as default_build_dir
+from ..build_tree import trunk_sim as trunk_sim_path
 from ..sim import trunk_sim
 from ..sim.trace import read_trace
 from ..sweep.grid import KEY_NAMES
@@ -147,7 +148,7 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
 
     # torque traces of chosen runs, re-run with the trace
     if with_traces:
-        exe = build_tree.trunk_sim(build_dir)
+        exe = trunk_sim_path(build_dir)
         chosen: list[tuple[Map, float, float]] = []
         for spec in traces:
             parts_ = spec.split(":")
@@ -267,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--build", type=Path, default=None)
     args = ap.parse_args(argv)
     try:
-        index = build(args.db, args.out, build_tree.build_dir(args.build), args.trace,
+        index = build(args.db, args.out, default_build_dir(args.build), args.trace,
                       with_traces=not args.no_traces)
     except (ValueError, FileNotFoundError, RuntimeError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
