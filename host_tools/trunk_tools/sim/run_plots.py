@@ -177,7 +177,8 @@ def run_figure(trace: Trace, ts_s: float, title: str = "", result: dict | None =
         a.axvline(0.0, color="k", lw=0.8, label="t = 0: START")
         a.axvline(ts_s, color="k", lw=0.8, ls=":", label=f"t = Ts = {fmt_number(ts_s)} s: support removed")
         if t_last > t_focus:
-            a.axvspan(t_focus, t_last, color=FOCUS_GREY, zorder=-1, label=f"t > {fmt_number(t_focus)} s (after 2·Ts)")
+            a.axvspan(t_focus, t_last, color=FOCUS_GREY, zorder=-1,
+                      label=f"t > 2·Ts = {fmt_number(t_focus)} s" if t_focus == 2.0 * ts_s else f"t > {fmt_number(t_focus)} s")
         if oc.t_upright_s is not None:
             a.axvline(oc.t_upright_s, color=UPRIGHT_COLOUR, lw=1.2, ls="--",
                       label=f"upright (within 5°) at t = {oc.t_upright_s:.3f} s")
@@ -288,13 +289,13 @@ class RunAnimation:
         idle = (fx == 0.0) & (fy == 0.0)  # no force: no arrow and no dot
         self.quiver.set_offsets(np.column_stack([[tr[f"{p}_x_m"][i] for p in self.points],
                                                  [tr[f"{p}_y_m"][i] for p in self.points]]))
-        self.quiver.set_UVC(np.ma.masked_array(fx, idle), np.ma.masked_array(fy, idle))
+        self.quiver.set_UVC(np.where(idle, np.nan, fx), np.where(idle, np.nan, fy))  # NaN: masked, not drawn
         self.label.set_text(f"t = {tr.t[i]:6.3f} s   {tr.phase[i]}")
         return self.foot, self.leg, self.trunk, self.arm, self.quiver, self.label
 
     def forced_points(self) -> list[str]:
         """The contact points drawn with an arrow in the frame drawn last."""
-        mask = np.ma.getmaskarray(self.quiver.U)
+        mask = np.broadcast_to(np.asarray(self.quiver.Umask, dtype=bool), (len(self.points),))  # quiver's mask of U, V
         return [p for p, m in zip(self.points, mask) if not m]
 
     def save(self, out: str | Path) -> Path:
