@@ -82,3 +82,83 @@ def test_report_errors(build_dir, tmp_path, small_db):
     assert p.returncode == 2 and p.stderr.startswith("trunk report: error:") and len(p.stderr.splitlines()) == 1
     p = report(build_dir, "--db", str(small_db), "--out", str(tmp_path / "r"), "--trace", "A:999:0.1")
     assert p.returncode == 2 and "no such run" in p.stderr
+
+
+# ----------------------------------------------------------------------------------------------------
+# The figures, from their objects; the page, coherent with what the database holds
+
+def _legend_texts(fig) -> list[str]:
+    return [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+
+
+def test_maps_tick_the_sampled_values_and_dot_every_run(build_dir, small_db):
+    import matplotlib.pyplot as plt
+
+    import trunk_tools
+    from trunk_tools.report import figures
+
+    fig = trunk_tools.feasibility_map(small_db, "A")
+    ax = fig.axes[0]
+    assert [float(t) for t in ax.get_xticks()] == [0.05, 0.1, 0.15]
+    assert [float(t) for t in ax.get_yticks()] == [200.0, 1200.0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.05", "0.1", "0.15"]
+    (dots,) = [ln for ln in ax.get_lines() if ln.get_marker() == "."]
+    assert sorted(zip(dots.get_xdata(), dots.get_ydata())) == sorted(
+        (t, k) for k in (200.0, 1200.0) for t in (0.05, 0.1, 0.15))  # a full grid: every point was run
+    assert "run (a sampled point)" in _legend_texts(fig)
+    assert ax.get_ylabel() == "K_low [N·m/rad]"
+    plt.close(fig)
+    assert figures.sampled_ticks([0.05 + 0.01 * i for i in range(496)])[-1] == pytest.approx(5.0)
+    assert len(figures.sampled_ticks([0.05 + 0.01 * i for i in range(496)])) <= 13
+    with pytest.raises(ValueError, match="no map for model C"):
+        trunk_tools.feasibility_map(small_db, "C")
+
+
+def test_a_database_without_rigid_runs_claims_nothing_about_them(build_dir, tmp_path):
+    from trunk_tools.report import figures
+    from trunk_tools.report.cli import zoom_caption
+
+    db = tmp_path / "norigid.sqlite"
+    p = sweep(build_dir, "--model", "A", "--kp", "200", "--ts", "0.1,0.15", *SHORT, "--db", str(db))
+    assert p.returncode == 0, p.stderr
+    maps = load_maps(db)
+    fig = figures.zoom_figure(maps, None, pyplot=False)
+    assert not any("rigid" in t for t in _legend_texts(fig))  # no band drawn, no legend entry for one
+    assert "No rigid-trunk runs in the database" in zoom_caption(None)
+    out = tmp_path / "rep"
+    p = report(build_dir, "--db", str(db), "--out", str(out), "--trace", "A:200:0.1")
+    assert p.returncode == 0, p.stderr
+    page = (out / "index.html").read_text()
+    assert "never succeeds" not in page
+    assert "No rigid-trunk runs in the database" in page
+    assert "rigid trunk at the same Ts" in page and "(re-run; not in the database)" in page
+    assert "N.m" not in page and not re.search(r"\d\.\d*0000\b", page)
+
+
+def test_zoom_legend_has_the_rigid_band_only_where_drawn(small_db):
+    from trunk_tools.report import figures
+    from trunk_tools.report.cli import zoom_caption
+
+    maps = load_maps(small_db)
+    rigid = [m for m in maps if m.model == "rigid"][0]
+    jointed = [m for m in maps if m.model in ("A", "B") and m.group["kd"] == 10.0 and m.group["tension_tau"] == 0.0]
+    ok = [t for t, s in zip(rigid.ts, rigid.success()[0]) if s]
+    fig = figures.zoom_figure(jointed, rigid, pyplot=False)
+    texts = _legend_texts(fig)
+    assert ("Ts at which the rigid trunk succeeds" in texts) == bool(ok)
+    cap = zoom_caption(rigid)
+    assert (f"quickest success is Ts = {min(ok):g} s" in cap) if ok else ("fails at every one" in cap)
+
+
+def test_peak_torque_axis_is_plain_numbers(small_db):
+    from trunk_tools.report import figures
+
+    maps = load_maps(small_db)
+    jointed = [m for m in maps if m.model in ("A", "B") and m.group["kd"] == 10.0 and m.group["tension_tau"] == 0.0]
+    fig = figures.peak_hip_figure(jointed, None, pyplot=False)
+    fig.canvas.draw() if hasattr(fig.canvas, "draw") else None
+    ax = fig.axes[0]
+    assert ax.get_ylabel() == "peak |hip torque| [N·m]" and ax.get_ylim()[0] == 0
+    fmt = ax.yaxis.get_major_formatter()
+    assert fmt(800.0, 0) == "800" and fmt(1200.0, 0) == "1200"  # no offset, no 1e3
+    assert ax.xaxis.get_major_formatter()(0.1, 0) == "0.1"  # a log axis read as numbers
