@@ -17,6 +17,7 @@ option(TRUNK_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(TRUNK_BUILD_SIM "Build the Bullet twin and the SIL runner" ON)
 option(TRUNK_BUILD_ARM "Cross-compile the firmware core for Cortex-M4F (needs arm-none-eabi-gcc)" ON)
 option(TRUNK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TRUNK_FUZZ "Build the libFuzzer targets (clang; ./trunk fuzz configures build-fuzz/)" OFF)
 set(TRUNK_VENV "${CMAKE_SOURCE_DIR}/.venv" CACHE PATH "Python environment made by ./trunk setup")
 set(TRUNK_PYTHON "${TRUNK_VENV}/bin/python" CACHE FILEPATH "Python with cantools (for code generation)")
 
@@ -34,6 +35,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 include(GoogleTest)
+include(cmake/trunk_fuzz.cmake)  # trunk_add_fuzz_target
 enable_testing()
 
 add_subdirectory(can_protocol)
@@ -49,5 +51,7 @@ if(TRUNK_BUILD_SIM)
     add_subdirectory(sim/hil)
     add_subdirectory(sim/batch)
   endif()
+elseif(TRUNK_FUZZ)
+  add_subdirectory(sim/nodes)  # the robot nodes' fuzz target needs no Bullet
 endif()
 add_subdirectory(tests)

@@ -78,3 +78,7 @@ target_compile_options(codec_vectors_test PRIVATE ${TRUNK_WARNINGS})
 target_compile_definitions(codec_vectors_test PRIVATE
   TRUNK_CAN_TEST_VECTORS="${CMAKE_CURRENT_SOURCE_DIR}/test_vectors.json")
 gtest_discover_tests(codec_vectors_test PROPERTIES LABELS unit)
+
+# Fuzz target of the E2E receiver (cmake/trunk_fuzz.cmake); e2e/fuzz_corpus holds its regression inputs.
+trunk_add_fuzz_target(e2e_receiver SOURCE e2e/e2e_receiver_fuzzer.cpp
+                      CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/fuzz_corpus LIBS trunk_can_e2e)

@@ -9,6 +9,7 @@ add_subdirectory(controllers)
 add_subdirectory(hal)
 add_subdirectory(app)
 add_subdirectory(linux)  # trunk-fw, the HIL firmware program
+add_subdirectory(fuzz)   # the node's fuzz target and its regression corpus
 
 # ---- Cross build for the Cortex-M4F (firmware/arm, toolchain cmake/arm-none-eabi.cmake) ----
 # The same core sources as trunk_fw_core, compiled by arm-none-eabi-gcc into a static library and a
