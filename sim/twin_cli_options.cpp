@@ -17,6 +17,8 @@ namespace {
 
 // Wide enough for "--contact-integration M=implicit" before its description.
 constexpr size_t kHelpNameColumn = 36;
+// The largest --dt-support at which explicit contact stepping is stable (its --help says so).
+constexpr double kExplicitStableDtSupport_s = 0.0000625;
 
 // CLI11's help with the usage line first and one blank line (not two) between option groups.
 class HelpFormatter : public CLI::Formatter {
@@ -197,6 +199,13 @@ void finish_twin_options(TwinConfig& tw, TwinCliState& st) {
     throw std::invalid_argument("--control-hz must give a whole number of us");
   }
   tw.control_period_s = std::round(period_us) * 1e-6;
+  // Explicit contact stepping is stable only up to the step its help names: above it the run is made (the
+  // invariant runs pin that behaviour) but not silently.
+  if (tw.contact_integration == ContactIntegration::Explicit && tw.dt_support_s > kExplicitStableDtSupport_s * (1.0 + 1e-9)) {
+    std::cerr << "warning: --contact-integration explicit at --dt-support " << cli_number_text(tw.dt_support_s)
+              << " s, above the " << cli_number_text(kExplicitStableDtSupport_s)
+              << " s where it is stable: the hand's friction chatters and the result depends on the step\n";
+  }
 }
 
 }  // namespace trunk::sim

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace trunk::sim {
 namespace {
@@ -30,6 +31,38 @@ int64_t exact_ratio(double whole, double part, const char* what) {
     throw std::invalid_argument(s.str());
   }
   return static_cast<int64_t>(n);
+}
+
+// Bounds on one run's length: a typo (--dt 1e-12, --dt-support 1e-15, --settle 1e9, --hold 1e12) is refused
+// at once, with the figure, instead of overflowing the substep count or running for days.
+constexpr double kMaxSubstepsPerCycle = 100000.0;  // physics steps per control period (1 ms / 10 ns)
+constexpr double kMaxSimulatedTime_s = 86400.0;    // settle + 8·Ts + hold: one simulated day
+constexpr double kMaxPhysicsSteps = 2e9;           // about an hour of one core at ~2 µs per step
+
+void require_bounded_run(const TwinConfig& c) {
+  for (const auto& [dt, field] : {std::pair{c.dt_support_s, "dt_support_s"}, std::pair{c.dt_s, "dt_s"}}) {
+    const double substeps = c.control_period_s / dt;
+    if (!(substeps <= kMaxSubstepsPerCycle)) {
+      std::ostringstream s;
+      s << field << " " << dt << " s gives " << substeps << " physics steps per control period of "
+        << c.control_period_s << " s; at most " << kMaxSubstepsPerCycle << " (a larger step)";
+      throw std::invalid_argument(s.str());
+    }
+  }
+  const double simulated_s = c.settle_s + c.t_end_s();
+  if (!(simulated_s <= kMaxSimulatedTime_s)) {
+    std::ostringstream s;
+    s << "the run would simulate " << simulated_s << " s (settle_s + 8*ts_s + hold_s); at most "
+      << kMaxSimulatedTime_s << " s";
+    throw std::invalid_argument(s.str());
+  }
+  const double steps = (c.settle_s + c.ts_s) / c.dt_support_s + (7.0 * c.ts_s + c.hold_s) / c.dt_s;
+  if (!(steps <= kMaxPhysicsSteps)) {
+    std::ostringstream s;
+    s << "the run would take " << steps << " physics steps; at most " << kMaxPhysicsSteps
+      << " (larger dt_s / dt_support_s, or a shorter run)";
+    throw std::invalid_argument(s.str());
+  }
 }
 
 }  // namespace
@@ -92,6 +125,7 @@ void TwinConfig::validate() const {
   require_positive(dt_support_s, "dt_support_s");
   require_positive(dt_s, "dt_s");
   if (!std::isfinite(gravity_m_s2) || gravity_m_s2 < 0.0) fail("gravity_m_s2", "must be finite and >= 0", gravity_m_s2);
+  require_bounded_run(*this);
   (void)exact_ratio(control_period_s, dt_support_s, "control_period_s / dt_support_s");
   (void)exact_ratio(control_period_s, dt_s, "control_period_s / dt_s");
   if (settle_s > 0.0) (void)exact_ratio(settle_s, control_period_s, "settle_s / control_period_s");

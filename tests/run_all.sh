@@ -19,6 +19,9 @@ cmake --build "$ROOT/build-asan" -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir "$ROOT/build-asan" --output-on-failure -j "$JOBS" -L unit || status=1
 
+echo "== Fuzzing, a short fixed-time slice (build-fuzz/, clang; ./trunk fuzz --minutes N for a long one) =="
+"$ROOT/trunk" fuzz --seconds "${TRUNK_FUZZ_SECONDS:-10}" || status=1
+
 echo "== Python tests =="
 (cd "$ROOT/host_tools" && "$PY" -m pytest -q "$@") || status=1
 

@@ -87,7 +87,11 @@ def main(argv: list[str] | None = None) -> int:
             workers = max(1, sum(w.get("nthreads", 1) for w in c.scheduler_info()["workers"].values()))
 
     # expected duration: the missing points' predicted work over the workers
-    con = sweep_db.connect(args.db)
+    try:
+        con = sweep_db.connect(args.db)
+    except (sweep_db.SweepDbError, OSError, sweep_db.sqlite3.Error) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
     costs = sweep.cost_model(con)
     parser = sweep.build_parser()
     defaults = mod.default_point()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from trunk_can_protocol import dbc as dbc_mod
@@ -19,6 +20,24 @@ from .args import BusOpenError, add_bus_arguments, open_bus
 from .host_command import HostCommandError, HostCommander, encode_host_cmd
 
 COMMAND_NAMES = {"start": "start", "abort": "abort", "reset": "reset", "status": "none"}
+# HOST_CMD's signal for each start parameter (their scale is the resolution the firmware gets).
+START_SIGNALS = {"k_low": ("KLow", "--kp"), "ts": ("Ts", "--ts"), "k_high": ("KHigh", "--k-high")}
+
+
+def check_representable(db, params: dict[str, float]) -> None:
+    """Refuses a start parameter HOST_CMD would round (e.g. Ts 0.1505 s at its 1 ms resolution): the firmware
+    would run another transition than the one asked for, as `sim run` refuses it too."""
+    msg = db.get_message_by_name("HOST_CMD")
+    for key, value in params.items():
+        name, option = START_SIGNALS[key]
+        sig = msg.get_signal_by_name(name)
+        if not math.isfinite(value):
+            raise HostCommandError(f"{option} must be a finite number, got {value}")
+        raw = (value - sig.offset) / sig.scale
+        if abs(raw - round(raw)) > 1e-6 * max(1.0, abs(raw)):
+            unit = f" {sig.unit}" if sig.unit else ""
+            raise HostCommandError(f"{option} {value:g}{unit} is not a multiple of HOST_CMD's resolution "
+                                   f"{sig.scale:g}{unit}: the firmware would get {round(raw) * sig.scale + sig.offset:g}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,10 +55,15 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("reset", help="reset faults (Fault or Done -> Idle)")
     sub.add_parser("status", help="ask for a FW_STATUS")
     a = p.parse_args(argv)
+    if a.counter is not None and not 0 <= a.counter <= 15:
+        p.error(f"--counter is HOST_CMD's 4-bit alive counter, 0..15, got {a.counter}")
+    if not 0 < a.timeout < float("inf"):
+        p.error(f"--timeout must be a positive number of seconds, got {a.timeout}")
     command = COMMAND_NAMES[a.command]
     params = {"k_low": a.kp, "ts": a.ts, "k_high": a.k_high} if command == "start" else {}
     db = dbc_mod.load_db()
     try:
+        check_representable(db, params)
         encode_host_cmd(db, command, 0, **params)
     except HostCommandError as e:
         print(f"can-command: error: {e}", file=sys.stderr)

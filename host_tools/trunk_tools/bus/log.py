@@ -7,30 +7,69 @@
 The format follows the file's suffix (.asc Vector ASCII, .blf Vector binary, .log candump -L, .csv).
 Replayed command frames keep their recorded E2E counters: a firmware that heard them once rejects them
 as repeated, as it should.
+
+Files are read strictly (protocol/can_log_file.py: a truncated, foreign or garbled log is an error, exit 2,
+never a shorter recording) and written to a temporary file beside the destination that is renamed over it
+only when complete: a failed conversion leaves an existing destination as it was, and converting a file
+onto itself is refused.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
+import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import can
 from can.util import channel2int
 
+from ..protocol.can_log_file import LogFileError, check_log_suffix, read_can_log
 from .args import BusOpenError, add_bus_arguments, open_bus
+
+
+@contextlib.contextmanager
+def replacing(dst: str | Path) -> Iterator[Path]:
+    """A temporary path beside `dst` (same suffix, so python-can picks the same format) that replaces
+    `dst` when the block ends without an exception, and is removed when it raises."""
+    dst = Path(dst)
+    check_log_suffix(dst)
+    if dst.is_dir():
+        raise LogFileError(f"{dst}: is a directory")
+    fd, tmp = tempfile.mkstemp(dir=dst.parent if str(dst.parent) else ".", prefix=f".{dst.stem}.", suffix=dst.suffix)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, dst)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def same_file(a: str | Path, b: str | Path) -> bool:
+    try:
+        return Path(a).resolve() == Path(b).resolve() or (Path(b).exists() and os.path.samefile(a, b))
+    except OSError:
+        return False
 
 
 def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, count: int | None = None) -> int:
     """Writes what the bus carries to `path` until duration/count; returns the number of frames."""
     n = 0
     end = time.monotonic() + duration_s if duration_s else None
-    with can.Logger(str(path)) as writer:
+    with replacing(path) as tmp, can.Logger(str(tmp)) as writer:
         while count is None or n < count:
             timeout = 0.2 if end is None else min(0.2, end - time.monotonic())
             if timeout <= 0:
                 break
-            m = bus.recv(timeout=timeout)
+            try:
+                m = bus.recv(timeout=timeout)
+            except KeyboardInterrupt:
+                break  # Ctrl-C ends the recording: what was recorded is kept
             if m is not None:
                 # BLF stores 16-bit channel numbers, taken from the digits of the channel's name: a name
                 # whose digits do not fit (e.g. "test-…1234567") goes on the writer's default channel.
@@ -43,7 +82,8 @@ def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, c
 
 
 def read_log(path: str | Path) -> list[can.Message]:
-    return list(can.LogReader(str(path)))
+    """Every frame of the file; LogFileError if it is not a complete log."""
+    return read_can_log(path)
 
 
 def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s: float = 0.0) -> int:
@@ -69,12 +109,16 @@ def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s:
 
 
 def convert(src: str | Path, dst: str | Path) -> int:
-    n = 0
-    with can.Logger(str(dst)) as writer:
-        for m in can.LogReader(str(src)):
+    """Writes every frame of `src` to `dst` (formats from the suffixes); returns the number of frames.
+    `src` is read completely first; `dst` is replaced only once the new file is complete."""
+    if same_file(src, dst):
+        raise LogFileError(f"{dst}: is the source itself; convert to another file")
+    check_log_suffix(dst)
+    messages = read_can_log(src)
+    with replacing(dst) as tmp, can.Logger(str(tmp)) as writer:
+        for m in messages:
             writer(m)
-            n += 1
-    return n
+    return len(messages)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,6 +140,16 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("dst")
     a = p.parse_args(argv)
     try:
+        if a.command == "record":
+            check_log_suffix(a.file)
+            if Path(a.file).is_dir():
+                raise LogFileError(f"{a.file}: is a directory")
+            if a.duration is not None and not (a.duration > 0 and a.duration < float("inf")):
+                raise LogFileError(f"--duration must be a positive number of seconds, got {a.duration}")
+            if a.count is not None and a.count <= 0:
+                raise LogFileError(f"--count must be a positive number of frames, got {a.count}")
+        if a.command == "replay":
+            read_can_log(a.file)  # a bad file is refused before the bus is opened
         if a.command == "convert":
             print(f"{convert(a.src, a.dst)} frames written to {a.dst}")
             return 0
@@ -106,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
             print("can-log: error: --speed must be > 0", file=sys.stderr)
             return 2
         bus = open_bus(a)
-    except BusOpenError as e:
+    except (BusOpenError, LogFileError) as e:
         print(f"can-log: error: {e}", file=sys.stderr)
         return 2
     except (OSError, ValueError) as e:

@@ -18,6 +18,7 @@ from collections.abc import Iterable, Iterator
 import can
 
 from .args import BusOpenError, add_bus_arguments, open_bus
+from ..protocol.can_log_file import LogFileError, read_can_log
 from ..protocol.decode import Decoded, FrameDecoder, format_decoded
 
 
@@ -46,13 +47,19 @@ def bus_messages(bus: can.BusABC, count: int | None, duration_s: float | None) -
 
 def decode_stream(messages: Iterable[can.Message], decoder: FrameDecoder | None = None,
                   ids: set[int] | None = None) -> Iterator[tuple[can.Message, Decoded | None]]:
-    """(message, decoded) for every data frame; error frames come with None. E2E state spans all frames,
-    filtered or not, as a receiver's would."""
+    """(message, decoded) for every data frame; error and remote (RTR) frames come with None (the caller
+    labels them from the message). The DBC's frames are all 11-bit: a 29-bit (extended) frame is never
+    one of them, whatever its number, and comes as not in the DBC. E2E state spans all frames, filtered
+    or not, as a receiver's would."""
     decoder = decoder or FrameDecoder()
     for m in messages:
         if m.is_error_frame or m.is_remote_frame:
             if ids is None:
                 yield m, None
+            continue
+        if m.is_extended_id:
+            if ids is None or m.arbitration_id in ids:
+                yield m, Decoded(m.arbitration_id, bytes(m.data), error="29-bit extended id")
             continue
         d = decoder.decode(m.arbitration_id, m.data)
         if ids is None or m.arbitration_id in ids:
@@ -70,14 +77,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--summary", action="store_true", help="counts per message and E2E verdicts at the end")
     p.add_argument("--strict", action="store_true", help="exit 1 if any frame failed its DLC or E2E check")
     a = p.parse_args(argv)
+    if a.count is not None and a.count <= 0:
+        p.error(f"--count must be a positive number of frames, got {a.count}")
+    if a.duration is not None and not 0 < a.duration < float("inf"):
+        p.error(f"--duration must be a positive number of seconds, got {a.duration}")
     ids = parse_ids(a.ids)
     bus = None
     try:
         if a.log:
             try:
-                source: Iterable[can.Message] = can.LogReader(a.log)
-            except (OSError, ValueError) as e:
-                print(f"can-monitor: error: cannot read {a.log}: {e}", file=sys.stderr)
+                source: Iterable[can.Message] = read_can_log(a.log)
+            except LogFileError as e:
+                print(f"can-monitor: error: {e}", file=sys.stderr)
                 return 2
             if a.count:
                 source = (m for i, m in zip(range(a.count), source))
@@ -90,9 +101,19 @@ def main(argv: list[str] | None = None) -> int:
         for m, d in decode_stream(source, ids=ids):
             t0 = m.timestamp if t0 is None else t0
             t = m.timestamp - t0
+            if d is None and m.is_remote_frame and not m.is_error_frame:
+                print(json.dumps({"t": t, "id": m.arbitration_id, "remote_frame": True, "dlc": m.dlc}) if a.json
+                      else f"{t:12.6f}  {m.arbitration_id:03X}  [{m.dlc}]  REMOTE FRAME (RTR)")
+                continue
             if d is None:
                 print(json.dumps({"t": t, "error_frame": True}) if a.json else f"{t:12.6f}  ERROR FRAME {m.data.hex()}")
                 bad += 1
+                continue
+            if m.is_extended_id:
+                counts["29-bit extended"] += 1
+                print(json.dumps({"t": t, **d.as_dict(), "extended_id": True}) if a.json else
+                      f"{t:12.6f}  {m.arbitration_id:08X}  [{len(d.data)}]  {d.data.hex(' ').upper():<24}"
+                      "  (29-bit extended id: not in the DBC)", flush=True)
                 continue
             counts[(d.name or f"0x{d.can_id:03X}") + ("" if d.ok else " (bad)")] += 1
             bad += 0 if d.ok or d.name is None else 1

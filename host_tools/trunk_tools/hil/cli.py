@@ -20,6 +20,7 @@ import os
 import shlex
 import shutil
 import subprocess
+import signal
 import sys
 import tempfile
 import time
@@ -122,7 +123,8 @@ def choose_transport(requested: str) -> tuple[str, str]:
     return "vm", "the kernel has no SocketCAN: micro-VM with Debian's kernel"
 
 
-def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, console: Path) -> dict:
+def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, console: Path,
+                reaper: vm_mod.Reaper | None = None) -> dict:
     """Runs hil/session.py with the spec natively or in one VM boot. Returns facts about the run itself."""
     spec_path.write_text(json.dumps(spec, indent=1))
     py = sys.executable
@@ -135,12 +137,12 @@ def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, c
             spec["setup_bus"] = False
             spec_path.write_text(json.dumps(spec, indent=1))
         with console.open("w") as f:
-            code = subprocess.run(cmd, env=build_tree.child_env(), stdout=f, stderr=subprocess.STDOUT,
-                                  timeout=timeout_s).returncode
+            code = vm_mod.run_supervised(cmd, timeout_s, stdout=f, stderr=subprocess.STDOUT,
+                                         env=build_tree.child_env(), reaper=reaper)
         return {"exit": code, "wall_s": time.monotonic() - t0}
     rwdirs = sorted({spec_path.parent, *(Path(sc["out"]).parent for sc in spec["scenarios"])})
     exec_cmd = f"PYTHONPATH={shlex.quote(build_tree.python_path())} {py} -m trunk_tools.hil.session {spec_path}"
-    r = vm_mod.run(exec_cmd, list(rwdirs), console, timeout_s)
+    r = vm_mod.run(exec_cmd, list(rwdirs), console, timeout_s, reaper=reaper)
     return {"exit": r.exit_code, "wall_s": r.wall_s, "kvm": r.kvm}
 
 
@@ -199,19 +201,29 @@ def main(argv: list[str] | None = None) -> int:
         if not exe.is_file():
             print(f"trunk hil: error: {exe} is missing: run ./trunk setup", file=sys.stderr)
             return 2
+    # Everything this command starts ends with it: SIGTERM/SIGHUP become an exception, so the session's
+    # process group is killed and the temporary folders removed on the way out (as for Ctrl-C); the
+    # reaper does both if this process is killed outright (SIGKILL).
+    def on_signal(signum, frame):
+        raise SystemExit(128 + signum)
+    old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGHUP)}
+    reaper = vm_mod.Reaper()
     tmp = None
     if a.record:
         out = a.record.resolve()
         out.mkdir(parents=True, exist_ok=True)
     else:
         tmp = tempfile.mkdtemp(prefix="trunk-hil-")
+        reaper.add_dir(tmp)
         out = Path(tmp) / "run"
     session_dir = Path(tempfile.mkdtemp(prefix="trunk-hil-session-"))
+    reaper.add_dir(session_dir)
     try:
         spec = {"build": str(build), "iface": "vcan0", "summary": str(session_dir / "summary.json"),
                 "scenarios": [scenario_from_args(a, out)]}
         print(f"trunk hil: {a.mode} on vcan0 via {transport} ({why})", file=sys.stderr)
-        session = run_session(spec, session_dir / "spec.json", transport, a.timeout, session_dir / "console.log")
+        session = run_session(spec, session_dir / "spec.json", transport, a.timeout, session_dir / "console.log",
+                              reaper)
         try:
             result = json.loads((out / "result.json").read_text())
         except (OSError, ValueError):
@@ -254,10 +266,16 @@ def main(argv: list[str] | None = None) -> int:
         if a.record:
             print(f"record: {out}", file=sys.stderr)
         return 0 if res.get("hil_ok") else 1
+    except KeyboardInterrupt:
+        print("trunk hil: interrupted: the session was stopped", file=sys.stderr)
+        return 130
     finally:
         shutil.rmtree(session_dir, ignore_errors=True)
         if tmp:
             shutil.rmtree(tmp, ignore_errors=True)
+        reaper.close()
+        for sig, handler in old_handlers.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,10 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import os
+import struct
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -33,11 +36,49 @@ def theta_d(t_s: float, ts_s: float) -> float:
     return THETA_MAX_RAD * math.sin(math.pi * t_s / (2.0 * ts_s)) ** 2
 
 
+# lcm-logger's event framing: sync word, event number, time stamp (µs), channel length, data length
+# (all big-endian), then the channel name and the data.
+LCM_SYNC = 0xEDA1DA01
+_LCM_EVENT_HEADER = struct.Struct(">IqqII")
+
+
+def check_lcm_log(log_path: str | Path) -> int:
+    """Walks the event framing of the whole file: TraceError for a path that is not a file, a file that
+    is not an LCM log, or one cut in the middle of an event (lcm's reader would stop there without a
+    word). Returns the number of events."""
+    p = Path(log_path)
+    if not p.exists():
+        raise TraceError(f"{p}: no such file")
+    if not p.is_file():
+        raise TraceError(f"{p}: not a regular file")
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise TraceError(f"{p}: cannot be read ({e.strerror})") from None
+    pos = n = 0
+    while pos < len(data):
+        if len(data) - pos < _LCM_EVENT_HEADER.size:
+            raise TraceError(f"{p}: truncated (event {n + 1} is cut in its header at byte {pos})")
+        sync, _, _, channel_len, data_len = _LCM_EVENT_HEADER.unpack_from(data, pos)
+        if sync != LCM_SYNC:
+            raise TraceError(f"{p}: not an LCM log (no event at byte {pos})" if n == 0 else
+                             f"{p}: corrupt (event {n + 1} at byte {pos} has no sync word)")
+        end = pos + _LCM_EVENT_HEADER.size + channel_len + data_len
+        if end > len(data):
+            raise TraceError(f"{p}: truncated (event {n + 1} at byte {pos} needs {end - pos} bytes, "
+                             f"{len(data) - pos} are left)")
+        pos = end
+        n += 1
+    return n
+
+
 def read_states(log_path: str | Path, python_dir: str | Path | None = None) -> list:
-    """The decoded lcmt_twin_state messages of a log, in order, one per cycle (a repeated cycle keeps the last)."""
+    """The decoded lcmt_twin_state messages of a log, in order, one per cycle (a repeated cycle keeps the last).
+    The log is checked whole first (check_lcm_log): a garbled or truncated log is an error, not a short run."""
     import lcm
 
     types = import_types(python_dir)
+    check_lcm_log(log_path)
     try:
         log = lcm.EventLog(str(log_path), "r")
     except (OSError, ValueError) as e:
@@ -49,7 +90,10 @@ def read_states(log_path: str | Path, python_dir: str | Path | None = None) -> l
         try:
             msg = types.lcmt_twin_state.decode(event.data)
         except ValueError:
-            continue  # another type on that channel: not ours
+            continue  # another type on that channel (its fingerprint differs): not ours
+        except Exception as e:  # our fingerprint, garbled content (struct.error, UnicodeDecodeError, ...)
+            log.close()
+            raise TraceError(f"{log_path}: a corrupt {STATE_CHANNEL} message ({type(e).__name__})") from None
         by_cycle[msg.cycle] = msg
     log.close()
     if not by_cycle:
@@ -93,12 +137,32 @@ def trace_from_lcm_log(log_path: str | Path, ts_s: float, python_dir: str | Path
 def write_csv(log_path: str | Path, ts_s: float, out: str | Path, python_dir: str | Path | None = None) -> Path:
     header, rows = states_to_rows(read_states(log_path, python_dir), ts_s)
     out = Path(out)
-    with out.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(header)
-        for r in rows:
-            w.writerow(["nan" if isinstance(v, float) and math.isnan(v) else v for v in r])
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")  # renamed when complete
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            for r in rows:
+                w.writerow(["nan" if isinstance(v, float) and math.isnan(v) else v for v in r])
+        os.replace(tmp, out)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return out
+
+
+def check_output_path(option: str, path: str | None) -> None:
+    """An output file's folder exists and is writable, and the path is not a folder: checked before any work."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise TraceError(f"{option} {p}: is a folder")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise TraceError(f"{option} {p}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise TraceError(f"{option} {p}: folder {parent} is not writable")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -111,8 +175,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--animate", help="stick figure (GIF)")
     p.add_argument("--title", default="")
     a = p.parse_args(argv)
+    if not 0 < a.ts < float("inf"):
+        p.error(f"--ts must be a positive number of seconds, got {a.ts}")
     types = a.lcm_types or build_tree.lcm_python_dir()
     try:
+        for option, path in (("--csv", a.csv), ("--plot", a.plot), ("--animate", a.animate)):
+            check_output_path(option, path)
+        check_lcm_log(a.log)
         if a.csv:
             write_csv(a.log, a.ts, a.csv, types)
             print(f"trace: {a.csv}")
@@ -126,6 +195,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"animation: {animate_run(tr, a.animate, a.title)}")
     except (TraceError, LcmMissing) as e:
         print(f"hil-trace: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"hil-trace: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
         return 2
     return 0
 

@@ -11,8 +11,10 @@ with a timeout) and the verdict kept in .venv/.trunk-kvm-probe; TRUNK_VM_KVM=0/1
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -110,17 +112,121 @@ def kvm_usable(kernel: Path) -> bool:
     return ok
 
 
-def _run_group(cmd: list[str], timeout_s: float, stdout=None, stderr=None) -> int:
-    """Runs cmd in its own process group; on timeout that group (QEMU included) is killed. Returns the exit
-    status, or -9 after a timeout."""
-    p = subprocess.Popen(cmd, env=_env(), stdout=stdout or subprocess.DEVNULL, stderr=stderr or subprocess.DEVNULL,
-                         stdin=subprocess.DEVNULL, start_new_session=True)
+# The reaper: a helper process in its own session that outlives this one. It reads lines on a pipe
+# from this process ("group PGID", "ungroup PGID", "dir PATH", "done"); at end of file without "done"
+# (this process ended in any way, SIGKILL included) it kills the process groups still registered (the
+# VM, QEMU included) and removes the folders. Nothing a command starts outlives it.
+_REAPER = r"""
+import os, shutil, signal, sys
+groups, dirs, done = set(), [], False
+for line in sys.stdin:
+    kind, _, arg = line.strip().partition(" ")
+    if kind == "group": groups.add(int(arg))
+    elif kind == "ungroup": groups.discard(int(arg))
+    elif kind == "dir": dirs.append(arg)
+    elif kind == "done": done = True
+if not done:
+    for g in groups:
+        try: os.killpg(g, signal.SIGKILL)
+        except OSError: pass
+    for d in dirs: shutil.rmtree(d, ignore_errors=True)
+"""
+
+
+class Reaper:
+    """Cleans up after this process even when it is killed (see _REAPER). close() ends it without effect."""
+
+    def __init__(self, dirs: list[Path] | tuple = ()):
+        r, w = os.pipe()
+        try:
+            self._proc = subprocess.Popen([sys.executable, "-c", _REAPER], stdin=r, stdout=subprocess.DEVNULL,
+                                          stderr=subprocess.DEVNULL, start_new_session=True)
+        finally:
+            os.close(r)
+        self._w = os.fdopen(w, "w", buffering=1)
+        for d in dirs:
+            self.add_dir(d)
+
+    def _send(self, line: str) -> None:
+        try:
+            self._w.write(line + "\n")
+        except (OSError, ValueError):
+            pass
+
+    def add_dir(self, path: Path | str) -> None:
+        self._send(f"dir {path}")
+
+    def add_group(self, pgid: int) -> None:
+        self._send(f"group {pgid}")
+
+    def fileno(self) -> int:
+        """The pipe's write end: a child registers its own group on it before it execs (run_supervised)."""
+        return self._w.fileno()
+
+    def remove_group(self, pgid: int) -> None:
+        self._send(f"ungroup {pgid}")
+
+    def close(self) -> None:
+        self._send("done")
+        try:
+            self._w.close()
+        except OSError:
+            pass
+        self._proc.wait()
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _child_setup(reaper_fd: int | None = None) -> None:
+    """In the child before exec: its own session (its group is killed as one), registered with the reaper
+    from here (so no moment exists where the group runs unregistered), and SIGKILL when its parent dies
+    (Linux prctl PR_SET_PDEATHSIG)."""
+    os.setsid()
+    if reaper_fd is not None:
+        try:
+            os.write(reaper_fd, f"group {os.getpid()}\n".encode())
+        except OSError:
+            pass
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def run_supervised(cmd: list[str], timeout_s: float, stdout=None, stderr=None, env: dict | None = None,
+                   reaper: Reaper | None = None) -> int:
+    """Runs cmd in its own process group and waits. On timeout, on any exception in this process (Ctrl-C,
+    SIGTERM turned into KeyboardInterrupt/SystemExit by the command's handlers) the whole group (QEMU
+    included) is killed; a reaper kills it when this process is killed outright. Returns the exit status,
+    or -9 after a timeout."""
+    reaper_fd = reaper.fileno() if reaper is not None else None
+    p = subprocess.Popen(cmd, env=env if env is not None else _env(), stdout=stdout or subprocess.DEVNULL,
+                         stderr=stderr or subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                         preexec_fn=lambda: _child_setup(reaper_fd))
     try:
         return p.wait(timeout_s)
     except subprocess.TimeoutExpired:
-        os.killpg(p.pid, 9)
-        p.wait()
+        _kill_group(p)
         return -9
+    except BaseException:
+        _kill_group(p)
+        raise
+    finally:
+        if reaper is not None:
+            reaper.remove_group(p.pid)
+
+
+def _kill_group(p: subprocess.Popen) -> None:
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except OSError:
+        pass
+    p.wait()
+
+
+def _run_group(cmd: list[str], timeout_s: float, stdout=None, stderr=None, reaper: Reaper | None = None) -> int:
+    return run_supervised(cmd, timeout_s, stdout, stderr, reaper=reaper)
 
 
 @dataclass(frozen=True)
@@ -131,15 +237,16 @@ class VmRun:
     log: Path           # the VM's console output
 
 
-def run(exec_cmd: str, rwdirs: list[Path], log: Path, timeout_s: float = 900.0) -> VmRun:
-    """Boots the VM once and runs exec_cmd (a shell command line) in it."""
+def run(exec_cmd: str, rwdirs: list[Path], log: Path, timeout_s: float = 900.0, reaper: Reaper | None = None) -> VmRun:
+    """Boots the VM once and runs exec_cmd (a shell command line) in it; the VM ends with this process."""
     s = support()
     if not s.ok:
         raise RuntimeError(s.reason)
     kvm = kvm_usable(s.kernel)
     t0 = time.monotonic()
     with log.open("w") as f:
-        code = _run_group(vng_command(s.kernel, exec_cmd, rwdirs, kvm), timeout_s, stdout=f, stderr=subprocess.STDOUT)
+        code = _run_group(vng_command(s.kernel, exec_cmd, rwdirs, kvm), timeout_s, stdout=f, stderr=subprocess.STDOUT,
+                          reaper=reaper)
     return VmRun(code, time.monotonic() - t0, kvm, log)
 
 

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import argparse
 import html
+import os
+import sqlite3
 import sys
 import tempfile
 import time
@@ -26,6 +28,7 @@ import numpy as np
 from .. import build_tree
 from ..sim import trunk_sim
 from ..sim.trace import read_trace
+from ..sweep import db as sweep_db
 from ..sweep.grid import KEY_NAMES
 from ..sweep.labels import LABEL_TEXT, LABELS
 from . import figures as figs
@@ -247,10 +250,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--build", type=Path, default=None)
     args = ap.parse_args(argv)
     try:
+        # Inputs before any work: the database (read only, never changed) and a writable --out folder.
+        sweep_db.check_sweep_db(args.db, must_exist=True)
+        if args.out.exists() and not args.out.is_dir():
+            raise ValueError(f"--out {args.out}: exists and is not a folder")
+        args.out.mkdir(parents=True, exist_ok=True)
+        if not os.access(args.out, os.W_OK | os.X_OK):
+            raise ValueError(f"--out {args.out}: not writable")
         index = build(args.db, args.out, build_tree.build_dir(args.build), args.trace,
                       with_traces=not args.no_traces)
-    except (ValueError, FileNotFoundError, RuntimeError) as e:
+    except (ValueError, FileNotFoundError, RuntimeError, sqlite3.Error) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"{PROG}: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
         return 2
     print(f"{PROG}: {index}")
     return 0

@@ -136,7 +136,9 @@ def build_spec(args, defaults: dict) -> SweepSpec:
         if abs(period - round(period)) > 1e-9:
             raise SweepError("--control-hz must give a whole number of microseconds")
         fixed["control_period_us"] = int(round(period))
-    return SweepSpec(models, k_low, ts, kd, tau, lim, fixed)
+    spec = SweepSpec(models, k_low, ts, kd, tau, lim, fixed)
+    spec.check_size()  # before any point is made
+    return spec
 
 
 def validate_points(mod, spec: SweepSpec) -> None:
@@ -363,6 +365,8 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         con = sweep_db.connect(args.db)
+    except sweep_db.SweepDbError as e:
+        return fail(str(e))
     except (OSError, RuntimeError, sweep_db.sqlite3.Error) as e:
         return fail(f"cannot open the database {args.db}: {e}")
     version = code_version(mod)
@@ -398,6 +402,11 @@ def main(argv: list[str] | None = None) -> int:
     params = AdaptiveParams(args.coarse, args.zoom_stride, args.zoom_ts)
     options = {k: v for k, v in vars(args).items() if k not in ("build", "db")}
     options["db"] = str(args.db)
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+    # Installed before the sweep's row exists: a SIGTERM/SIGHUP at any moment ends it as `interrupted`
+    # (a SIGKILL cannot be caught: the next sweep on the database marks that row `killed`).
+    old_handlers = {s: signal.signal(s, on_term) for s in (signal.SIGTERM, signal.SIGHUP)}
     sweep_id = sweep_db.start_sweep(con, " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
                                     spec.to_json(), args.adaptive,
                                     dict(options, adaptive_params=params.to_json()), version.label, len(points))
@@ -406,9 +415,6 @@ def main(argv: list[str] | None = None) -> int:
     status, summary, code = "interrupted", "", 0
     pool = sw = None
 
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-    old_term = signal.signal(signal.SIGTERM, on_term)
     try:
         if missing or args.adaptive:
             from .executors import make_pool
@@ -432,7 +438,8 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as e:  # a worker died, the cluster went away, the disk is full, ...
         status, code = "failed", fail(f"{type(e).__name__}: {e}", 1)
     finally:
-        signal.signal(signal.SIGTERM, old_term)
+        for sig, handler in old_handlers.items():
+            signal.signal(sig, handler)
         progress.close()
         if pool is not None:
             pool.close(cancel=status != "done")

@@ -14,6 +14,8 @@ busy_timeout, so two sweeps into the same database neither corrupt it nor duplic
 from __future__ import annotations
 
 import json
+import os
+import socket
 import sqlite3
 import time
 from pathlib import Path
@@ -45,11 +47,71 @@ def _q(name: str) -> str:
     return f'"{name}"'
 
 
-def connect(path: Path | str, readonly: bool = False) -> sqlite3.Connection:
+class SweepDbError(RuntimeError):
+    """A --db that is not a usable sweep database (directory, not SQLite, corrupt, another program's):
+    one line for the user; the file is left untouched."""
+
+
+SQLITE_MAGIC = b"SQLite format 3\x00"
+SWEEP_TABLES = {"runs", "sweeps", "meta"}
+
+
+def check_sweep_db(path: Path | str, must_exist: bool) -> bool:
+    """Looks at `path` without writing to it. True: a sweep database (schema checked); False: no file
+    yet, or an empty one (a new database may be made there). SweepDbError for anything else."""
     path = Path(path)
+    if path.is_dir():
+        raise SweepDbError(f"{path}: is a directory, not a sweep database")
+    if not path.exists():
+        if must_exist:
+            raise SweepDbError(f"no sweep database at {path}")
+        return False
+    if not path.is_file():
+        raise SweepDbError(f"{path}: not a regular file")
+    try:
+        with path.open("rb") as f:
+            head = f.read(len(SQLITE_MAGIC))
+    except OSError as e:
+        raise SweepDbError(f"{path}: cannot be read ({e.strerror})") from None
+    if not head:
+        if must_exist:
+            raise SweepDbError(f"{path}: empty file, not a sweep database")
+        return False
+    if head != SQLITE_MAGIC:
+        raise SweepDbError(f"{path}: not an SQLite database")
+    # Without a -wal file beside it the main file is the whole database: read it as immutable, which
+    # makes no -shm/-wal files (a foreign or broken file stays exactly as it was).
+    wal = path.with_name(path.name + "-wal")
+    mode = "mode=ro" if wal.exists() else "mode=ro&immutable=1"
+    try:
+        con = sqlite3.connect(f"file:{path}?{mode}", uri=True, timeout=BUSY_TIMEOUT_MS / 1000)
+        try:
+            tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if not tables and not must_exist:
+                return False
+            if not SWEEP_TABLES <= tables:
+                raise SweepDbError(f"{path}: not a sweep database (its tables: {', '.join(sorted(tables)) or 'none'});"
+                                   " it is left untouched, give another --db")
+            check = con.execute("PRAGMA quick_check").fetchone()[0]
+            if check != "ok":
+                raise SweepDbError(f"{path}: corrupt sweep database ({check})")
+            v = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+            if v is None or v[0] != str(SCHEMA_VERSION):
+                raise SweepDbError(f"{path}: sweep database schema version {v[0] if v else 'missing'}, this tool "
+                                   f"reads and writes {SCHEMA_VERSION}")
+        finally:
+            con.close()
+    except sqlite3.DatabaseError as e:
+        raise SweepDbError(f"{path}: corrupt or truncated database ({e})") from None
+    return True
+
+
+def connect(path: Path | str, readonly: bool = False) -> sqlite3.Connection:
+    """Opens a sweep database (readonly: an existing one), after check_sweep_db(): a file that is not
+    one is refused with SweepDbError and never written to."""
+    path = Path(path)
+    check_sweep_db(path, must_exist=readonly)
     if readonly:
-        if not path.exists():
-            raise FileNotFoundError(f"no sweep database at {path}")
         con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=BUSY_TIMEOUT_MS / 1000)
     else:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -176,8 +238,41 @@ def row_result(row) -> dict:
 
 
 
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def mark_dead_sweeps(con) -> int:
+    """Sweeps still `running` whose process (pid and host in their options) is gone were killed (SIGKILL,
+    power loss): they are marked `killed`. Returns how many."""
+    host = socket.gethostname()
+    dead = []
+    for r in con.execute("SELECT id, options FROM sweeps WHERE status = 'running'"):
+        try:
+            o = json.loads(r["options"] or "{}")
+        except ValueError:
+            continue
+        if o.get("host") == host and isinstance(o.get("pid"), int) and not _process_alive(o["pid"]):
+            dead.append(r["id"])
+    if dead:
+        con.execute("BEGIN IMMEDIATE")
+        con.executemany("UPDATE sweeps SET status = 'killed' WHERE id = ? AND status = 'running'", [(i,) for i in dead])
+        con.execute("COMMIT")
+    return len(dead)
+
+
 def start_sweep(con, command: str, spec: dict, adaptive: bool, options: dict, version_label: str,
                 grid_points: int) -> int:
+    """A `running` row for this sweep; its options carry this process's pid and host, so that a later sweep
+    can tell a killed one (mark_dead_sweeps)."""
+    mark_dead_sweeps(con)
+    options = dict(options, pid=os.getpid(), host=socket.gethostname())
     con.execute("BEGIN IMMEDIATE")
     cur = con.execute("INSERT INTO sweeps (started_at, command, spec, adaptive, options, code_version, grid_points, "
                       "ran, status) VALUES (?, ?, ?, ?, ?, ?, ?, 0, 'running')",

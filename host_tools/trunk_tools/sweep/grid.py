@@ -36,6 +36,12 @@ KEY_NAMES = tuple(name for name, _ in KEY_COLUMNS)
 SETTLE_NAMES = tuple(n for n in KEY_NAMES if n not in ("k_low", "ts"))
 
 
+# Most points one sweep may span: counted from the axes' lengths before any point is made (a million
+# runs of ~22 s simulated time is weeks on 2 cores; a grid above it is a typo, e.g. a step too fine).
+MAX_GRID_POINTS = 1_000_000
+_DOUBLE_MAX = Decimal(repr(1.7976931348623157e308))
+
+
 class SweepError(ValueError):
     """A sweep that cannot be run as asked (bad range, unknown model, ...): one line for the user."""
 
@@ -47,10 +53,12 @@ def _decimal(option: str, text: str) -> Decimal:
         raise SweepError(f"{option}: '{text}' is not a number") from None
     if not d.is_finite():
         raise SweepError(f"{option}: '{text}' is not a finite number")
+    if abs(d) > _DOUBLE_MAX:
+        raise SweepError(f"{option}: '{text}' is beyond the range of a double")
     return d
 
 
-def parse_range(option: str, text: str, max_points: int = 1_000_000) -> list[Decimal]:
+def parse_range(option: str, text: str, max_points: int = MAX_GRID_POINTS) -> list[Decimal]:
     """`start:stop:step` (inclusive), `a,b,c` or one value, as exact decimals."""
     text = text.strip()
     if not text:
@@ -66,7 +74,7 @@ def parse_range(option: str, text: str, max_points: int = 1_000_000) -> list[Dec
             raise SweepError(f"{option}: start {parts[0]} is above stop {parts[1]} (ranges go upwards)")
         n = int((stop - start) // step) + 1
         if n > max_points:
-            raise SweepError(f"{option}: {n} values, more than {max_points}")
+            raise SweepError(f"{option}: {n} values, more than the {max_points} a sweep may have (a coarser step?)")
         return [start + k * step for k in range(n)]
     values = [_decimal(option, p) for p in text.split(",")]
     if len(set(values)) != len(values):
@@ -130,7 +138,16 @@ class SweepSpec:
         return pts
 
     def size(self) -> int:
-        return sum(len(self.k_axis(g)) * len(self.ts) for g in self.groups())
+        """The number of points, counted from the axes (nothing materialised)."""
+        n_groups = len(self.kd) * len(self.tension_tau) * len(self.hip_torque_limit)
+        per_model = sum(1 if m == "rigid" else len(self.k_low) for m in self.models)
+        return n_groups * per_model * len(self.ts)
+
+    def check_size(self, limit: int = MAX_GRID_POINTS) -> None:
+        n = self.size()
+        if n > limit:
+            raise SweepError(f"the grid has {n} points, more than the {limit} a sweep may have "
+                             "(coarser steps, or several sweeps into the same --db)")
 
     def to_json(self) -> dict:
         return {"models": self.models, "k_low": self.k_low, "ts": self.ts, "kd": self.kd,
