@@ -26,8 +26,8 @@ function(trunk_add_fuzz_target name)
     target_link_libraries(${name}_fuzzer PRIVATE ${arg_LIBS})
     target_include_directories(${name}_fuzzer PRIVATE "${TRUNK_FUZZ_SUPPORT_DIR}")
     target_link_options(${name}_fuzzer PRIVATE -fsanitize=fuzzer)
-    # For ./trunk fuzz: which corpus directory belongs to which fuzzer.
-    file(APPEND "${CMAKE_BINARY_DIR}/fuzz_targets.txt" "${name}_fuzzer ${arg_CORPUS}\n")
+    # For ./trunk fuzz: each target's name, program and corpus directory.
+    file(APPEND "${CMAKE_BINARY_DIR}/fuzz_targets.txt" "${name} ${CMAKE_CURRENT_BINARY_DIR}/${name}_fuzzer ${arg_CORPUS}\n")
   endif()
 endfunction()
 
