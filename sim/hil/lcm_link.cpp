@@ -91,6 +91,33 @@ trunk_lcm::lcmt_twin_state make_twin_state(const Twin& twin, const RobotNodes& n
   return m;
 }
 
+trunk_lcm::lcmt_run_params make_run_params(const TwinConfig& config, const char* mode, double time_scale) {
+  const RobotSpec& robot = config.robot;
+  trunk_lcm::lcmt_run_params m;
+  m.utime = wall_utime();
+  m.mode = mode;
+  m.time_scale = time_scale;
+  m.model = robot.trunk.name;
+  m.n_links = static_cast<int32_t>(robot.trunk.link_count());
+  m.link_length_m = robot.trunk.link_length_m;
+  m.link_mass_kg = robot.trunk.link_mass_kg;
+  m.head_mass_kg = robot.head_mass_kg;
+  m.total_mass_kg = robot.total_mass_kg();
+  m.point_mass_links = robot.trunk_links_point_masses;
+  m.ts_s = config.ts_s;
+  m.settle_s = config.settle_s;
+  m.hold_s = config.hold_s;
+  m.t_end_s = config.t_end_s();
+  m.support = support_mode_name(config.support);
+  m.kd_Nms_rad = config.trunk_damping_Nms_rad;
+  m.tension_tau_s = config.tension_tau_s;
+  m.tension_max_N = config.tension_max_N;
+  m.control_period_s = config.control_period_s;
+  m.dt_s = config.dt_s;
+  m.dt_support_s = config.dt_support_s;
+  return m;
+}
+
 struct LcmLink::Handler {
   std::vector<trunk_lcm::lcmt_sim_control> received;
   void on_control(const lcm::ReceiveBuffer*, const std::string&, const trunk_lcm::lcmt_sim_control* msg) {
@@ -120,6 +147,7 @@ void LcmLink::count(int publish_status, bool is_state) {
 void LcmLink::publish(const trunk_lcm::lcmt_twin_state& msg) { count(lcm_->publish(kLcmStateChannel, &msg), true); }
 void LcmLink::publish(const trunk_lcm::lcmt_hil_status& msg) { count(lcm_->publish(kLcmStatusChannel, &msg), false); }
 void LcmLink::publish(const trunk_lcm::lcmt_run_result& msg) { count(lcm_->publish(kLcmResultChannel, &msg), false); }
+void LcmLink::publish(const trunk_lcm::lcmt_run_params& msg) { count(lcm_->publish(kLcmParamsChannel, &msg), false); }
 
 std::vector<trunk_lcm::lcmt_sim_control> LcmLink::take_control(int timeout_ms) {
   // handleTimeout dispatches one message at most: drain what is already there.

@@ -9,6 +9,7 @@
 
 #include "nodes/robot_nodes.hpp"
 #include "trunk_lcm/lcmt_hil_status.hpp"
+#include "trunk_lcm/lcmt_run_params.hpp"
 #include "trunk_lcm/lcmt_run_result.hpp"
 #include "trunk_lcm/lcmt_sim_control.hpp"
 #include "trunk_lcm/lcmt_twin_state.hpp"
@@ -23,6 +24,7 @@ namespace trunk::sim {
 inline constexpr const char* kLcmStateChannel = "TRUNK_TWIN_STATE";
 inline constexpr const char* kLcmStatusChannel = "TRUNK_HIL_STATUS";
 inline constexpr const char* kLcmResultChannel = "TRUNK_RUN_RESULT";
+inline constexpr const char* kLcmParamsChannel = "TRUNK_RUN_PARAMS";
 inline constexpr const char* kLcmControlChannel = "TRUNK_SIM_CONTROL";
 
 int64_t wall_utime();  // µs since the Unix epoch (LCM's utime convention)
@@ -30,6 +32,9 @@ int64_t wall_utime();  // µs since the Unix epoch (LCM's utime convention)
 // The ground-truth message of the twin's current boundary.
 trunk_lcm::lcmt_twin_state make_twin_state(const Twin& twin, const RobotNodes& nodes, double hip_torque_cmd_Nm,
                                            const char* phase);
+
+// The parameters of a run of `config` (validated), for TRUNK_RUN_PARAMS. mode: "lockstep" | "realtime".
+trunk_lcm::lcmt_run_params make_run_params(const TwinConfig& config, const char* mode, double time_scale);
 
 // What the link sent since it opened. LCM is best effort: a failed publish is counted, not retried.
 struct LcmLinkCounters {
@@ -49,6 +54,7 @@ class LcmLink {
   void publish(const trunk_lcm::lcmt_twin_state& msg);
   void publish(const trunk_lcm::lcmt_hil_status& msg);
   void publish(const trunk_lcm::lcmt_run_result& msg);
+  void publish(const trunk_lcm::lcmt_run_params& msg);
   // Dispatches what arrived (waiting at most timeout_ms) and hands over the sim-control messages.
   std::vector<trunk_lcm::lcmt_sim_control> take_control(int timeout_ms);
   const LcmLinkCounters& counters() const { return counters_; }

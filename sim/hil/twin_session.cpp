@@ -39,7 +39,17 @@ struct TwinSession::Impl {
       f << js << "\n";
       if (!f) std::fprintf(stderr, "trunk-twin: cannot write %s\n", opt.result_path.c_str());
     }
-    if (lcm) lcm->publish(run_result_message(r));
+    if (lcm) {
+      publish_params();  // again with the result: a logger that joined after the run began still has them
+      lcm->publish(run_result_message(r));
+    }
+  }
+
+  // The run's parameters on TRUNK_RUN_PARAMS (an LCM log then says how to read itself: hil-trace's Ts).
+  void publish_params() {
+    if (!lcm || !tc) return;
+    const bool realtime = opt.mode == HilMode::Realtime;
+    lcm->publish(make_run_params(tc->twin().config(), hil_mode_name(opt.mode), realtime ? opt.time_scale : 1.0));
   }
 
   int serve() {
@@ -75,6 +85,7 @@ struct TwinSession::Impl {
         continue;
       }
       server->begin_run(*tc);
+      publish_params();
       HilRun run(opt, clock, *port, observer, lcm.get(), *server, *tc);
       if (opt.mode == HilMode::Lockstep) {
         run_lockstep(run);
