@@ -9,6 +9,8 @@ from pathlib import Path
 STATE_CHANNEL = "TRUNK_TWIN_STATE"      # lcmt_twin_state, every cycle
 STATUS_CHANNEL = "TRUNK_HIL_STATUS"     # lcmt_hil_status, the twin's session state
 CONTROL_CHANNEL = "TRUNK_SIM_CONTROL"   # lcmt_sim_control, from the host
+RESULT_CHANNEL = "TRUNK_RUN_RESULT"     # lcmt_run_result, once at the end of a run
+PARAMS_CHANNEL = "TRUNK_RUN_PARAMS"     # lcmt_run_params, when a run begins and again with its result
 # LCM's default group, with a deep receive buffer: UDP multicast drops what a slow reader cannot hold.
 SESSION_URL = f"udpm://239.255.76.67:7667?ttl=0&recv_buf_size={32 * 1024 * 1024}"
 

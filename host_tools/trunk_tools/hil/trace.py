@@ -3,9 +3,11 @@
 
 Ground truth comes from the twin; what only the firmware knows is not on LCM (the firmware never speaks
 it): hip_target_rad is model.md's closed form θd(t) for the run's Ts (the firmware computes the same law
-in float), kp_setpoint_Nm_rad and tension_setpoint_N are left empty (NaN).
+in float), kp_setpoint_Nm_rad and tension_setpoint_N are left empty (NaN). The run's Ts comes from the
+log's TRUNK_RUN_PARAMS message (the twin publishes it when a run begins); --ts overrides it, and is
+needed for a log recorded before the twin published its parameters.
 
-    python -m trunk_tools.hil.trace LCM_LOG --ts 0.15 [--csv trace.csv] [--plot f.png] [--animate f.gif]
+    python -m trunk_tools.hil.trace LCM_LOG [--ts 0.15] [--csv trace.csv] [--plot f.png] [--animate f.gif]
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ import numpy as np
 
 from .. import build_tree
 from ..sim.trace import Trace, TraceError
-from .lcm_link import STATE_CHANNEL, LcmMissing, import_types
+from .lcm_link import PARAMS_CHANNEL, STATE_CHANNEL, LcmMissing, import_types
 
 THETA_MAX_RAD = math.pi / 2  # model.md: θmax = 90°
 
@@ -33,8 +35,9 @@ def theta_d(t_s: float, ts_s: float) -> float:
     return THETA_MAX_RAD * math.sin(math.pi * t_s / (2.0 * ts_s)) ** 2
 
 
-def read_states(log_path: str | Path, python_dir: str | Path | None = None) -> list:
-    """The decoded lcmt_twin_state messages of a log, in order, one per cycle (a repeated cycle keeps the last)."""
+def read_log(log_path: str | Path, python_dir: str | Path | None = None) -> tuple[list, list]:
+    """(states, params) of a log: the decoded lcmt_twin_state messages in order, one per cycle (a repeated
+    cycle keeps the last), and the distinct lcmt_run_params messages (utime aside) in the order seen."""
     import lcm
 
     types = import_types(python_dir)
@@ -43,18 +46,58 @@ def read_states(log_path: str | Path, python_dir: str | Path | None = None) -> l
     except (OSError, ValueError) as e:
         raise TraceError(f"{log_path}: cannot read the LCM log: {e}") from None
     by_cycle: dict[int, object] = {}
+    params: list = []
+    seen: set[bytes] = set()
     for event in log:
-        if event.channel != STATE_CHANNEL:
-            continue
         try:
-            msg = types.lcmt_twin_state.decode(event.data)
+            if event.channel == STATE_CHANNEL:
+                msg = types.lcmt_twin_state.decode(event.data)
+                by_cycle[msg.cycle] = msg
+            elif event.channel == PARAMS_CHANNEL:
+                msg = types.lcmt_run_params.decode(event.data)
+                msg.utime = 0  # the same run's parameters published twice are one
+                key = msg.encode()
+                if key not in seen:
+                    seen.add(key)
+                    params.append(msg)
         except ValueError:
             continue  # another type on that channel: not ours
-        by_cycle[msg.cycle] = msg
     log.close()
-    if not by_cycle:
+    return [by_cycle[k] for k in sorted(by_cycle)], params
+
+
+def read_states(log_path: str | Path, python_dir: str | Path | None = None) -> list:
+    """The decoded lcmt_twin_state messages of a log, in order, one per cycle (a repeated cycle keeps the last)."""
+    states, _ = read_log(log_path, python_dir)
+    if not states:
         raise TraceError(f"{log_path}: no {STATE_CHANNEL} messages")
-    return [by_cycle[k] for k in sorted(by_cycle)]
+    return states
+
+
+def run_params(log_path: str | Path, params: list):
+    """The one run's lcmt_run_params of a log; TraceError when the log has none or several different ones."""
+    if not params:
+        raise TraceError(f"{log_path}: no {PARAMS_CHANNEL} message (a log recorded before the twin published "
+                         "its parameters): give the run's Ts with --ts")
+    if len(params) > 1:
+        raise TraceError(f"{log_path}: holds {len(params)} runs with different parameters (sim-control RESETs): "
+                         "give the run's Ts with --ts, or split the log")
+    return params[0]
+
+
+def load_run(log_path: str | Path, ts_s: float | None = None,
+             python_dir: str | Path | None = None) -> tuple[list, float, object | None]:
+    """(states, Ts, params) of a log: Ts is ts_s when given (an override), else the log's TRUNK_RUN_PARAMS.
+    params is None when the log has no (single) parameters message and ts_s was given."""
+    states, params = read_log(log_path, python_dir)
+    if not states:
+        raise TraceError(f"{log_path}: no {STATE_CHANNEL} messages")
+    if ts_s is not None:
+        if not (math.isfinite(ts_s) and ts_s > 0):
+            raise TraceError(f"--ts must be a positive number of seconds (got {ts_s})")
+        return states, ts_s, params[0] if len(params) == 1 else None
+    p = run_params(log_path, params)
+    return states, p.ts_s, p
 
 
 def states_to_rows(states: list, ts_s: float) -> tuple[list[str], list[list]]:
@@ -84,27 +127,39 @@ def states_to_rows(states: list, ts_s: float) -> tuple[list[str], list[list]]:
     return header, rows
 
 
-def trace_from_lcm_log(log_path: str | Path, ts_s: float, python_dir: str | Path | None = None) -> Trace:
-    header, rows = states_to_rows(read_states(log_path, python_dir), ts_s)
+def rows_to_trace(header: list[str], rows: list[list]) -> Trace:
     cols = {h: np.asarray([r[i] for r in rows], dtype=float) for i, h in enumerate(header) if h != "phase"}
     return Trace(cols, [r[1] for r in rows])
 
 
-def write_csv(log_path: str | Path, ts_s: float, out: str | Path, python_dir: str | Path | None = None) -> Path:
-    header, rows = states_to_rows(read_states(log_path, python_dir), ts_s)
+def write_rows_csv(header: list[str], rows: list[list], out: str | Path) -> Path:
+    """The rows as CSV (the reader of `sim run --trace` reads it back), written whole to a temp file first."""
     out = Path(out)
-    with out.open("w", newline="") as f:
+    tmp = out.with_name(out.name + ".tmp")
+    with tmp.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(header)
         for r in rows:
             w.writerow(["nan" if isinstance(v, float) and math.isnan(v) else v for v in r])
+    tmp.replace(out)
     return out
+
+
+def trace_from_lcm_log(log_path: str | Path, ts_s: float | None = None, python_dir: str | Path | None = None) -> Trace:
+    """The log as a trace; ts_s None: the run's Ts from the log's parameters."""
+    states, ts_s, _ = load_run(log_path, ts_s, python_dir)
+    return rows_to_trace(*states_to_rows(states, ts_s))
+
+
+def write_csv(log_path: str | Path, ts_s: float | None, out: str | Path, python_dir: str | Path | None = None) -> Path:
+    states, ts_s, _ = load_run(log_path, ts_s, python_dir)
+    return write_rows_csv(*states_to_rows(states, ts_s), out)
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="hil-trace", description=__doc__.split("\n")[0])
     p.add_argument("log", help="an lcm-logger file of a HIL run")
-    p.add_argument("--ts", type=float, required=True, help="the run's Ts (for the reference θd)")
+    p.add_argument("--ts", type=float, help="the run's Ts (for the reference θd); default: the log's TRUNK_RUN_PARAMS")
     p.add_argument("--lcm-types", help="folder of the generated trunk_lcm package (default: the build's)")
     p.add_argument("--csv", help="write the trace as CSV")
     p.add_argument("--plot", help="torques and angles (PNG)")
@@ -113,17 +168,20 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     types = a.lcm_types or build_tree.lcm_python_dir()
     try:
+        states, ts_s, params = load_run(a.log, a.ts, types)
+        title = a.title or (f"HIL {params.mode}: model {params.model}, Ts {ts_s:g} s" if params is not None else "")
+        header, rows = states_to_rows(states, ts_s)
         if a.csv:
-            write_csv(a.log, a.ts, a.csv, types)
+            write_rows_csv(header, rows, a.csv)
             print(f"trace: {a.csv}")
         if a.plot or a.animate:
             from ..sim.run_plots import animate_run, plot_run
 
-            tr = trace_from_lcm_log(a.log, a.ts, types)
+            tr = rows_to_trace(header, rows)
             if a.plot:
-                print(f"plot: {plot_run(tr, a.plot, a.ts, a.title)}")
+                print(f"plot: {plot_run(tr, a.plot, ts_s, title)}")
             if a.animate:
-                print(f"animation: {animate_run(tr, a.animate, a.title)}")
+                print(f"animation: {animate_run(tr, a.animate, title)}")
     except (TraceError, LcmMissing) as e:
         print(f"hil-trace: error: {e}", file=sys.stderr)
         return 2
