@@ -21,7 +21,8 @@ from trunk_tools.hil import cli as hil
 from trunk_tools.protocol.decode import FrameDecoder
 from trunk_tools.bus.log import convert, read_log
 from trunk_tools.protocol.candump_log import read_candump
-from trunk_tools.hil.trace import trace_from_lcm_log
+from trunk_tools.hil.trace import load_run, trace_from_lcm_log
+from trunk_tools.export.mcap_export import export_mcap
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -147,9 +148,17 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
         assert len(read_log(tmp_path / f"bus{suffix}")) == n
     # The twin published one state per cycle; lcm-logger's log holds them all, the last at the run's end.
     assert r["twin"]["lcm_states_published"] == r["twin"]["cycles"] and r["twin"]["lcm_publish_failures"] == 0
-    tr = trace_from_lcm_log(d / "lcm.log", 0.15, build_tree.lcm_python_dir(build_dir))
+    # Ts comes from the log itself (TRUNK_RUN_PARAMS), as `hil-trace` reads it without --ts.
+    _, ts_s, params = load_run(d / "lcm.log", None, build_tree.lcm_python_dir(build_dir))
+    assert (ts_s, params.model, params.mode, params.n_links) == (0.15, "A", "lockstep", 4)
+    tr = trace_from_lcm_log(d / "lcm.log", None, build_tree.lcm_python_dir(build_dir))
     assert len(tr.t) == r["twin"]["cycles"], r.get("udp_drops")
     assert tr.t[-1] == pytest.approx(r["twin"]["t_end_s"])
+    # The recording as MCAP: every CAN frame and every LCM message on its topic.
+    mcap = export_mcap(tmp_path / "run.mcap", recording=d, lcm_types_dir=build_tree.lcm_python_dir(build_dir))
+    assert sum(v for k, v in mcap["topics"].items() if k.startswith("/can/")) == n
+    assert mcap["topics"]["/lcm/TRUNK_TWIN_STATE"] == r["twin"]["cycles"] and mcap["topics"]["/can/FW_STATUS"] > 0
+    assert mcap["topics"]["/lcm/TRUNK_RUN_PARAMS"] == 2 and mcap["topics"]["/lcm/TRUNK_RUN_RESULT"] == 1
     assert (d / "result.json").is_file() and (d / "twin.json").is_file()
     # Every process of the scenario ended on its signal, none had to be killed: a recorder that outlives
     # its scenario loses its log's tail and takes the CPU from the next one.

@@ -12,7 +12,8 @@ import pytest
 
 from trunk_tools.build_tree import REPO_ROOT
 from trunk_tools.hil.lcm_link import twin_state_t_s
-from trunk_tools.hil.trace import read_states, states_to_rows, theta_d, trace_from_lcm_log, write_csv
+from trunk_tools.hil.trace import (load_run, main, read_states, states_to_rows, theta_d, trace_from_lcm_log,
+                                   write_csv)
 from trunk_tools.sim.trace import TraceError, read_trace
 
 LCM_DIR = REPO_ROOT / "sim" / "lcm"
@@ -102,3 +103,53 @@ def test_bad_logs_are_reported(types, tmp_path):
         states_to_rows(read_states(tmp_path / "mixed.log", py_dir), 0.15)
     with pytest.raises(TraceError):
         read_states(tmp_path / "missing.log", py_dir)
+
+
+def params(trunk_lcm, ts_s=0.2, model="B"):
+    p = trunk_lcm.lcmt_run_params()
+    p.utime, p.mode, p.time_scale, p.model, p.n_links = 5, "lockstep", 1.0, model, 2
+    p.link_length_m, p.link_mass_kg, p.ts_s, p.support = [0.6, 0.4], [24.0, 16.0], ts_s, "arm+ground"
+    return p
+
+
+def test_ts_comes_from_the_logs_run_params(types, tmp_path):
+    py_dir, trunk_lcm = types
+    states = [("TRUNK_TWIN_STATE", state(trunk_lcm, k, 0.05 * k)) for k in range(4)]
+    again = params(trunk_lcm)
+    again.utime = 99  # the twin publishes them again with the result: the same run
+    write_log(tmp_path / "lcm.log", [("TRUNK_RUN_PARAMS", params(trunk_lcm))] + states + [("TRUNK_RUN_PARAMS", again)])
+    tr = trace_from_lcm_log(tmp_path / "lcm.log", None, py_dir)
+    assert list(tr["hip_target_rad"]) == pytest.approx([theta_d(0.05 * k, 0.2) for k in range(4)])
+    assert theta_d(0.1, 0.2) != theta_d(0.1, 0.15)  # Ts matters for these samples
+    # --ts overrides the log
+    tr = trace_from_lcm_log(tmp_path / "lcm.log", 0.15, py_dir)
+    assert list(tr["hip_target_rad"]) == pytest.approx([theta_d(0.05 * k, 0.15) for k in range(4)])
+    # The CLI needs no --ts, and says which run it was in the plot's default title.
+    rc = main([str(tmp_path / "lcm.log"), "--lcm-types", str(py_dir), "--csv", str(tmp_path / "t.csv")])
+    assert rc == 0 and read_trace(tmp_path / "t.csv")["hip_target_rad"][2] == pytest.approx(theta_d(0.1, 0.2))
+    states_, ts_s, p = load_run(tmp_path / "lcm.log", None, py_dir)
+    assert ts_s == 0.2 and p.model == "B" and len(states_) == 4
+
+
+def test_a_log_without_run_params_needs_ts(types, tmp_path, capsys):
+    py_dir, trunk_lcm = types
+    write_log(tmp_path / "old.log", [("TRUNK_TWIN_STATE", state(trunk_lcm, k, 0.001 * k)) for k in range(3)])
+    with pytest.raises(TraceError, match="no TRUNK_RUN_PARAMS.*give the run's Ts with --ts"):
+        trace_from_lcm_log(tmp_path / "old.log", None, py_dir)
+    assert main([str(tmp_path / "old.log"), "--lcm-types", str(py_dir), "--csv", str(tmp_path / "t.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hil-trace: error: ") and "--ts" in err and err.count("\n") == 1
+    assert not (tmp_path / "t.csv").exists()
+    assert main([str(tmp_path / "old.log"), "--lcm-types", str(py_dir), "--ts", "0.15", "--csv",
+                 str(tmp_path / "t.csv")]) == 0
+    assert main([str(tmp_path / "old.log"), "--lcm-types", str(py_dir), "--ts", "-1"]) == 2
+
+
+def test_a_log_of_several_runs_is_ambiguous(types, tmp_path):
+    py_dir, trunk_lcm = types
+    write_log(tmp_path / "two.log", [("TRUNK_RUN_PARAMS", params(trunk_lcm, 0.2)),
+                                     ("TRUNK_TWIN_STATE", state(trunk_lcm, 0, 0.0)),
+                                     ("TRUNK_RUN_PARAMS", params(trunk_lcm, 0.3))])
+    with pytest.raises(TraceError, match="2 runs with different parameters"):
+        trace_from_lcm_log(tmp_path / "two.log", None, py_dir)
+    assert len(trace_from_lcm_log(tmp_path / "two.log", 0.3, py_dir).t) == 1

@@ -40,6 +40,34 @@ def lcm_python_dir(build: Path | str | None = None) -> Path:
     return build_dir(build) / "sim" / "lcm" / "python"
 
 
+def lcm_java_jar(build: Path | str | None = None) -> Path:
+    """The lcm-gen'd Java types (trunk_lcm.jar), for lcm-spy's class path; built where a JDK is."""
+    return build_dir(build) / "sim" / "lcm" / "trunk_lcm.jar"
+
+
+def lcm_java_check_dir(build: Path | str | None = None) -> Path:
+    """The compiled SpyTypesCheck (sim/lcm/java): lcm-spy's type discovery, run headless by the tests."""
+    return build_dir(build) / "sim" / "lcm" / "java_check"
+
+
+LCM_PTH_NAME = "trunk_lcm_types.pth"
+
+
+def write_lcm_pth(site_dir: Path | str | None = None, build: Path | str | None = None) -> Path:
+    """A .pth in site_dir (default: this Python's site-packages) that puts the build's generated Python LCM
+    types on the path, so `import trunk_lcm` works in any script of the venv. Written whole, then renamed."""
+    import sysconfig
+
+    site = Path(site_dir) if site_dir is not None else Path(sysconfig.get_paths()["purelib"])
+    pth = site / LCM_PTH_NAME
+    text = f"{lcm_python_dir(build)}\n"
+    if not pth.is_file() or pth.read_text() != text:
+        tmp = pth.with_name(pth.name + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(pth)
+    return pth
+
+
 def native_module_dir(build: Path | str | None = None) -> Path:
     """The folder of the SIL binding trunk_sil_native."""
     return build_dir(build) / "sim" / "batch"

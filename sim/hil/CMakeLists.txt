@@ -25,7 +25,7 @@ add_executable(trunk-twin trunk_twin_main.cpp)
 target_link_libraries(trunk-twin PRIVATE trunk_hil_twin)
 target_compile_options(trunk-twin PRIVATE ${TRUNK_WARNINGS})
 
-add_executable(trunk_hil_twin_test bus_observer_test.cpp hil_report_test.cpp twin_options_test.cpp)
+add_executable(trunk_hil_twin_test bus_observer_test.cpp hil_report_test.cpp lcm_link_test.cpp twin_options_test.cpp)
 target_link_libraries(trunk_hil_twin_test PRIVATE trunk_hil_twin nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_options(trunk_hil_twin_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(trunk_hil_twin_test PROPERTIES LABELS sim)
