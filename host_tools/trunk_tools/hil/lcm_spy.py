@@ -15,7 +15,7 @@ from .lcm_link import LcmMissing, lcm_tool
 
 
 def spy_classpath(build=None) -> str:
-    """CLASSPATH for lcm-spy (and lcm-logplayer-gui): the build's trunk_lcm.jar, then the caller's CLASSPATH."""
+    """CLASSPATH for lcm-spy: the build's trunk_lcm.jar, then the caller's CLASSPATH."""
     jar = build_tree.lcm_java_jar(build)
     if not jar.is_file():
         raise LcmMissing(f"{jar} is missing: the Java LCM types are built where a JDK is (./trunk setup installs "
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
                                 epilog="Other options go to lcm-spy itself (lcm-spy --help).")
     p.add_argument("--build", help="build folder (default: the checkout's build/)")
     p.add_argument("--classpath", action="store_true",
-                   help="print the CLASSPATH that decodes the twin's types (for lcm-logplayer-gui) and exit")
+                   help="print the CLASSPATH that decodes the twin's types (for other Java LCM tools) and exit")
     a, rest = p.parse_known_args(argv)
     try:
         cp = spy_classpath(a.build)
