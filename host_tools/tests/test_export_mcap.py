@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -169,7 +170,12 @@ def test_hil_recording_and_sil_trace_as_mcap(recording, sim_trace, types, tmp_pa
 
 def test_a_trace_alone_starts_at_zero(sim_trace, tmp_path):
     out = tmp_path / "sil.mcap"
-    export_mcap(out, trace=sim_trace)
+    old_umask = os.umask(0o022)
+    try:
+        export_mcap(out, trace=sim_trace)
+    finally:
+        os.umask(old_umask)
+    assert out.stat().st_mode & 0o777 == 0o644  # a normal file, not the temp file's 0600
     _, msgs = read_back(out)
     src = read_trace(sim_trace)
     assert len(msgs) == len(src.t) and msgs[0][2] == 0

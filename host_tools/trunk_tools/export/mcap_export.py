@@ -288,6 +288,9 @@ def export_mcap(out: str | Path, trace: str | Path | None = None, recording: str
                               sequence=seq[ch], data=json.dumps(r.message, allow_nan=False).encode())
                 counts[r.topic.name] += 1
             w.finish()
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o666 & ~umask)  # mkstemp's 0600 is for the temp file, not the user's
         tmp.replace(out)
     except BaseException:
         tmp.unlink(missing_ok=True)
