@@ -12,17 +12,18 @@ const char* contact_integration_name(ContactIntegration mode) {
     case ContactIntegration::Explicit: return "explicit";
     case ContactIntegration::ImplicitDamping: return "implicit-damping";
     case ContactIntegration::Implicit: return "implicit";
+    case ContactIntegration::ImplicitLight: return "implicit-light";
   }
   return "?";
 }
 
 ContactIntegration parse_contact_integration(const std::string& name) {
   for (ContactIntegration m : {ContactIntegration::Explicit, ContactIntegration::ImplicitDamping,
-                               ContactIntegration::Implicit}) {
+                               ContactIntegration::Implicit, ContactIntegration::ImplicitLight}) {
     if (name == contact_integration_name(m)) return m;
   }
   throw std::invalid_argument("unknown contact integration '" + name +
-                              "' (expected explicit, implicit-damping or implicit)");
+                              "' (expected explicit, implicit-damping, implicit or implicit-light)");
 }
 
 FrictionLaw parse_friction_law(const std::string& name) {

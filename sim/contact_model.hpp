@@ -37,7 +37,10 @@ namespace trunk::sim {
 
 enum class FrictionLaw { TwoBranch, Regularised };
 
-enum class ContactIntegration { Explicit, ImplicitDamping, Implicit };
+// ImplicitLight (option): Implicit on the points of the light bodies (the trunk links: the hand, a trunk
+// support), the heavy lower body's points (heel, toe, ground support) stepped explicitly; the twin then
+// factorises no mass matrix once the support is gone (twin.cpp).
+enum class ContactIntegration { Explicit, ImplicitDamping, Implicit, ImplicitLight };
 const char* contact_integration_name(ContactIntegration mode);  // "explicit", "implicit-damping", "implicit"
 // Inverse of contact_integration_name; throws std::invalid_argument otherwise.
 ContactIntegration parse_contact_integration(const std::string& name);

@@ -193,6 +193,21 @@ TEST(ImplicitContacts, TheSettledHandNeitherChattersNorCreeps) {
   }
 }
 
+// implicit-light: the hand still implicit (it sticks, no chatter), the heavy foot stepped explicitly: its
+// two-branch friction alternates and lets it slide further while settling than under Implicit, which is why
+// it is an option and not the default.
+TEST(ImplicitContacts, ImplicitLightHoldsTheHandButTheExplicitFootCreeps) {
+  const HandSettling light = settle_hand("A", ContactIntegration::ImplicitLight, 0.5e-3);
+  const HandSettling all = settle_hand("A", ContactIntegration::Implicit, 0.5e-3);
+  EXPECT_EQ(light.sign_changes, 0);
+  EXPECT_LT(light.hand_creep_m, 1e-3);
+  EXPECT_GT(light.fy_N, 100.0);
+  EXPECT_LE(std::fabs(light.fx_N), kFrictionCoefficient * light.fy_N);
+  EXPECT_GT(light.foot_creep_m, all.foot_creep_m);
+  std::printf("[settled A, dt 0.5 ms] foot creep %.3g mm implicit-light vs %.3g mm implicit; hand creep %.3g mm\n",
+              1e3 * light.foot_creep_m, 1e3 * all.foot_creep_m, 1e3 * light.hand_creep_m);
+}
+
 TEST(ImplicitContacts, TheSameFixtureShowsTheExplicitStepsChatter) {
   // What the implicit integration removes (and a check that the fixture detects it): stepped explicitly at
   // 0.125 ms the hand's friction force alternates every other step and the hand creeps by centimetres.

@@ -16,7 +16,9 @@ const char* outcome_name(RunOutcome outcome) {
   return "?";
 }
 
-RunMonitor::RunMonitor(const MonitorConfig& config) : config_(config) {
+double RunMonitor::upright_tan(const MonitorConfig& config) { return std::tan(config.upright_tolerance_rad); }
+
+RunMonitor::RunMonitor(const MonitorConfig& config) : config_(config), upright_tan_(upright_tan(config)) {
   result_.peak_trunk_torque_Nm.assign(config.trunk_joints, 0.0);
   result_.peak_trunk_torque_t_s.assign(config.trunk_joints, 0.0);
   result_.total_mass_kg = config.total_mass_kg;
@@ -65,7 +67,7 @@ void RunMonitor::observe_step(const StepObservation& obs) {
   if (!result_.t_upright_s) {
     const double dx = obs.head_x_m - obs.hip_x_m, dy = obs.head_y_m - obs.hip_y_m;
     // within the tolerance of vertical-up: dy > 0 and |dx| <= tan(tol) * dy
-    if (dy > 0.0 && std::fabs(dx) <= std::tan(config_.upright_tolerance_rad) * dy) result_.t_upright_s = t;
+    if (dy > 0.0 && std::fabs(dx) <= upright_tan_ * dy) result_.t_upright_s = t;
   }
 }
 

@@ -90,7 +90,10 @@ class RunMonitor {
 
   // The run's judging rules, changed while keeping what was observed so far (a settled state continued
   // under another run's end time: settling never depends on them).
-  void reconfigure(const MonitorConfig& config) { config_ = config; }
+  void reconfigure(const MonitorConfig& config) {
+    config_ = config;
+    upright_tan_ = upright_tan(config);
+  }
   const MonitorConfig& config() const { return config_; }
 
   bool failed() const { return failed_; }
@@ -99,10 +102,12 @@ class RunMonitor {
 
  private:
   void fail(RunOutcome outcome, double t_s, const std::string& detail);
+  static double upright_tan(const MonitorConfig& config);  // tan(upright_tolerance_rad), once per config
 
   MonitorConfig config_{};
   RunResult result_{};
   bool failed_ = false;
+  double upright_tan_ = 0.0;
 };
 
 }  // namespace trunk::sim

@@ -33,7 +33,12 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
   obs.t_s = t_s;
   bool support_loaded = false;
   double heel_x = 0.0, toe_x = 0.0;
-  const bool implicit = config_.contact_integration != ContactIntegration::Explicit;
+  // ImplicitLight: only the light bodies' points implicit (the hand's viscous friction through the arm's
+  // lever is the stiff term); the lower body's stepped explicitly, so that no mass matrix is factorised
+  // once the support is gone.
+  const ContactIntegration mode = config_.contact_integration;
+  const bool implicit_light = mode != ContactIntegration::Explicit;
+  const bool implicit_heavy = implicit_light && mode != ContactIntegration::ImplicitLight;
   ImplicitContactSolver& solver = *contact_solver_;
   solver.clear();
   if (config_.contacts_enabled) {
@@ -56,7 +61,7 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
         obs.fall_point_touching = p.name.c_str();
         obs.fall_point_x_m = x;
       }
-      if (implicit) {  // solved after the free motion
+      if (p.body == 0 ? implicit_heavy : implicit_light) {  // solved after the free motion
         solver.add_point(pi, b, x, y, h, vx, vy);
         continue;
       }

@@ -146,6 +146,7 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
   text("--contact-integration", "M",
        [&tw](const std::string& s) { tw.contact_integration = parse_contact_integration(s); },
        "implicit (the contact law at each point's end-of-step velocity),\n"
+       "implicit-light (only the trunk's points; the lower body's explicit),\n"
        "implicit-damping, or explicit (needs --dt-support <= 0.0000625)")
       ->default_str(contact_integration_name(tw.contact_integration))
       ->group(contacts);

@@ -4,7 +4,9 @@
 // dt_s fixed.
 //   trunk_sim_dt_study [--quick] [--regularised] [--kd Kd] [--only-dt | --only-support]
 //                      [--integration explicit|implicit-damping|implicit] [--support-dts 1,0.5,0.25,0.125 (ms)]
-//                      [--versus-explicit 0.03125 (ms)] [--models A,B,C,rigid]
+//                      [--versus-explicit 0.03125 (ms)] [--models A,B,C,rigid] [--against implicit-light]
+// --against M only compares, at the default steps, the runs with --integration's mode and with M (how many
+// outcomes change and by how much the peak hip torque moves when the integration of the contacts changes).
 // --versus-explicit also compares every dt_support_s level with the explicit contact integration at that
 // (fine) dt_support_s: the limit both integrations approach. Options as `--opt value` or `--opt=value`.
 #include <cmath>
@@ -40,6 +42,8 @@ double g_kd = kTrunkDamping_Nms_rad;
 bool g_only_dt = false, g_only_support = false;
 double g_versus_explicit_s = 0.0;
 std::string g_models = "A,B,C,rigid";
+bool g_against_set = false;
+ContactIntegration g_against = ContactIntegration::ImplicitLight;
 
 bool model_selected(const std::string& m) { return ("," + g_models + ",").find("," + m + ",") != std::string::npos; }
 
@@ -118,6 +122,14 @@ bool parse_options(int argc, char** argv, bool& quick) {
   add_number_option(app, "--versus-explicit", "MS", [](double ms) { g_versus_explicit_s = ms * 1e-3; },
                     "also compare every dt_support_s level with the explicit integration at this step, ms\n"
                     "(default: off)");
+  app.add_option_function<std::string>(
+         "--against",
+         [](const std::string& s) {
+           g_against = parse_contact_integration(s);
+           g_against_set = true;
+         },
+         "only compare --integration's mode with this one at the default steps")
+      ->type_name("M");
   app.add_option("--models", g_models, "trunk models, comma-separated")->type_name("A,B,...")->capture_default_str();
   return parse_cli(app, std::vector<std::string>(argv + 1, argv + argc));
 }
@@ -149,6 +161,17 @@ int study(int argc, char** argv) {
   std::printf("%zu runs (models %s; A, B, C x K_low x Ts, rigid x Ts; Kd %g, %s friction, %s contact integration)\n",
               cases.size(), g_models.c_str(), g_kd, g_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised",
               contact_integration_name(g_integration));
+  if (g_against_set) {
+    const TwinConfig d;
+    const std::vector<Result> mine = run_all(cases, d.dt_support_s, d.dt_s);
+    const std::vector<Result> other = run_all(cases, d.dt_support_s, d.dt_s, g_against);
+    for (const Result& r : mine) success += r.outcome == RunOutcome::Success;
+    std::printf("%d succeed with %s contacts\n", success, contact_integration_name(g_integration));
+    const std::string what = std::string(contact_integration_name(g_integration)) + " against " +
+                             contact_integration_name(g_against) + ", dt_support_s";
+    compare(what.c_str(), d.dt_support_s, d.dt_support_s, cases, mine, other);
+    return 0;
+  }
   if (!g_only_support) {
   const double dt_support = TwinConfig{}.dt_support_s;
   const std::vector<double> dts = {1e-3, 0.5e-3, 0.25e-3, 0.125e-3};

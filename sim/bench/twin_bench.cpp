@@ -51,6 +51,7 @@ void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegrati
 }
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_explicit, "A", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit, "A", ContactIntegration::Implicit);
+BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit_light, "A", ContactIntegration::ImplicitLight);
 BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_explicit, "rigid", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_implicit, "rigid", ContactIntegration::Implicit);
 
