@@ -2,6 +2,14 @@
 
 Used by `./trunk bench`. Each benchmark runs with repetitions; the median is what we quote, since
 the machines are noisy (compare figures as ratios within one run, not across sessions).
+
+`--json` prints one document, {"figures": {...}, "machine": "..."}, and nothing else on stdout:
+every benchmark's median (real and CPU time, µs), the sweep throughput (in-process on one core and over
+pools of workers), the bus load computed from the DBC and, when given a HIL run's JSON (`--hil-json`),
+the measured one with the lockstep cycle rate and the real-time jitter; the target's instructions per
+control step come from a PIL result file (`--pil-json`). A figure that was not measured is null.
+`--quick` (for CI: checks that the command works, no figure is meaningful) runs each program once,
+briefly, and the sweep on two points with one worker.
 """
 from __future__ import annotations
 
@@ -12,9 +20,9 @@ import platform
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from .build_tree import BENCHMARKS
-
 
 
 def machine_line() -> str:
@@ -26,17 +34,111 @@ def machine_line() -> str:
                 break
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+    try:
+        load = f", load average {os.getloadavg()[0]:.1f} at start"
+    except OSError:
+        load = ""
+    return f"{cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}{load}"
 
 
-def run_one(exe: Path, repetitions: int, filt: str | None) -> list[dict]:
+class BenchFailed(RuntimeError):
+    """A benchmark program failed or printed no JSON."""
+
+
+def run_one(exe: Path, repetitions: int, filt: str | None, quick: bool = False) -> list[dict]:
     cmd = [str(exe), f"--benchmark_repetitions={repetitions}", "--benchmark_report_aggregates_only=true",
            "--benchmark_format=json"]
+    if quick:
+        cmd.append("--benchmark_min_time=0.001")
     if filt:
         cmd.append(f"--benchmark_filter={filt}")
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    data = json.loads(out)
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BenchFailed(f"{exe.name} exited with {proc.returncode}: {proc.stderr.strip()[-200:]}")
+    if not proc.stdout.strip():  # the filter matched none of this program's benchmarks
+        return []
+    try:
+        data = json.loads(proc.stdout)
+    except ValueError as e:
+        raise BenchFailed(f"{exe.name} printed no JSON: {e}")
+    if repetitions == 1:  # Google Benchmark writes no aggregates for a single repetition
+        return [dict(b, run_name=b.get("run_name", b["name"])) for b in data["benchmarks"]
+                if b.get("run_type", "iteration") == "iteration"]
     return [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
+
+
+_UNIT_US = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}
+
+
+def benchmark_figures(b: dict, program: str) -> dict[str, float]:
+    """The figures of one median: its real and CPU time in µs and its counters."""
+    name = f"{program}/{b['run_name']}"
+    scale = _UNIT_US[b["time_unit"]]
+    out = {f"{name}/real_us": b["real_time"] * scale, f"{name}/cpu_us": b["cpu_time"] * scale}
+    for k, v in b.items():
+        if k in ("sim_s_per_run", "steps_per_run", "realtime_x", "x_real_time") and isinstance(v, (int, float)):
+            out[f"{name}/{k}"] = float(v)
+    return out
+
+
+def sweep_figures(build: Path, quick: bool) -> dict[str, float | None]:
+    from .sweep.bench import bench_inprocess, bench_pool, sample_points
+    from .sweep.native import NativeMissing, load, module_dir
+    try:
+        mdir = module_dir(build)
+        mod = load(mdir)
+    except NativeMissing as e:
+        print(f"trunk bench: sweep skipped: {e}", file=sys.stderr)
+        return {"sweep/in_process_runs_per_s": None}
+    pts = sample_points(mod, 2 if quick else 40)
+    one = bench_inprocess(mod, pts)
+    out: dict[str, float | None] = {"sweep/in_process_runs_per_s": one["runs_per_s"],
+                                    "sweep/in_process_realtime_x": one["sim_s_per_wall_s"]}
+    for w in ([1] if quick else [1, 2]):
+        r = bench_pool(str(mdir), pts, w)
+        out[f"sweep/pool{w}_runs_per_s"] = r["runs_per_s"]
+    if "sweep/pool2_runs_per_s" in out and out["sweep/pool1_runs_per_s"]:
+        out["sweep/pool2_speedup"] = out["sweep/pool2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
+    out["sweep/dask2_runs_per_s"] = None  # not measured by this command yet
+    return out
+
+
+def bus_figures(hil: dict | None) -> dict[str, Any]:
+    from trunk_can_protocol import dbc as dbc_mod
+    from .protocol.bus_load import compute
+    out: dict[str, Any] = {"bus/load_computed_percent": compute(dbc_mod.load_db()).total_percent}
+    out["bus/load_measured_percent"] = None
+    if hil is not None:
+        for key in ("bus_load_percent", "measured_bus_load_percent"):
+            if isinstance(hil.get(key), (int, float)):
+                out["bus/load_measured_percent"] = float(hil[key])
+    return out
+
+
+def hil_figures(hil: dict | None) -> dict[str, Any]:
+    out: dict[str, Any] = {"hil/transport": None, "hil/jitter_p50_ms": None, "hil/jitter_p99_ms": None,
+                           "hil/jitter_max_ms": None}
+    if hil is None:
+        return out
+    out["hil/transport"] = hil.get("transport")
+    jitter = hil.get("jitter_ms") or hil.get("cycle_jitter_ms") or {}
+    if isinstance(jitter, dict):
+        for q in ("p50", "p99", "max"):
+            if isinstance(jitter.get(q), (int, float)):
+                out[f"hil/jitter_{q}_ms"] = float(jitter[q])
+    return out
+
+
+def read_json_file(path: Path | None, what: str) -> dict | None:
+    if path is None:
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"trunk bench: error: cannot read the {what} JSON {path}: {e}")
+    if not isinstance(data, dict):
+        raise SystemExit(f"trunk bench: error: the {what} JSON {path} is not an object")
+    return data
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,19 +148,43 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repetitions", type=int, default=5, help="repetitions per benchmark (median quoted)")
     ap.add_argument("--filter", default=None, help="Google Benchmark regex filter")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
-                    "(sweep/bench.py)")
+                    "(sweep/bench.py; always part of --json)")
+    ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
+    ap.add_argument("--quick", action="store_true", help="one short repetition of everything (CI: the command "
+                    "works; the figures mean nothing)")
+    ap.add_argument("--hil-json", type=Path, default=None, metavar="FILE",
+                    help="a HIL run's JSON (`./trunk hil --realtime --json`): its transport, jitter, bus load")
+    ap.add_argument("--pil-json", type=Path, default=None, metavar="FILE",
+                    help="a PIL result file: the target's instructions per control step")
     args = ap.parse_args(argv)
     if args.repetitions < 1:
-        ap.error("--repetitions must be >= 1")
-    print(f"machine: {machine_line()}")
+        print("trunk bench: error: --repetitions must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        hil = read_json_file(args.hil_json, "HIL")
+        pil = read_json_file(args.pil_json, "PIL")
+    except SystemExit as e:
+        print(e, file=sys.stderr)
+        return 2
+    reps = 1 if args.quick else args.repetitions
+    log = sys.stderr if args.json else sys.stdout
+    machine = machine_line()
+    print(f"machine: {machine}", file=log)
+    figures: dict[str, Any] = {}
     found = False
     for rel, what in BENCHMARKS:
         exe = args.build / rel
         if not exe.exists():
             continue
         found = True
-        print(f"\n{what} ({rel}), medians of {args.repetitions}:")
-        for b in run_one(exe, args.repetitions, args.filter):
+        print(f"\n{what} ({rel}), medians of {reps}:", file=log)
+        try:
+            medians = run_one(exe, reps, args.filter, args.quick)
+        except BenchFailed as e:
+            print(f"trunk bench: error: {e}", file=sys.stderr)
+            return 1
+        for b in medians:
+            figures.update(benchmark_figures(b, rel.name))
             name = b["run_name"]
             extra = "".join(f"  {k}={v:.4g}" for k, v in b.items()
                             if k not in ("name", "run_name", "run_type", "repetitions", "threads",
@@ -66,16 +192,27 @@ def main(argv: list[str] | None = None) -> int:
                                          "per_family_instance_index", "repetition_index",
                                          "real_time", "cpu_time", "time_unit", "iterations")
                             and isinstance(v, (int, float)))
-            print(f"  {name:50s} {b['real_time']:12.3f} {b['time_unit']}{extra}")
-    if args.sweep:
-        from .sweep.bench import main as sweep_bench
-        print()
-        if sweep_bench(["--build", str(args.build)]) != 0:
-            return 1
-        found = True
+            print(f"  {name:50s} {b['real_time']:12.3f} {b['time_unit']} (CPU {b['cpu_time']:.3f}){extra}", file=log)
     if not found:
         print("trunk bench: no benchmark programs in the build (TRUNK_BUILD_BENCH off?)", file=sys.stderr)
         return 1
+    if args.json or args.sweep:
+        figures.update(sweep_figures(args.build, args.quick))
+    figures.update(bus_figures(hil))
+    figures.update(hil_figures(hil))
+    figures["pil/instructions_per_step_median"] = (
+        pil.get("instructions_per_step", {}).get("median") if isinstance(pil, dict)
+        and isinstance(pil.get("instructions_per_step"), dict) else None)
+    # Not built yet: the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld.
+    for k in ("compare/mujoco_step_us", "compare/bullet_world_step_us", "compare/twin_over_mujoco",
+              "compare/twin_over_bullet_world"):
+        figures[k] = None
+    if args.json:
+        print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
+    else:
+        for k, v in figures.items():
+            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/")):
+                print(f"  {k:50s} {'n/a' if v is None else (f'{v:.4g}' if isinstance(v, float) else v)}")
     return 0
 
 

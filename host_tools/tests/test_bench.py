@@ -1,0 +1,73 @@
+"""`./trunk bench --quick --json`: one JSON document on stdout with the figures (no timing asserted:
+benchmarks measure, tests don't); bad input is one error line and exit 2."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+HOST_TOOLS = Path(__file__).resolve().parents[1]
+
+
+def bench(build_dir: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "trunk_tools.bench", "--build", str(build_dir), *args],
+                          cwd=HOST_TOOLS, capture_output=True, text=True, timeout=600)
+
+
+def test_quick_json_is_one_document_with_the_figures(build_dir: Path):
+    if not (build_dir / "sim" / "trunk_sim_bench").exists():
+        pytest.skip("no benchmark programs in this build")
+    r = bench(build_dir, "--quick", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)  # the whole of stdout
+    assert set(doc) >= {"figures", "machine"}
+    assert doc["quick"] is True
+    f = doc["figures"]
+    for name in ("A_implicit", "A_explicit", "A_implicit_light"):
+        assert f[f"trunk_sim_bench/BM_PhysicsStep/{name}/cpu_us"] > 0
+    assert any(k.startswith("trunk_sil_bench/") for k in f)
+    # The computed bus load is the DBC's (the protocol tests hold its value); measured needs a HIL run.
+    assert 0 < f["bus/load_computed_percent"] < 100
+    assert f["bus/load_measured_percent"] is None
+    for k, v in f.items():
+        assert v is None or isinstance(v, (int, float, str)), k
+
+
+def test_hil_json_figures_are_read_from_a_run(build_dir: Path, tmp_path: Path):
+    if not (build_dir / "sim" / "trunk_sim_bench").exists():
+        pytest.skip("no benchmark programs in this build")
+    hil = tmp_path / "hil.json"
+    hil.write_text(json.dumps({"transport": "vm", "jitter_ms": {"p50": 0.5, "p99": 2.0, "max": 9.0},
+                               "bus_load_percent": 41.5}))
+    r = bench(build_dir, "--quick", "--json", "--filter", "BuildTwin", "--hil-json", str(hil))
+    assert r.returncode == 0, r.stderr
+    f = json.loads(r.stdout)["figures"]
+    assert (f["hil/transport"], f["hil/jitter_p99_ms"], f["bus/load_measured_percent"]) == ("vm", 2.0, 41.5)
+
+
+@pytest.mark.parametrize("args", [["--repetitions", "0"], ["--hil-json", "/nonexistent/hil.json"]])
+def test_bad_input_is_one_line_and_exit_2(build_dir: Path, args: list[str]):
+    r = bench(build_dir, *args)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and "error" in r.stderr
+
+
+def test_the_readme_table_is_written_between_the_markers_only(tmp_path: Path):
+    sys.path.insert(0, str(HOST_TOOLS))
+    from trunk_tools import bench_table
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{bench_table.BEGIN}\nold table\n{bench_table.END}\nafter\n")
+    doc = tmp_path / "bench.json"
+    doc.write_text(json.dumps({"figures": {"trunk_sim_bench/BM_PhysicsStep/A_implicit/cpu_us": 2.345,
+                                           "compare/mujoco_step_us": None}, "machine": "test box"}))
+    assert bench_table.main([str(doc), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert text.startswith("intro\n") and text.endswith("\nafter\n") and "old table" not in text
+    assert "test box" in text and "| 2.35 µs |" in text and "| n/a |" in text
+    readme.write_text("no markers\n")
+    assert bench_table.main([str(doc), "--readme", str(readme)]) == 2
+    assert readme.read_text() == "no markers\n"  # untouched
