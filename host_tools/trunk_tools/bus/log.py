@@ -1,16 +1,21 @@
-"""Bus logger and replayer (python-can's writers and readers).
+"""Bus logger and replayer (python-can's writers and readers), with python-can's bus options and configuration.
 
-    python -m trunk_tools.bus.log record FILE.asc|FILE.blf|FILE.log [-i .. -c ..] [--duration S] [--count N]
-    python -m trunk_tools.bus.log replay FILE [-i .. -c ..] [--speed X | --fast] [--skip S]
+    python -m trunk_tools.bus.log record FILE.asc|FILE.blf|FILE.log [bus options] [--duration S] [--count N]
+    python -m trunk_tools.bus.log replay FILE [bus options] [--speed X | --ignore-timestamps] [--skip S] [--start S]
     python -m trunk_tools.bus.log convert IN OUT          (e.g. a candump .log to .blf)
 
-The format follows the file's suffix (.asc Vector ASCII, .blf Vector binary, .log candump -L, .csv).
+The format follows the file's suffix (.asc Vector ASCII, .blf Vector binary, .log candump -L, .csv, .trc, .mf4
+where asammdf is installed; .gz compresses). replay's options mean what python-can's `can_player` options
+mean: --skip S shortens every silence longer than S seconds to S, --ignore-timestamps (alias --fast) sends
+back to back, --error-frames also sends error frames; --start S begins S seconds into the file, --speed X
+plays X times as fast. A file written (record, convert) appears under its name only once complete.
 Replayed command frames keep their recorded E2E counters: a firmware that heard them once rejects them
 as repeated, as it should.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,27 +23,42 @@ from pathlib import Path
 import can
 from can.util import channel2int
 
-from .args import BusOpenError, add_bus_arguments, open_bus
+from .args import CONFIG_EPILOG, BusOpenError, add_bus_arguments, open_bus, parse_args
+
+
+def _partial(path: Path) -> Path:
+    """Where a file is written before it is complete: beside it, with its suffixes (the format) kept."""
+    return path.parent / f".partial-{os.getpid()}-{path.name}"
 
 
 def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, count: int | None = None) -> int:
-    """Writes what the bus carries to `path` until duration/count; returns the number of frames."""
+    """Writes what the bus carries to `path` until duration/count (or Ctrl-C); returns the number of frames.
+    The file appears under its name when complete (an existing one is replaced only then)."""
+    path = Path(path)
+    tmp = _partial(path)
     n = 0
     end = time.monotonic() + duration_s if duration_s else None
-    with can.Logger(str(path)) as writer:
-        while count is None or n < count:
-            timeout = 0.2 if end is None else min(0.2, end - time.monotonic())
-            if timeout <= 0:
-                break
-            m = bus.recv(timeout=timeout)
-            if m is not None:
-                # BLF stores 16-bit channel numbers, taken from the digits of the channel's name: a name
-                # whose digits do not fit (e.g. "test-…1234567") goes on the writer's default channel.
-                c = channel2int(m.channel)
-                if c is not None and not 0 <= c <= 0xFFFF:
-                    m.channel = None
-                writer(m)
-                n += 1
+    try:
+        with can.Logger(str(tmp)) as writer:
+            try:
+                while count is None or n < count:
+                    timeout = 0.2 if end is None else min(0.2, end - time.monotonic())
+                    if timeout <= 0:
+                        break
+                    m = bus.recv(timeout=timeout)
+                    if m is not None:
+                        # BLF stores 16-bit channel numbers, taken from the digits of the channel's name: a name
+                        # whose digits do not fit (e.g. "test-…1234567") goes on the writer's default channel.
+                        c = channel2int(m.channel)
+                        if c is not None and not 0 <= c <= 0xFFFF:
+                            m.channel = None
+                        writer(m)
+                        n += 1
+            except KeyboardInterrupt:
+                pass
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return n
 
 
@@ -46,65 +66,102 @@ def read_log(path: str | Path) -> list[can.Message]:
     return list(can.LogReader(str(path)))
 
 
-def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s: float = 0.0) -> int:
-    """Sends the file's frames with their recorded spacing (speed 2 = twice as fast; None = back to back)."""
+def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s: float = 86400.0,
+           start_s: float = 0.0, error_frames: bool = False) -> int:
+    """Sends the file's frames with their recorded spacing, `speed` times as fast (None: back to back),
+    every silence longer than skip_s (file time) shortened to skip_s as can_player does, from start_s seconds
+    into the file; error frames only with error_frames. Returns the number of frames sent."""
     messages = read_log(path)
     if not messages:
         return 0
-    t0 = messages[0].timestamp
-    start = time.monotonic()
+    t_file0 = messages[0].timestamp
+    t0 = None          # file time of the first frame sent
+    prev = None        # file time of the previous frame sent
+    skipped = 0.0      # file seconds cut out of long silences
+    wall0 = time.monotonic()
     n = 0
     for m in messages:
-        rel = m.timestamp - t0
-        if rel < skip_s:
+        if m.timestamp - t_file0 < start_s:
             continue
+        if m.is_error_frame and not error_frames:
+            continue
+        if t0 is None:
+            t0 = prev = m.timestamp
+        if m.timestamp - prev > skip_s:
+            skipped += (m.timestamp - prev) - skip_s
+        prev = m.timestamp
         if speed:
-            delay = (rel - skip_s) / speed - (time.monotonic() - start)
+            delay = (m.timestamp - t0 - skipped) / speed - (time.monotonic() - wall0)
             if delay > 0:
                 time.sleep(delay)
         bus.send(can.Message(arbitration_id=m.arbitration_id, is_extended_id=m.is_extended_id,
-                             is_remote_frame=m.is_remote_frame, dlc=m.dlc, data=m.data))
+                             is_remote_frame=m.is_remote_frame, is_error_frame=m.is_error_frame, dlc=m.dlc,
+                             data=m.data, is_fd=m.is_fd, bitrate_switch=m.bitrate_switch))
         n += 1
     return n
 
 
 def convert(src: str | Path, dst: str | Path) -> int:
+    """Copies every frame of src into dst, the formats given by their suffixes; dst appears when complete."""
+    dst = Path(dst)
+    tmp = _partial(dst)
     n = 0
-    with can.Logger(str(dst)) as writer:
-        for m in can.LogReader(str(src)):
-            writer(m)
-            n += 1
+    try:
+        with can.Logger(str(tmp)) as writer:
+            for m in can.LogReader(str(src)):
+                writer(m)
+                n += 1
+        os.replace(tmp, dst)
+    finally:
+        tmp.unlink(missing_ok=True)
     return n
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="can-log", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="can-log", description=__doc__, epilog=CONFIG_EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("record", help="record the bus to a file")
-    r.add_argument("file")
+    r = sub.add_parser("record", help="record the bus to a file", epilog=CONFIG_EPILOG)
+    r.add_argument("file", help="the log to write; its suffix gives the format (.asc, .blf, .log, .csv, ...)")
     r.add_argument("--duration", type=float, help="stop after S seconds (default: until Ctrl-C)")
     r.add_argument("--count", type=int, help="stop after N frames")
     add_bus_arguments(r)
-    pl = sub.add_parser("replay", help="send a recorded file onto the bus")
-    pl.add_argument("file")
-    pl.add_argument("--speed", type=float, default=1.0, help="time scale (default 1: as recorded)")
-    pl.add_argument("--fast", action="store_true", help="back to back, ignoring the timestamps")
-    pl.add_argument("--skip", type=float, default=0.0, help="skip the first S seconds of the file")
-    add_bus_arguments(pl)
-    c = sub.add_parser("convert", help="convert between log formats")
-    c.add_argument("src")
-    c.add_argument("dst")
-    a = p.parse_args(argv)
+    pl = sub.add_parser("replay", help="send a recorded file onto the bus", epilog=CONFIG_EPILOG)
+    pl.add_argument("file", help="the log to replay (any format python-can reads)")
+    pl.add_argument("--speed", type=float, default=1.0, help="time scale: 2 plays twice as fast (default 1: as recorded)")
+    pl.add_argument("--ignore-timestamps", "--fast", dest="fast", action="store_true",
+                    help="send back to back, ignoring the timestamps (can_player --ignore-timestamps)")
+    pl.add_argument("-s", "--skip", type=float, default=86400.0,
+                    help="shorten every silence longer than S seconds to S, as can_player --skip (default 86400)")
+    pl.add_argument("--start", type=float, default=0.0, help="begin S seconds into the file (default 0)")
+    pl.add_argument("--error-frames", action="store_true", help="also send the file's error frames (as can_player)")
+    add_bus_arguments(pl, filter_arg=False)
+    c = sub.add_parser("convert", help="convert between log formats (by the files' suffixes)")
+    c.add_argument("src", help="the log to read")
+    c.add_argument("dst", help="the log to write (replaced only once complete)")
+    a = parse_args(p, argv)
     try:
         if a.command == "convert":
+            if not Path(a.src).is_file():
+                print(f"can-log: error: {a.src} does not exist", file=sys.stderr)
+                return 2
             print(f"{convert(a.src, a.dst)} frames written to {a.dst}")
             return 0
-        if a.command == "replay" and not Path(a.file).is_file():
-            print(f"can-log: error: {a.file} does not exist", file=sys.stderr)
-            return 2
-        if a.command == "replay" and not (a.fast or a.speed > 0):
-            print("can-log: error: --speed must be > 0", file=sys.stderr)
-            return 2
+        if a.command == "record":
+            if a.duration is not None and not a.duration > 0:
+                p.error("--duration must be > 0")
+            if a.count is not None and a.count < 1:
+                p.error("--count must be >= 1")
+            if not Path(a.file).resolve().parent.is_dir():
+                p.error(f"folder '{Path(a.file).parent}' does not exist")
+        if a.command == "replay":
+            if not Path(a.file).is_file():
+                print(f"can-log: error: {a.file} does not exist", file=sys.stderr)
+                return 2
+            if not (a.fast or a.speed > 0):
+                p.error("--speed must be > 0")
+            if not a.skip > 0 or a.start < 0:
+                p.error("--skip must be > 0 and --start >= 0")
         bus = open_bus(a)
     except BusOpenError as e:
         print(f"can-log: error: {e}", file=sys.stderr)
@@ -117,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             n = record(bus, a.file, a.duration, a.count)
             print(f"{n} frames recorded to {a.file}")
         else:
-            n = replay(bus, a.file, None if a.fast else a.speed, a.skip)
+            n = replay(bus, a.file, None if a.fast else a.speed, a.skip, a.start, a.error_frames)
             print(f"{n} frames replayed from {a.file}")
     except KeyboardInterrupt:
         pass

@@ -1,10 +1,13 @@
 """Bus monitor: every frame decoded with the DBC (names, values, units, E2E status) — candump with meaning.
 
-    python -m trunk_tools.bus.monitor [-i socketcan -c vcan0] [--count N] [--duration S] [--ids 0x181,..]
-    python -m trunk_tools.bus.monitor --log FILE          (a candump -L .log, .asc or .blf file)
+    python -m trunk_tools.bus.monitor [python-can's bus options] [--count N] [--duration S] [--ids 0x181,..]
+    python -m trunk_tools.bus.monitor --log FILE          (a candump -L .log, .asc, .blf, .csv, ... file)
 
---json prints one JSON object per frame; --summary adds per-message counts and E2E verdicts at the end.
-Exit status 0, 1 if a frame failed its DLC or E2E check (with --strict), 2 for a bus that cannot be opened.
+--ids (and python-can's --filter) select frames first; --count then counts the frames shown. --json prints
+one JSON document at the end ({"frames": [...], "counts": {...}, "bad": n}), --json-lines one JSON object
+per frame as it comes; --summary adds per-message counts and E2E verdicts on stderr at the end.
+Exit status 0, 1 if a frame failed its DLC or E2E check (with --strict), 2 for a bus or log that cannot be
+opened or bad options.
 """
 from __future__ import annotations
 
@@ -17,7 +20,7 @@ from collections.abc import Iterable, Iterator
 
 import can
 
-from .args import BusOpenError, add_bus_arguments, open_bus
+from .args import CONFIG_EPILOG, BusOpenError, add_bus_arguments, open_bus, parse_args
 from ..protocol.decode import Decoded, FrameDecoder, format_decoded
 
 
@@ -30,18 +33,28 @@ def parse_ids(text: str | None) -> set[int] | None:
         raise SystemExit(f"can-monitor: error: --ids needs identifiers like 0x181,0x202, got {text!r}") from None
 
 
-def bus_messages(bus: can.BusABC, count: int | None, duration_s: float | None) -> Iterator[can.Message]:
+def bus_messages(bus: can.BusABC, duration_s: float | None) -> Iterator[can.Message]:
+    """What the bus delivers (python-can's --filter applied by the bus) until duration_s, or for ever."""
     end = time.monotonic() + duration_s if duration_s else None
-    n = 0
-    while count is None or n < count:
+    while True:
         timeout = 0.5 if end is None else end - time.monotonic()
         if timeout <= 0:
             return
         m = bus.recv(timeout=min(timeout, 0.5))
-        if m is None:
+        if m is not None:
+            yield m
+
+
+def matches_filters(m: can.Message, filters: list[dict] | None) -> bool:
+    """python-can's filter rule (BusABC._matches_filters) for frames read from a log."""
+    if not filters:
+        return True
+    for f in filters:
+        if "extended" in f and f["extended"] != m.is_extended_id:
             continue
-        n += 1
-        yield m
+        if (m.arbitration_id ^ f["can_id"]) & f["can_mask"] == 0:
+            return True
+    return False
 
 
 def decode_stream(messages: Iterable[can.Message], decoder: FrameDecoder | None = None,
@@ -60,55 +73,80 @@ def decode_stream(messages: Iterable[can.Message], decoder: FrameDecoder | None 
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="can-monitor", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="can-monitor", description=__doc__, epilog=CONFIG_EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     add_bus_arguments(p)
-    p.add_argument("--log", help="decode a log file (candump -L .log, .asc, .blf) instead of a live bus")
-    p.add_argument("--count", type=int, help="stop after N frames")
+    p.add_argument("--log", help="decode a log file (any format python-can reads: candump -L .log, .asc, .blf, "
+                                 ".csv, .trc, ...) instead of a live bus")
+    p.add_argument("--count", type=int, help="stop after N frames shown (after --ids and --filter)")
     p.add_argument("--duration", type=float, help="stop after S seconds (live bus)")
-    p.add_argument("--ids", help="only these identifiers, e.g. 0x181,0x701")
-    p.add_argument("--json", action="store_true", help="one JSON object per frame")
-    p.add_argument("--summary", action="store_true", help="counts per message and E2E verdicts at the end")
+    p.add_argument("--ids", help="only these identifiers, e.g. 0x181,0x701 (decimal or 0x hex)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true",
+                     help='one JSON document at the end: {"frames": [...], "counts": {...}, "bad": n}')
+    out.add_argument("--json-lines", action="store_true", help="one JSON object per frame, as it comes")
+    p.add_argument("--summary", action="store_true", help="counts per message and E2E verdicts on stderr at the end")
     p.add_argument("--strict", action="store_true", help="exit 1 if any frame failed its DLC or E2E check")
-    a = p.parse_args(argv)
+    a = parse_args(p, argv)
+    if a.count is not None and a.count < 1:
+        p.error("--count must be >= 1")
+    if a.duration is not None and not a.duration > 0:
+        p.error("--duration must be > 0")
     ids = parse_ids(a.ids)
     bus = None
+    counts: Counter[str] = Counter()
+    frames: list[dict] = []
+    bad = 0
     try:
         if a.log:
             try:
-                source: Iterable[can.Message] = can.LogReader(a.log)
+                log = can.LogReader(a.log)
             except (OSError, ValueError) as e:
                 print(f"can-monitor: error: cannot read {a.log}: {e}", file=sys.stderr)
                 return 2
-            if a.count:
-                source = (m for i, m in zip(range(a.count), source))
+            filters = getattr(a, "can_filters", None)
+            source: Iterable[can.Message] = (m for m in log if matches_filters(m, filters))
         else:
             bus = open_bus(a)
-            source = bus_messages(bus, a.count, a.duration)
-        counts: Counter[str] = Counter()
-        bad = 0
+            source = bus_messages(bus, a.duration)
         t0 = None
+        shown = 0
         for m, d in decode_stream(source, ids=ids):
+            if a.count is not None and shown >= a.count:
+                break
+            shown += 1
             t0 = m.timestamp if t0 is None else t0
             t = m.timestamp - t0
             if d is None:
-                print(json.dumps({"t": t, "error_frame": True}) if a.json else f"{t:12.6f}  ERROR FRAME {m.data.hex()}")
+                obj: dict = {"t": t, "error_frame": True}
+                text = f"{t:12.6f}  ERROR FRAME {m.data.hex()}"
                 bad += 1
-                continue
-            counts[(d.name or f"0x{d.can_id:03X}") + ("" if d.ok else " (bad)")] += 1
-            bad += 0 if d.ok or d.name is None else 1
-            print(json.dumps({"t": t, **d.as_dict()}) if a.json else format_decoded(d, t), flush=True)
-        if a.summary:
-            for name, n in sorted(counts.items()):
-                print(f"# {name}: {n}", file=sys.stderr)
-        return 1 if a.strict and bad else 0
+            else:
+                counts[(d.name or f"0x{d.can_id:03X}") + ("" if d.ok else " (bad)")] += 1
+                bad += 0 if d.ok or d.name is None else 1
+                obj = {"t": t, **d.as_dict()}
+                text = format_decoded(d, t)
+            if a.json:
+                frames.append(obj)
+            else:
+                print(json.dumps(obj) if a.json_lines else text, flush=True)
     except BusOpenError as e:
         print(f"can-monitor: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        return 0
+        pass
+    except (OSError, ValueError, can.CanError) as e:
+        print(f"can-monitor: error: {e}", file=sys.stderr)
+        return 2
     finally:
         if bus is not None:
             bus.shutdown()
+    if a.json:
+        print(json.dumps({"frames": frames, "counts": dict(sorted(counts.items())), "bad": bad}))
+    if a.summary:
+        for name, n in sorted(counts.items()):
+            print(f"# {name}: {n}", file=sys.stderr)
+    return 1 if a.strict and bad else 0
 
 
 if __name__ == "__main__":
