@@ -2,6 +2,20 @@
 # Runs every test: the C++ tests through CTest (Release build, then the firmware and protocol tests
 # again under AddressSanitizer + UBSan) and the Python tests through pytest.
 set -euo pipefail
+case " $* " in
+  *" -h "*|*" --help "*)
+    cat <<'USAGE'
+usage: ./trunk test [PYTEST-ARGS...]
+
+Runs every test, in this order, and exits 1 if any failed (each step runs even when an earlier one failed):
+  1. CTest on build/: every C++ test (labels unit, sim, sil, arm);
+  2. the firmware and protocol tests (label unit) again under AddressSanitizer + UBSan, in build-asan/
+     (configured on first use);
+  3. pytest on host_tools/tests/ (the HIL suite included: one micro-VM boot where the kernel has no CAN).
+PYTEST-ARGS go to pytest, e.g. `./trunk test -k can_tools -x`. `./trunk test` sets up first if needed.
+USAGE
+    exit 0 ;;
+esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 JOBS="$(nproc)"
 PY="$ROOT/.venv/bin/python"
