@@ -1,6 +1,6 @@
 // trunk-fw: the firmware core as the board runs it, on a Linux SocketCAN interface.
 //
-//   trunk-fw --iface vcan0 --lockstep | --realtime [options]     (--help lists them)
+//   trunk-fw -c vcan0 --lockstep | --realtime [options]     (--help lists them)
 //
 // The node (FirmwareNode) is the unchanged MCU core and CycleRunner (app/cycle_runner.hpp) the loop
 // that steps it; this file is the board support: the options, the SocketCAN port and its wait, the
@@ -117,7 +117,7 @@ Options parse(int argc, char** argv) {
   Options o;
   CLI::App app("The firmware node on a SocketCAN interface (e.g. vcan0).", "trunk-fw");
   app.option_defaults()->always_capture_default();
-  app.add_option("--iface", o.iface, "CAN interface");
+  app.add_option("-c,--channel,--iface", o.iface, "SocketCAN interface (python-can's -c/--channel; --iface the old name)");
   auto* lockstep = app.add_flag("--lockstep", o.lockstep, "step once per SYNC cycle of the twin (deterministic HIL)");
   auto* realtime = app.add_flag("--realtime", o.realtime, "step on the firmware's own timer, every control period");
   lockstep->excludes(realtime);

@@ -35,8 +35,12 @@ def run_one(exe: Path, repetitions: int, filt: str | None) -> list[dict]:
     if filt:
         cmd.append(f"--benchmark_filter={filt}")
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    if not out.strip():  # the filter matches none of this program's benchmarks
+        return []
     data = json.loads(out)
-    return [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
+    medians = [b for b in data["benchmarks"] if b.get("aggregate_name") == "median"]
+    # One repetition has no aggregates: its single measurement is the figure.
+    return medians if repetitions > 1 else [b for b in data["benchmarks"] if b.get("run_type") == "iteration"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -47,18 +51,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--filter", default=None, help="Google Benchmark regex filter")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
                     "(sweep/bench.py)")
+    ap.add_argument("--json", action="store_true",
+                    help="print the medians as one JSON document on stdout (the text goes to stderr)")
     args = ap.parse_args(argv)
     if args.repetitions < 1:
         ap.error("--repetitions must be >= 1")
-    print(f"machine: {machine_line()}")
+    text = sys.stderr if args.json else sys.stdout
+    doc: dict = {"machine": machine_line(), "repetitions": args.repetitions, "benchmarks": {}}
+    print(f"machine: {doc['machine']}", file=text)
     found = False
     for rel, what in BENCHMARKS:
         exe = args.build / rel
         if not exe.exists():
             continue
         found = True
-        print(f"\n{what} ({rel}), medians of {args.repetitions}:")
-        for b in run_one(exe, args.repetitions, args.filter):
+        print(f"\n{what} ({rel}), medians of {args.repetitions}:", file=text)
+        medians = run_one(exe, args.repetitions, args.filter)
+        doc["benchmarks"][str(rel)] = medians
+        for b in medians:
             name = b["run_name"]
             extra = "".join(f"  {k}={v:.4g}" for k, v in b.items()
                             if k not in ("name", "run_name", "run_type", "repetitions", "threads",
@@ -66,16 +76,26 @@ def main(argv: list[str] | None = None) -> int:
                                          "per_family_instance_index", "repetition_index",
                                          "real_time", "cpu_time", "time_unit", "iterations")
                             and isinstance(v, (int, float)))
-            print(f"  {name:50s} {b['real_time']:12.3f} {b['time_unit']}{extra}")
+            print(f"  {name:50s} {b['real_time']:12.3f} {b['time_unit']}{extra}", file=text)
     if args.sweep:
+        import contextlib
+        import io
+
         from .sweep.bench import main as sweep_bench
-        print()
-        if sweep_bench(["--build", str(args.build)]) != 0:
+        print(file=text)
+        captured = io.StringIO()
+        with contextlib.redirect_stdout(captured if args.json else sys.stdout):
+            code = sweep_bench(["--build", str(args.build)] + (["--json"] if args.json else []))
+        if code != 0:
             return 1
+        if args.json:
+            doc["sweep"] = json.loads(captured.getvalue())
         found = True
     if not found:
         print("trunk bench: no benchmark programs in the build (TRUNK_BUILD_BENCH off?)", file=sys.stderr)
         return 1
+    if args.json:
+        print(json.dumps(doc))
     return 0
 
 

@@ -61,15 +61,16 @@ def adaptive_share_from_db(con, params: AdaptiveParams) -> float | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"))
-    ap.add_argument("--out", type=Path, default=Path("out/report"))
+    ap.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"),
+                    help="sweep database, resumed where it holds runs (default out/sweeps.sqlite)")
+    ap.add_argument("--out", type=Path, default=Path("out/report"), help="the report's folder (default out/report)")
     ap.add_argument("--adaptive", action="store_true", help="refine the boundaries instead of the full grids")
     ap.add_argument("--beyond", action="store_true", help="also the tau_T and hip torque limit studies")
-    ap.add_argument("--workers", type=int, default=None)
-    ap.add_argument("--scheduler", default=None)
-    ap.add_argument("--dry-run", action="store_true", help="print the plan and its expected duration only")
-    ap.add_argument("--no-progress", action="store_true")
-    ap.add_argument("--build", type=Path, default=None)
+    ap.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
+    ap.add_argument("--scheduler", default=None, help="run on the Dask cluster at tcp://HOST:PORT")
+    ap.add_argument("--dry-run", action="store_true", help="print the plan and its expected duration only; creates no file")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    ap.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
     args = ap.parse_args(argv)
     if args.workers is not None and args.workers < 1:
         print(f"{PROG}: error: --workers must be >= 1", file=sys.stderr)
@@ -87,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
             workers = max(1, sum(w.get("nthreads", 1) for w in c.scheduler_info()["workers"].values()))
 
     # expected duration: the missing points' predicted work over the workers
-    con = sweep_db.connect(args.db)
+    con = sweep.connect_db(args.db, args.dry_run)
     costs = sweep.cost_model(con)
     parser = sweep.build_parser()
     defaults = mod.default_point()

@@ -1,5 +1,5 @@
 // trunk-twin: the Bullet twin as the robot's CAN nodes on a SocketCAN bus, with its LCM interface.
-//   trunk-twin --iface vcan0 --lockstep --model A --ts 0.15 [--json] [options]   (trunk-twin --help)
+//   trunk-twin -c vcan0 --lockstep --model A --ts 0.15 [--json] [options]   (trunk-twin --help)
 // Exit status: 0 the run finished as a HIL session should, 1 it failed (reported in the JSON and on
 // stderr: lost firmware, refused START, timeouts), 2 bad options or no bus.
 #include <csignal>

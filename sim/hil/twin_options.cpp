@@ -45,7 +45,8 @@ struct TwinCommandLine {
     auto count = [&](const std::string& name, uint32_t& target, const std::string& description) {
       return number(name, "N", [name, &target](double v) { target = to_count(name, v, 1); }, description, target);
     };
-    app.add_option("--iface", o.iface, "CAN interface")->type_name("IFACE")->capture_default_str()->group(session);
+    app.add_option("-c,--channel,--iface", o.iface, "SocketCAN interface (python-can's -c/--channel; --iface the old name)")
+        ->type_name("IFACE")->capture_default_str()->group(session);
     app.add_flag("--lockstep", lockstep,
                  "wait for the firmware's commands each cycle (deterministic; = SIL bit for bit)")
         ->group(session);

@@ -23,6 +23,12 @@ TEST(TwinOptions, PhysicalOptionsReachTheTwinConfig) {
   EXPECT_NO_THROW(o.twin.validate());
 }
 
+TEST(TwinOptions, TheInterfaceTakesPythonCansChannelNamesAndTheOldOne) {
+  EXPECT_EQ(parse({"--lockstep", "--ts", "1", "-c", "vcan2"}).iface, "vcan2");
+  EXPECT_EQ(parse({"--lockstep", "--ts", "1", "--channel", "vcan3"}).iface, "vcan3");
+  EXPECT_EQ(parse({"--lockstep", "--ts", "1", "--iface=vcan4"}).iface, "vcan4");
+}
+
 TEST(TwinOptions, ControlRateSetsThePeriod) {
   const TwinOptions o = parse({"--realtime", "--ts", "1", "--control-hz", "500", "--dt", "0.0005"});
   EXPECT_EQ(o.mode, HilMode::Realtime);
@@ -67,7 +73,7 @@ TEST(TwinOptions, ANegativeValueIsAValueNotAnOption) {
 
 TEST(TwinOptions, HelpShowsEveryOptionWithItsDefault) {
   const std::string help = twin_usage();
-  for (const char* shown : {"--iface IFACE=vcan0", "--lockstep", "--realtime", "--drive-timeout-cycles N=5",
+  for (const char* shown : {"-c,--channel,--iface IFACE=vcan0", "--lockstep", "--realtime", "--drive-timeout-cycles N=5",
                             "--wait-ms MS=500", "--start-timeout-s S=60", "--time-scale X=1",
                             "--start-guard-us US=2000", "--lcm-url URL", "--no-lcm", "--lcm-decimate N=1",
                             "--wait-sim-control", "--json", "--result FILE", "--model NAME=A", "--links",

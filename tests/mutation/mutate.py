@@ -149,6 +149,9 @@ def main(argv: list[str] | None = None) -> int:
             mutants = [m for m in mutants if m.id in want]
         elif ns.quick:
             mutants = [m for m in mutants if m.quick]
+        if ns.list and ns.json:
+            print(json.dumps([{"id": m.id, "quick": m.quick, "file": m.file, "why": m.why} for m in mutants]))
+            return 0
         if ns.list:
             for m in mutants:
                 print(f"{m.id:28s} {'quick' if m.quick else '     '} {m.file}: {m.why}")

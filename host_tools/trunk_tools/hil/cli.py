@@ -34,6 +34,26 @@ TWIN_VALUE_OPTIONS = ["--model", "--links", "--masses", "--head-mass", "--kd", "
                       "--friction", "--settle", "--hold", "--pitch-limit-deg", "--upright-fraction", "--dt",
                       "--dt-support"]
 TWIN_FLAG_OPTIONS = ["--point-mass-links", "--keep-support", "--no-stop-at-failure"]
+# What each forwarded option means (the twin's `trunk-twin --help` / `./trunk sim run --help` give the details).
+TWIN_OPTION_HELP = {
+    "--model": "trunk model A, B, C or rigid (default A)",
+    "--links": "a user trunk: comma list of link lengths [m]",
+    "--masses": "the user trunk's link masses [kg] (default 40 kg/m of length)",
+    "--head-mass": "head mass at the trunk's tip [kg] (default 5)",
+    "--kd": "trunk joint damping Kd [N·m·s/rad] (default 10)",
+    "--tension-tau": "winch lag tau_T [s] (default 0: ideal)",
+    "--support": "what supports the robot until t = Ts: arm+ground, arm, ground, trunk, both or none (default arm+ground)",
+    "--friction": "friction law: two-branch or regularised (default two-branch)",
+    "--settle": "settling time before t = 0 [s] (default 1)",
+    "--hold": "simulated time after 8·Ts [s] (default 2)",
+    "--pitch-limit-deg": "lower-body pitch beyond which the run is a fall [deg] (default: off)",
+    "--upright-fraction": "head at least F·trunk length above the hip counts as upright (default 0.8)",
+    "--dt": "physics step after the support is removed [s] (default 0.0005)",
+    "--dt-support": "physics step while the support is present [s] (default 0.0005)",
+    "--point-mass-links": "trunk links without rotational inertia (point masses at their centres)",
+    "--keep-support": "never remove the support (default: removed at t = Ts)",
+    "--no-stop-at-failure": "keep simulating after a failure (the outcome stays the first failure's)",
+}
 # Software emulation runs the nodes ~70x slower than the host and stalls the whole VM now and then: measured
 # up to 230 ms (p99 of the cycle 45-80 ms at 20 ms cycles). At 60, the drive's 5-cycle command timeout is
 # 300 ms of wall time, the firmware's 10-cycle watchdogs 600 ms: a stall is late frames, not a lost node.
@@ -41,7 +61,8 @@ VM_TIME_SCALE = 60.0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="trunk hil", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="trunk hil", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build", type=Path, default=build_tree.build_dir(), help=argparse.SUPPRESS)
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", dest="mode", action="store_const", const="lockstep",
@@ -50,26 +71,27 @@ def build_parser() -> argparse.ArgumentParser:
                       help="both nodes paced by the wall clock; zero-order hold; late/missing frames counted")
     p.set_defaults(mode="lockstep")
     t = p.add_argument_group("transition (the host's START over CAN)")
-    t.add_argument("--kp", type=float, help="K_low [N.m/rad] (required unless --model rigid)")
-    t.add_argument("--ts", type=float, required=True, help="Ts [s]")
-    t.add_argument("--k-high", type=float, default=5000.0, help="K_high [N.m/rad] (default 5000)")
+    t.add_argument("--kp", type=float, help="K_low [N·m/rad] (required unless --model rigid)")
+    t.add_argument("--ts", type=float, required=True, help="transition time Ts [s]")
+    t.add_argument("--k-high", type=float, default=5000.0, help="K_high [N·m/rad] (default 5000)")
     ph = p.add_argument_group("robot and run protocol (to the twin, as `sim run`)")
     for o in TWIN_VALUE_OPTIONS:
-        ph.add_argument(o)
+        ph.add_argument(o, metavar="VALUE", help=TWIN_OPTION_HELP[o])
     for o in TWIN_FLAG_OPTIONS:
-        ph.add_argument(o, action="store_true")
+        ph.add_argument(o, action="store_true", help=TWIN_OPTION_HELP[o])
     fw = p.add_argument_group("board (to the firmware)")
     fw.add_argument("--control-hz", help="control rate (firmware and twin; default 1000)")
-    fw.add_argument("--hip-torque-limit", help="firmware hip torque saturation [N.m]")
+    fw.add_argument("--hip-torque-limit", help="firmware hip torque saturation [N·m] (default none)")
     s = p.add_argument_group("session")
-    s.add_argument("--transport", choices=["auto", "native", "vm"], default="auto")
+    s.add_argument("--transport", choices=["auto", "native", "vm"], default="auto",
+                   help="native vcan0, the micro-VM, or auto: native where the kernel has SocketCAN (default)")
     s.add_argument("--time-scale", type=float,
                    help=f"real time: pace the nodes X times slower than the wall clock (default 1; {VM_TIME_SCALE:g} "
                         "in the VM, whose emulated CPU cannot keep 1 kHz)")
     s.add_argument("--no-compare-sil", action="store_true", help="lockstep: skip the SIL run on the same machine")
     s.add_argument("--timeout", type=float, default=600.0, help="give up on the session after S (default 600)")
     o = p.add_argument_group("output")
-    o.add_argument("--json", action="store_true", help="print one JSON object")
+    o.add_argument("--json", action="store_true", help="print one JSON object on stdout (progress stays on stderr)")
     o.add_argument("--record", type=Path, help="keep candump.log, lcm.log, result.json (and the nodes' logs) in DIR")
     o.add_argument("--plot", type=Path, help="hip and trunk torques and angles (PNG), from the LCM log")
     o.add_argument("--animate", type=Path, help="stick figure (GIF), from the LCM log")

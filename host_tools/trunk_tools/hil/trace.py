@@ -102,14 +102,15 @@ def write_csv(log_path: str | Path, ts_s: float, out: str | Path, python_dir: st
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="hil-trace", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="hil-trace", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("log", help="an lcm-logger file of a HIL run")
     p.add_argument("--ts", type=float, required=True, help="the run's Ts (for the reference θd)")
     p.add_argument("--lcm-types", help="folder of the generated trunk_lcm package (default: the build's)")
     p.add_argument("--csv", help="write the trace as CSV")
     p.add_argument("--plot", help="torques and angles (PNG)")
     p.add_argument("--animate", help="stick figure (GIF)")
-    p.add_argument("--title", default="")
+    p.add_argument("--title", default="", help="title of the plot and the animation (default none)")
     a = p.parse_args(argv)
     types = a.lcm_types or build_tree.lcm_python_dir()
     try:

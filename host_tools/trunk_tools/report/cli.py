@@ -240,11 +240,14 @@ the foot whenever the support carried no load.</p>
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"))
-    ap.add_argument("--out", type=Path, default=Path("out/report"))
+    ap.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"),
+                    help="the sweep database to report on (default out/sweeps.sqlite), opened read-only")
+    ap.add_argument("--out", type=Path, default=Path("out/report"),
+                    help="folder for the PNG figures and index.html (default out/report; created)")
     ap.add_argument("--trace", action="append", default=[], help="MODEL:K_LOW:TS[:KD], a run to trace (repeatable)")
     ap.add_argument("--no-traces", action="store_true", help="no re-runs for the torque traces")
-    ap.add_argument("--build", type=Path, default=None)
+    ap.add_argument("--build", type=Path, default=None,
+                    help="CMake build folder whose trunk-sim re-runs the traces (default build/ or $TRUNK_BUILD_DIR)")
     args = ap.parse_args(argv)
     try:
         index = build(args.db, args.out, build_tree.build_dir(args.build), args.trace,

@@ -66,8 +66,8 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--points", type=int, default=40, help="runs in the sample (default 40)")
     ap.add_argument("--workers", default=None, help="pool sizes, comma list (default 1..cores)")
-    ap.add_argument("--build", type=Path, default=None)
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
+    ap.add_argument("--json", action="store_true", help="print the figures as one JSON document on stdout (the text on stderr)")
     args = ap.parse_args(argv)
     if args.points < 2:
         ap.error("--points must be >= 2")
@@ -84,18 +84,19 @@ def main(argv: list[str] | None = None) -> int:
     except NativeMissing as e:
         print(f"sweep bench: error: {e}", file=sys.stderr)
         return 2
+    text = sys.stderr if args.json else sys.stdout
     pts = sample_points(mod, args.points)
     one = bench_inprocess(mod, pts)
     print(f"sweep throughput, {args.points} runs of model A over the article's grid (seeded sample), "
-          f"{cores} cores; settle-once snapshot: {'yes' if mod.uses_settle_snapshot() else 'no (each run settles)'}")
+          f"{cores} cores; settle-once snapshot: {'yes' if mod.uses_settle_snapshot() else 'no (each run settles)'}", file=text)
     print(f"  in-process, one core: {one['runs_per_s']:.2f} runs/s, mean run {one['mean_run_ms']:.0f} ms, "
-          f"{one['sim_s_per_wall_s']:.0f}x real time")
+          f"{one['sim_s_per_wall_s']:.0f}x real time", file=text)
     scaling = []
     for w in sizes:
         r = bench_pool(str(mdir), pts, w)
         scaling.append(r)
         print(f"  pool of {w}: {r['runs_per_s']:.2f} runs/s ({r['runs_per_s_per_worker']:.2f} per worker, "
-              f"speed-up {r['runs_per_s'] / scaling[0]['runs_per_s']:.2f} over 1 worker)")
+              f"speed-up {r['runs_per_s'] / scaling[0]['runs_per_s']:.2f} over 1 worker)", file=text)
     if args.json:
         print(json.dumps({"in_process": one, "pool": scaling, "cores": cores}))
     return 0

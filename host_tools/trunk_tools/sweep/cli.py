@@ -45,22 +45,26 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     g = ap.add_argument_group("the grid")
     g.add_argument("--model", default="A", help="trunk models, comma list of A, B, C, rigid (default A)")
-    g.add_argument("--kp", help="K_low range in N.m/rad (required unless every model is rigid)")
+    g.add_argument("--kp", help="K_low range in N·m/rad (required unless every model is rigid)")
     g.add_argument("--ts", required=True, help="Ts range in s")
-    g.add_argument("--kd", default="10", help="trunk damping Kd range, N.m.s/rad (default 10)")
+    g.add_argument("--kd", default="10", help="trunk damping Kd range, N·m·s/rad (default 10)")
     g.add_argument("--tension-tau", default="0", help="winch lag tau_T range in s (default 0: ideal)")
-    g.add_argument("--hip-torque-limit", default="0", help="hip torque limit range in N.m, 0 = none (default)")
+    g.add_argument("--hip-torque-limit", default="0", help="hip torque limit range in N·m, 0 = none (default)")
     f = ap.add_argument_group("fixed parameters (as trunk-sim run)")
-    f.add_argument("--k-high", default="5000")
-    f.add_argument("--support", default=None)
-    f.add_argument("--friction", default=None)
-    f.add_argument("--settle", default=None)
-    f.add_argument("--hold", default=None)
-    f.add_argument("--pitch-limit-deg", default=None)
-    f.add_argument("--upright-fraction", default=None)
-    f.add_argument("--dt", default=None)
-    f.add_argument("--dt-support", default=None)
-    f.add_argument("--control-hz", default=None)
+    f.add_argument("--k-high", default="5000", help="K_high, stiffness before and after [N·m/rad] (default 5000)")
+    f.add_argument("--support", default=None,
+                   help="what supports the robot until t = Ts: arm+ground, arm, ground, trunk, both or none "
+                        "(default arm+ground)")
+    f.add_argument("--friction", default=None, help="friction law: two-branch or regularised (default two-branch)")
+    f.add_argument("--settle", default=None, help="settling time before t = 0 [s] (default 1)")
+    f.add_argument("--hold", default=None, help="simulated time after 8·Ts [s] (default 2)")
+    f.add_argument("--pitch-limit-deg", default=None, help="lower-body pitch beyond which the run is a fall [deg] "
+                   "(default: off)")
+    f.add_argument("--upright-fraction", default=None,
+                   help="head at least F·trunk length above the hip counts as upright (default 0.8)")
+    f.add_argument("--dt", default=None, help="physics step after the support is removed [s] (default 0.0005)")
+    f.add_argument("--dt-support", default=None, help="physics step while the support is present [s] (default 0.0005)")
+    f.add_argument("--control-hz", default=None, help="control rate of firmware and twin [Hz] (default 1000)")
     r = ap.add_argument_group("running")
     r.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"), help="SQLite database (default out/sweeps.sqlite)")
     r.add_argument("--workers", type=int, default=None, help="worker processes (default: every core)")
@@ -70,11 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--coarse", type=int, default=AdaptiveParams.coarse, help="adaptive: first-pass Ts stride")
     r.add_argument("--zoom-stride", type=int, default=AdaptiveParams.zoom_stride,
                    help="adaptive: first-pass Ts stride for Ts <= --zoom-ts")
-    r.add_argument("--zoom-ts", type=float, default=AdaptiveParams.zoom_ts)
+    r.add_argument("--zoom-ts", type=float, default=AdaptiveParams.zoom_ts,
+                   help=f"adaptive: Ts below which --zoom-stride applies [s] (default {AdaptiveParams.zoom_ts:g})")
     r.add_argument("--rerun-stale", action="store_true", help="re-run points stored by another binary (rows replaced)")
     r.add_argument("--retry-errors", action="store_true", help="re-run points whose run failed with an error")
     r.add_argument("--chunk-seconds", type=float, default=1.0, help="work per batch handed to a worker (default 1 s)")
-    r.add_argument("--dry-run", action="store_true", help="print what would run and its expected duration, run nothing")
+    r.add_argument("--dry-run", action="store_true", help="print what would run and its expected duration; runs nothing, creates no file")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
     return ap
@@ -156,6 +161,21 @@ def validate_points(mod, spec: SweepSpec) -> None:
 
 # ---------------------------------------------------------------------------------------------------
 # Throughput model
+
+
+def connect_db(path: Path, dry_run: bool):
+    """The sweep database; for a dry run without creating or changing a file: the database read-only, or,
+    where there is none yet, an empty one in a temporary folder removed at exit."""
+    if not dry_run:
+        return sweep_db.connect(path)
+    if Path(path).exists():
+        return sweep_db.connect(path, readonly=True)
+    import atexit
+    import shutil
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix="trunk-sweep-dry-run-")
+    atexit.register(shutil.rmtree, tmp, True)
+    return sweep_db.connect(Path(tmp) / "empty.sqlite")
 
 
 def cost_model(con) -> dict[str, tuple[float, float]]:
@@ -362,7 +382,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(str(e))
 
     try:
-        con = sweep_db.connect(args.db)
+        con = connect_db(args.db, args.dry_run)
     except (OSError, RuntimeError, sweep_db.sqlite3.Error) as e:
         return fail(f"cannot open the database {args.db}: {e}")
     version = code_version(mod)
