@@ -3,6 +3,8 @@ sent, and its answers read from TRUNK_HIL_STATUS (against a minimal responder on
 real trunk-twin answers it in the HIL suite's sim-control scenario)."""
 from __future__ import annotations
 
+import json
+
 import math
 import threading
 
@@ -111,7 +113,7 @@ def test_cli_reports_the_twins_answer(capsys, build_dir, types):
         assert sc.main(["reset", "--build", str(build_dir), "--lcm-url", URL, "--model", "B"]) == 0
         assert capsys.readouterr().out.strip() == "reset: done; twin idle: reset: model B"
         assert sc.main(["reset", "--build", str(build_dir), "--lcm-url", URL, "--json", "--model", "rigid"]) == 1
-        assert '"accepted": false' in capsys.readouterr().out
+        assert json.loads(capsys.readouterr().out)["accepted"] is False  # all of stdout: one JSON document
     finally:
         done.set()
         t.join()
