@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -226,6 +227,7 @@ def test_dask_local_cluster_and_scheduler_give_the_same_rows(build_dir, binding,
     p = sweep(build_dir, *grid, "--db", str(local), "--workers", "1", "--dask-local")
     assert p.returncode == 0, p.stderr
     assert "Dask LocalCluster" in p.stdout
+    assert re.search(r"Dask LocalCluster: 1 worker\(s\), dashboard at http://\S+:\d+/status", p.stderr), p.stderr
     from distributed import LocalCluster
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         remote = tmp_path / "sched.sqlite"

@@ -9,6 +9,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import sys
 import threading
 import time
 from typing import Callable, Iterable, Iterator
@@ -67,9 +68,12 @@ class DaskPool:
             self._client = Client(scheduler, timeout="20s")
         else:
             self.name = "Dask LocalCluster"
+            # The dashboard on Dask's usual port (another free one if taken), its address on stderr.
             self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=logging.ERROR)
+                                         dashboard_address=":8787", silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
+            print(f"Dask LocalCluster: {workers} worker(s), dashboard at {self._client.dashboard_link}",
+                  file=sys.stderr, flush=True)
         info = self._client.scheduler_info()
         self.workers = max(1, sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()))
 
