@@ -27,6 +27,7 @@ from pathlib import Path
 
 from .. import build_tree
 from . import vm as vm_mod
+from .progress import ConsoleFollower
 from .vcan import interface_exists, kernel_has_can
 
 # Options forwarded to the twin (and to the SIL comparison run), as `trunk-sim run` names them.
@@ -156,13 +157,17 @@ def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, c
         else:
             spec["setup_bus"] = False
             spec_path.write_text(json.dumps(spec, indent=1))
-        with console.open("w") as f:
+        with console.open("w") as f, ConsoleFollower(console):
             code = subprocess.run(cmd, env=build_tree.child_env(), stdout=f, stderr=subprocess.STDOUT,
                                   timeout=timeout_s).returncode
         return {"exit": code, "wall_s": time.monotonic() - t0}
     rwdirs = sorted({spec_path.parent, *(Path(sc["out"]).parent for sc in spec["scenarios"])})
     exec_cmd = f"PYTHONPATH={shlex.quote(build_tree.python_path())} {py} -m trunk_tools.hil.session {spec_path}"
-    r = vm_mod.run(exec_cmd, list(rwdirs), console, timeout_s)
+    print("trunk hil: booting the micro-VM (under software emulation this takes 20-40 s)", file=sys.stderr,
+          flush=True)
+    console.touch()
+    with ConsoleFollower(console):
+        r = vm_mod.run(exec_cmd, list(rwdirs), console, timeout_s)
     return {"exit": r.exit_code, "wall_s": r.wall_s, "kvm": r.kvm}
 
 

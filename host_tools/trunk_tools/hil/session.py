@@ -15,6 +15,7 @@ from pathlib import Path
 
 from . import scenarios
 from .lcm_link import SESSION_URL, LcmMissing
+from .progress import say
 from .processes import SessionError
 from .vcan import kernel_has_can, setup_bus
 
@@ -36,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
             raise SessionError("this kernel has no SocketCAN (socket(AF_CAN) fails)")
         if spec.get("setup_bus", True):
             summary["bus_setup"] = setup_bus(iface)
+        say(f"{iface} up, kernel {os.uname().release}; {len(spec['scenarios'])} scenario(s)")
         for sc in spec["scenarios"]:
             r = scenarios.runner(sc)(sc, build, iface)
             summary["scenarios"].append({"name": r["scenario"], "out": sc["out"]})

@@ -22,6 +22,7 @@ from ...sim import trunk_sim
 from ..host_script import HostScript, session_db
 from ..lcm_link import lcm_tool
 from ..processes import Proc, binaries, read_json, udp_counters, wait_drained
+from ..progress import StatusReporter, say
 from ..vcan import CANDUMP_RCVBUF_BYTES
 
 
@@ -57,6 +58,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         procs.append(twin)
         started = False
         killed_at = None
+        reporter = StatusReporter(result["scenario"])
         deadline = time.monotonic() + timeout_s
         while twin.alive():
             if time.monotonic() > deadline:
@@ -66,11 +68,13 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
             host.pump(10)
             host.read_fw_frames()
             st = host.latest_status
+            reporter.update(st)
             if not started and st is not None and st.state == "waiting_start":
                 answer_t = time.time()
                 host.commander.send("start", k_low=start["k_low"], ts=start["ts"], k_high=start["k_high"])
                 result["host_start_sent_unix_s"] = answer_t
                 started = True
+                say(f"{result['scenario']}: START sent over CAN (K_low {start['k_low']:g}, Ts {start['ts']:g} s)")
             if kill and killed_at is None and host.twin_t_s is not None and host.twin_t_s >= kill["at_t_s"]:
                 victim = fw if kill["node"] == "fw" else twin
                 victim.send_signal(signal.SIGKILL)
