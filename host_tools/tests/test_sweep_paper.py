@@ -22,5 +22,4 @@ def test_paper_plans_the_article_study_set(build_dir, tmp_path):
     to_s = {"s": 1, "min": 60, "h": 3600}
     full, adaptive = float(m[1]) * to_s[m[2]], float(m[3]) * to_s[m[4]]
     assert 0 < adaptive < full
-    import sqlite3
-    assert sqlite3.connect(db).execute("SELECT count(*) FROM runs").fetchone()[0] == 0  # nothing ran
+    assert not db.exists()  # nothing ran, no file created
