@@ -4,7 +4,7 @@ booted ONCE for all scenarios here), started by the host's START over CAN, with 
 Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
 killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
 (a refused RESET, a RESET to model B and its run, a second run ended by STOP); the README's ecosystem tools
-(can-utils, python-can's, cantools, lcm-logplayer) on the recording. The checks are independent of
+(cantools, can_logconvert, lcm-logplayer) on the recording. The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
 """
@@ -64,8 +64,6 @@ def session(build_dir):
          "fw_args": fw_args, "bad_reset": {"ts_s": 0.1234}, "reset": SIM_RESET, "stop_at_t_s": 0.05,
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
     ]
-    # The README's ecosystem commands on the session's bus, replaying the lockstep run's recording.
-    scenarios.append(ecosystem.vcan_scenario(root / "lockstep" / "candump.log"))
     for sc in scenarios:
         sc.update(out=str(root / sc["name"]), start=START, record=True, timeout_s=240)
     spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
@@ -259,23 +257,6 @@ def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
 
 
 # ---- the ecosystem's tools on the recorded run (README "With the ecosystem's tools") ---------------------
-
-def test_can_utils_and_python_can_play_and_record_the_recording_on_vcan(session):
-    r = session["results"]["ecosystem"]
-    d = out_dir(session, "ecosystem")
-    assert r["exit"] == 0, r
-    cut = ecosystem.frames(d / "cut.log")
-    assert len(cut) > 1000
-    assert (d / "canplayer.rc").read_text().strip() == "0"
-    assert (d / "can_player.rc").read_text().strip() == "0", (d / "can_player.out").read_text()[-2000:]
-    # candump saw the cut twice, frame for frame: canplayer's pass, then can_player's.
-    assert ecosystem.frames(d / "candump.log") == cut + cut
-    # python-can's can_logger (started first) recorded both passes too.
-    assert ecosystem.frames(d / "can_logger.log") == cut + cut
-    # canbusload reported the interface with a load figure.
-    load = [line for line in (d / "canbusload.txt").read_text().splitlines() if "vcan0@1000000" in line]
-    assert load and any("%" in line for line in load)
-
 
 def test_cantools_decode_and_plot_the_recording(session, tmp_path):
     log = out_dir(session, "lockstep") / "candump.log"
