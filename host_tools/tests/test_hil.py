@@ -3,7 +3,8 @@ booted ONCE for all scenarios here), started by the host's START over CAN, with 
 
 Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
 killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
-(a refused RESET, a RESET to model B and its run, a second run ended by STOP). The checks are independent of
+(a refused RESET, a RESET to model B and its run, a second run ended by STOP); the README's ecosystem tools
+(cantools, can_logconvert, lcm-logplayer) on the recording. The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
 """
@@ -23,6 +24,8 @@ from trunk_tools.bus.log import convert, read_log
 from trunk_tools.protocol.candump_log import read_candump
 from trunk_tools.hil.trace import load_run, trace_from_lcm_log
 from trunk_tools.export.mcap_export import export_mcap
+
+import ecosystem
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -260,3 +263,38 @@ def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
         window_us = 10 * period_us
         assert fw["fault_flags"] & ~0xF == 0, fw["fault_flags"]
         assert fw["loop"]["tick_late_us"]["max"] >= window_us or twin["cycle_time_us"]["max"] >= window_us
+
+
+# ---- the ecosystem's tools on the recorded run (README "With the ecosystem's tools") ---------------------
+
+def test_cantools_decode_and_plot_the_recording(session, tmp_path):
+    log = out_dir(session, "lockstep") / "candump.log"
+    n = len(ecosystem.frames(log))
+    r = ecosystem.run([ecosystem.VENV_BIN / "cantools", "decode", "--single-line", ecosystem.DBC], stdin=log)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == n and all(" :: " in line for line in lines)
+    assert any(":: HIP_FB(Angle: " in line for line in lines) and any(":: HOST_CMD(" in line for line in lines)
+    png = tmp_path / "hip.png"
+    r = ecosystem.run([ecosystem.VENV_BIN / "cantools", "plot", ecosystem.DBC, "HIP_FB.Angle", "HIP_CMD.TorqueCmd",
+                       "-o", png], stdin=log, MPLBACKEND="Agg")
+    assert r.returncode == 0, r.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_can_logconvert_and_lcm_logplayer_on_the_recording(session, tmp_path):
+    import lcm
+
+    log = out_dir(session, "lockstep") / "candump.log"
+    blf = tmp_path / "bus.blf"
+    r = ecosystem.run([ecosystem.VENV_BIN / "can_logconvert", log, blf])
+    assert r.returncode == 0, r.stderr
+    assert ecosystem.frames(blf) == ecosystem.frames(log)
+    # lcm-logplayer publishes the twin's log; LCM's file provider writes what it publishes (no network).
+    src = out_dir(session, "lockstep") / "lcm.log"
+    played = tmp_path / "played.lcm"
+    r = ecosystem.run([ecosystem.VENV_BIN / "lcm-logplayer", "-s", "1000", "-l", f"file://{played}?mode=w", src])
+    assert r.returncode == 0, r.stderr
+    events = lambda p: [(e.channel, e.data) for e in lcm.EventLog(str(p), "r")]
+    original = events(src)
+    assert original and events(played) == original
