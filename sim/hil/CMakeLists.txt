@@ -4,6 +4,7 @@ if(NOT TRUNK_LCM_FOUND)
 endif()
 
 add_library(trunk_hil_twin STATIC
+  bus_listen.cpp
   bus_observer.cpp
   firmware_status_names.cpp
   hil_report.cpp
@@ -25,7 +26,7 @@ add_executable(trunk-twin trunk_twin_main.cpp)
 target_link_libraries(trunk-twin PRIVATE trunk_hil_twin)
 target_compile_options(trunk-twin PRIVATE ${TRUNK_WARNINGS})
 
-add_executable(trunk_hil_twin_test bus_observer_test.cpp hil_report_test.cpp twin_options_test.cpp)
+add_executable(trunk_hil_twin_test bus_listen_test.cpp bus_observer_test.cpp hil_report_test.cpp twin_options_test.cpp)
 target_link_libraries(trunk_hil_twin_test PRIVATE trunk_hil_twin nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_options(trunk_hil_twin_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(trunk_hil_twin_test PROPERTIES LABELS sim)

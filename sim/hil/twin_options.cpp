@@ -77,6 +77,14 @@ struct TwinCommandLine {
              o.start_guard_us = v;
            },
            "lockstep: pause between seeing START and sending SYNC, us", o.start_guard_us);
+    number("--listen-ms", "MS",
+           [this](double v) {
+             if (!(v >= 0.0 && v <= 60000.0)) throw HilOptionError("--listen-ms must be in 0..60000");
+             o.listen_ms = v;
+           },
+           "listen MS before sending anything and refuse the bus if a hip drive, winch or posture sensor "
+           "heartbeat is heard (a robot or another twin on it; 0: no check)",
+           o.listen_ms);
     app.add_option("--lcm-url", o.lcm_url, "LCM provider (default: LCM_DEFAULT_URL or LCM's own default)")
         ->type_name("URL")
         ->group(session);

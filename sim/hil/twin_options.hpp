@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/bus_listen.hpp"
 #include "twin_config.hpp"
 
 namespace trunk::sim {
@@ -33,6 +34,7 @@ struct TwinOptions {
   double start_timeout_s = 60.0;       // longest wait at t = 0 for the host's START
   double time_scale = 1.0;             // realtime: wall µs per simulated µs (emulated machines)
   double start_guard_us = 2000.0;      // lockstep: START seen -> SYNC, so every node has the START first
+  double listen_ms = kDefaultListenWindow_ms;  // listen before sending: refuse a bus with a robot node (0: don't)
   std::string lcm_url;                 // "" = LCM's default (LCM_DEFAULT_URL or its built-in)
   bool lcm = true;
   uint32_t lcm_decimate = 1;           // publish the state every N cycles

@@ -69,7 +69,7 @@ TEST(TwinOptions, HelpShowsEveryOptionWithItsDefault) {
   const std::string help = twin_usage();
   for (const char* shown : {"--iface IFACE=vcan0", "--lockstep", "--realtime", "--drive-timeout-cycles N=5",
                             "--wait-ms MS=500", "--start-timeout-s S=60", "--time-scale X=1",
-                            "--start-guard-us US=2000", "--lcm-url URL", "--no-lcm", "--lcm-decimate N=1",
+                            "--start-guard-us US=2000", "--listen-ms MS=250", "--lcm-url URL", "--no-lcm", "--lcm-decimate N=1",
                             "--wait-sim-control", "--json", "--result FILE", "--model NAME=A", "--links",
                             "--masses", "--head-mass KG=5", "--point-mass-links", "--ts TS", "--kd KD=10",
                             "--tension-tau TAU=0", "--support MODE=arm+ground", "--keep-support",
@@ -80,6 +80,14 @@ TEST(TwinOptions, HelpShowsEveryOptionWithItsDefault) {
     EXPECT_NE(help.find(shown), std::string::npos) << shown;
   }
   EXPECT_NE(help.find("N.m.s/rad"), std::string::npos);  // units in the descriptions
+}
+
+TEST(TwinOptions, ListenWindowIsInMillisecondsAndZeroTurnsTheCheckOff) {
+  EXPECT_DOUBLE_EQ(parse({"--lockstep", "--ts", "1"}).listen_ms, kDefaultListenWindow_ms);
+  EXPECT_DOUBLE_EQ(parse({"--lockstep", "--ts", "1", "--listen-ms", "0"}).listen_ms, 0.0);
+  EXPECT_DOUBLE_EQ(parse({"--lockstep", "--ts", "1", "--listen-ms", "400"}).listen_ms, 400.0);
+  EXPECT_THROW(parse({"--lockstep", "--ts", "1", "--listen-ms", "-1"}), HilOptionError);
+  EXPECT_THROW(parse({"--lockstep", "--ts", "1", "--listen-ms", "nan"}), HilOptionError);
 }
 
 TEST(TwinOptions, SimControlModeDoesNotNeedTs) {

@@ -7,6 +7,7 @@
 
 #include "hal/linux_clock.hpp"
 #include "hal/socketcan_port.hpp"
+#include "hil/bus_listen.hpp"
 #include "hil/hil_run.hpp"
 #include "hil/lcm_link.hpp"
 #include "hil/lockstep_runner.hpp"
@@ -42,6 +43,20 @@ struct TwinSession::Impl {
     if (lcm) lcm->publish(run_result_message(r));
   }
 
+  // Listen first: the twin answers as the robot's nodes only on a bus where none of them is.
+  bool bus_is_free() {
+    const auto window_us = static_cast<uint64_t>(opt.listen_ms * 1000.0);
+    const ListenResult r = listen_for_robot_nodes(can, clock, window_us, [this](uint64_t timeout_us) {
+      can.wait_readable(static_cast<uint32_t>(timeout_us));
+    });
+    if (!r.node_heard) return true;
+    std::fprintf(stderr,
+                 "trunk-twin: error: %s heard on %s (id 0x%03x): this bus already has a %s node (a robot, or another "
+                 "twin), which the twin would answer for; it will not (--listen-ms 0 skips this check)\n",
+                 r.frame_name, opt.iface.c_str(), static_cast<unsigned>(r.frame_id), r.node);
+    return false;
+  }
+
   int serve() {
     const fw::SocketCanOpenStatus st = can.open(opt.iface.c_str());
     if (st != fw::SocketCanOpenStatus::Ok) {
@@ -49,6 +64,7 @@ struct TwinSession::Impl {
                    fw::socketcan_open_status_name(st), can.last_errno());
       return 2;
     }
+    if (opt.listen_ms > 0.0 && !bus_is_free()) return 2;
     port = std::make_unique<ObservingPort>(can, [this](const fw::CanFrame& f) { observer.on_frame(f, now()); });
     if (opt.lcm) {
       try {

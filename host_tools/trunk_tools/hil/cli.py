@@ -4,8 +4,11 @@ SocketCAN bus, started by a host command over CAN, with the recorders running.
     ./trunk hil --model A --kp 200 --ts 0.15 [--lockstep | --realtime] [--json] [--record DIR]
                 [--plot FILE.png] [--animate FILE.gif] [--trace FILE.csv] [physical options as `sim run`]
 
-The bus: native vcan where the kernel has SocketCAN (in a private network namespace when run as root),
-otherwise the micro-VM of hil/vm.py, booted once for the whole session; `transport` says which. The twin gets
+The bus: where the kernel has SocketCAN, a vcan0 of the session's own in a private network namespace (as
+root, or as a user where the vcan module is loaded and user namespaces work), else the existing vcan0 as it
+is; `--iface NAME` (`-c`, python-can's name) any existing interface as it is, a real adapter included (bit
+rate and state checked first; LCM not isolated then); where the kernel has no CAN, the micro-VM of
+hil/vm.py, booted once for the whole session. `transport` and `bus_namespace` say which. The twin gets
 the physical parameters as its options; the firmware gets only its board configuration and, over CAN,
 the host's START (K_low, Ts, K_high). --json prints the `sim run` object plus transport, cycles,
 late/missing frames, cycle jitter, the measured bus load and, in lockstep, the SIL run's hash on the same
@@ -23,11 +26,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from .. import build_tree
 from . import vm as vm_mod
-from .vcan import interface_exists, kernel_has_can
+from .processes import read_json
+from .link import LinkError, dbc_bitrate_bps, describe, read_link, refusal
+from .vcan import kernel_has_can, vcan_available
 
 # Options forwarded to the twin (and to the SIL comparison run), as `trunk-sim run` names them.
 TWIN_VALUE_OPTIONS = ["--model", "--links", "--masses", "--head-mass", "--kd", "--tension-tau", "--support",
@@ -62,7 +68,14 @@ def build_parser() -> argparse.ArgumentParser:
     fw.add_argument("--control-hz", help="control rate (firmware and twin; default 1000)")
     fw.add_argument("--hip-torque-limit", help="firmware hip torque saturation [N.m]")
     s = p.add_argument_group("session")
-    s.add_argument("--transport", choices=["auto", "native", "vm"], default="auto")
+    s.add_argument("--transport", choices=["auto", "native", "vm"], default="auto",
+                   help="native: this kernel's SocketCAN; vm: the micro-VM; auto (default): native where the kernel "
+                        "has CAN")
+    s.add_argument("--iface", "-c", "--channel", dest="iface", metavar="NAME",
+                   help="use this existing SocketCAN interface as it is (vcan1, can0, ...), in this network "
+                        "namespace: nothing is created or changed, LCM traffic is not isolated; a real controller "
+                        "must run at the DBC's bit rate and not be bus-off. Default: a vcan0 of the session's own "
+                        "(a private network namespace) where it can have one, else the existing vcan0")
     s.add_argument("--time-scale", type=float,
                    help=f"real time: pace the nodes X times slower than the wall clock (default 1; {VM_TIME_SCALE:g} "
                         "in the VM, whose emulated CPU cannot keep 1 kHz)")
@@ -109,34 +122,119 @@ def scenario_from_args(a: argparse.Namespace, out: Path) -> dict:
             "timeout_s": max(60.0, a.timeout - 60.0)}
 
 
-def choose_transport(requested: str) -> tuple[str, str]:
-    """('native' | 'vm', why). SystemExit(2) when neither is possible."""
-    native_ok = kernel_has_can() and (os.geteuid() == 0 or interface_exists("vcan0"))
-    if requested == "native" or (requested == "auto" and native_ok):
-        if not native_ok:
-            raise SystemExit("trunk hil: error: this kernel has no SocketCAN (or no vcan0 and not root)")
-        return "native", "the kernel has SocketCAN"
+@dataclass(frozen=True)
+class BusPlan:
+    """Where the session's bus is: the micro-VM, a private network namespace of the session's own (its own
+    vcan, LCM isolated), or the user's interface as it is, in the user's namespace (LCM not isolated)."""
+    transport: str     # native | vm
+    why: str
+    iface: str
+    namespace: str     # vm | private | host
+    unshare: tuple[str, ...] = ()  # the command that enters the private namespace
+
+    @property
+    def own_bus(self) -> bool:
+        return self.namespace != "host"
+
+    @property
+    def lcm_isolated(self) -> bool:
+        return self.namespace != "host"
+
+
+def _userns_works() -> bool:
+    """Unprivileged user namespaces are enabled (some distributions turn them off)."""
+    try:
+        return subprocess.run(["unshare", "-rn", "true"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+class NoBus(RuntimeError):
+    """No bus for the session: the message says what is missing (a permission, a module, an interface)."""
+
+
+
+
+def plan_user_iface(iface: str) -> BusPlan:
+    """--iface: the user's interface as it is, checked in this (the session's) namespace."""
+    try:
+        link = read_link(iface)
+    except LinkError as e:
+        raise NoBus(str(e)) from None
+    if link is None:
+        raise NoBus(f"no interface {iface} here (ip link show {iface}); a vcan: sudo modprobe vcan && "
+                         f"sudo ip link add dev {iface} type vcan && sudo ip link set {iface} up")
+    why = refusal(link, dbc_bitrate_bps())
+    if why:
+        raise NoBus(why)
+    return BusPlan("native", f"--iface: {describe(link)}", iface, "host")
+
+
+def plan_native_vcan0() -> BusPlan:
+    """The kernel has SocketCAN; the default bus vcan0, for every starting point: as root, or as a user where
+    the vcan module is loaded and user namespaces work, a private namespace that makes its own vcan0 (the
+    host's, present or not, up or down, is left alone); else the host's vcan0 as it is, if it is up."""
+    if shutil.which("unshare"):
+        if os.geteuid() == 0:
+            return BusPlan("native", "the kernel has SocketCAN; a private network namespace with its own vcan0",
+                           "vcan0", "private", ("unshare", "-n"))
+        if vcan_available() and _userns_works():
+            return BusPlan("native", "the kernel has SocketCAN; a private (user) network namespace with its own "
+                           "vcan0", "vcan0", "private", ("unshare", "-rn"))
+    link = read_link("vcan0")
+    if link is not None and link.up:
+        return BusPlan("native", "the kernel has SocketCAN; the existing vcan0 (not root: no private namespace)",
+                       "vcan0", "host")
+    if link is not None:
+        raise NoBus("vcan0 is down, and bringing it up needs CAP_NET_ADMIN (root): sudo ip link set vcan0 up")
+    if not vcan_available():
+        raise NoBus("no vcan0 here, and the vcan module is not loaded (loading it needs root): sudo modprobe "
+                         "vcan, or make vcan0: sudo modprobe vcan && sudo ip link add dev vcan0 type vcan && "
+                         "sudo ip link set vcan0 up")
+    raise NoBus("no vcan0 here, and creating it needs CAP_NET_ADMIN (root; user namespaces are disabled "
+                     "here): sudo ip link add dev vcan0 type vcan && sudo ip link set vcan0 up")
+
+
+def plan_bus(requested: str, iface: str | None = None) -> BusPlan:
+    """The session's bus. NoBus (one line; the CLI exits 2) when there is none."""
+    if iface is not None:
+        if requested == "vm":
+            raise NoBus("--iface is an interface of this machine: not with --transport vm")
+        if not kernel_has_can():
+            raise NoBus("this kernel has no SocketCAN (socket(AF_CAN) fails: the can and can-raw modules are "
+                             f"missing), so it has no {iface}")
+        return plan_user_iface(iface)
+    if requested != "vm" and kernel_has_can():
+        return plan_native_vcan0()
+    if requested == "native":
+        raise NoBus("this kernel has no SocketCAN (socket(AF_CAN) fails: the can and can-raw modules are "
+                         "missing); --transport vm boots a micro-VM that has it")
     s = vm_mod.support()
     if not s.ok:
-        raise SystemExit(f"trunk hil: error: the kernel has no SocketCAN and the micro-VM is not ready: {s.reason}")
-    return "vm", "the kernel has no SocketCAN: micro-VM with Debian's kernel"
+        raise NoBus(f"the kernel has no SocketCAN and the micro-VM is not ready: {s.reason}")
+    return BusPlan("vm", "the kernel has no SocketCAN: micro-VM with Debian's kernel", "vcan0", "vm")
 
 
-def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, console: Path) -> dict:
-    """Runs hil/session.py with the spec natively or in one VM boot. Returns facts about the run itself."""
+def choose_transport(requested: str) -> tuple[str, str]:
+    """('native' | 'vm', why) for the default bus. NoBus when neither is possible."""
+    plan = plan_bus(requested)
+    return plan.transport, plan.why
+
+
+def run_session(spec: dict, spec_path: Path, transport: str | BusPlan, timeout_s: float, console: Path) -> dict:
+    """Runs hil/session.py with the spec natively (in the plan's namespace) or in one VM boot. Returns facts
+    about the run itself. A transport name alone: the default bus of plan_bus for it."""
+    plan = transport if isinstance(transport, BusPlan) else plan_bus(transport)
+    spec["iface"] = plan.iface
+    spec["own_bus"] = plan.own_bus
     spec_path.write_text(json.dumps(spec, indent=1))
     py = sys.executable
     cmd = [py, "-m", "trunk_tools.hil.session", str(spec_path)]
     t0 = time.monotonic()
-    if transport == "native":
-        if os.geteuid() == 0 and shutil.which("unshare"):
-            cmd = ["unshare", "-n", *cmd]  # a private network namespace: its own vcan0 and LCM multicast
-        else:
-            spec["setup_bus"] = False
-            spec_path.write_text(json.dumps(spec, indent=1))
+    if plan.transport == "native":
         with console.open("w") as f:
-            code = subprocess.run(cmd, env=build_tree.child_env(), stdout=f, stderr=subprocess.STDOUT,
-                                  timeout=timeout_s).returncode
+            code = subprocess.run([*plan.unshare, *cmd], env=build_tree.child_env(), stdout=f,
+                                  stderr=subprocess.STDOUT, timeout=timeout_s).returncode
         return {"exit": code, "wall_s": time.monotonic() - t0}
     rwdirs = sorted({spec_path.parent, *(Path(sc["out"]).parent for sc in spec["scenarios"])})
     exec_cmd = f"PYTHONPATH={shlex.quote(build_tree.python_path())} {py} -m trunk_tools.hil.session {spec_path}"
@@ -144,7 +242,7 @@ def run_session(spec: dict, spec_path: Path, transport: str, timeout_s: float, c
     return {"exit": r.exit_code, "wall_s": r.wall_s, "kvm": r.kvm}
 
 
-def compose(result: dict, transport: str, why: str, session: dict) -> dict:
+def compose(result: dict, transport: str, why: str, session: dict, plan: BusPlan | None = None) -> dict:
     """The `sim run` object of the twin, with the firmware's own view and the HIL figures."""
     twin = result.get("twin")
     if twin is None:
@@ -164,6 +262,10 @@ def compose(result: dict, transport: str, why: str, session: dict) -> dict:
     out["bus_frames"] = bus.get("frames")
     out["transport"] = transport
     out["transport_reason"] = why
+    if plan is not None:
+        out["iface"] = plan.iface
+        out["bus_namespace"] = plan.namespace
+        out["lcm_isolated"] = plan.lcm_isolated
     out["session_wall_s"] = session["wall_s"]
     if transport == "vm":
         out["vm_kvm"] = session.get("kvm", False)
@@ -191,7 +293,14 @@ def main(argv: list[str] | None = None) -> int:
     for f in (a.plot, a.animate, a.trace):
         if f is not None and not f.resolve().parent.is_dir():
             p.error(f"folder '{f.parent}' does not exist")
-    transport, why = choose_transport(a.transport)
+    if a.kp is None and (a.model or "").lower() != "rigid":
+        p.error("--kp is required for a trunk with joints (K_low in N.m/rad)")
+    try:
+        plan = plan_bus(a.transport, a.iface)
+    except NoBus as e:
+        print(f"trunk hil: error: {e}", file=sys.stderr)
+        return 2
+    transport, why = plan.transport, plan.why
     if a.mode == "realtime" and a.time_scale is None:
         a.time_scale = VM_TIME_SCALE if transport == "vm" else 1.0
     build = a.build.resolve()
@@ -208,18 +317,25 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(tmp) / "run"
     session_dir = Path(tempfile.mkdtemp(prefix="trunk-hil-session-"))
     try:
-        spec = {"build": str(build), "iface": "vcan0", "summary": str(session_dir / "summary.json"),
+        spec = {"build": str(build), "summary": str(session_dir / "summary.json"),
                 "scenarios": [scenario_from_args(a, out)]}
-        print(f"trunk hil: {a.mode} on vcan0 via {transport} ({why})", file=sys.stderr)
-        session = run_session(spec, session_dir / "spec.json", transport, a.timeout, session_dir / "console.log")
+        print(f"trunk hil: {a.mode} on {plan.iface} via {transport} ({why})", file=sys.stderr)
+        if not plan.lcm_isolated:
+            print(f"trunk hil: note: LCM traffic is not isolated: the run's LCM messages go to every LCM program "
+                  "on this machine, and theirs to the run", file=sys.stderr)
+        session = run_session(spec, session_dir / "spec.json", plan, a.timeout, session_dir / "console.log")
         try:
             result = json.loads((out / "result.json").read_text())
         except (OSError, ValueError):
+            summary = read_json(session_dir / "summary.json") or {}
+            if summary.get("error"):  # the bus could not be set up: one line, as for bad options
+                print(f"trunk hil: error: {summary['error']}", file=sys.stderr)
+                return 2
             tail = (session_dir / "console.log").read_text()[-3000:] if (session_dir / "console.log").exists() else ""
             print(f"trunk hil: error: the session produced no result (exit {session['exit']}).\n{tail}",
                   file=sys.stderr)
             return 1
-        res = compose(result, transport, why, session)
+        res = compose(result, transport, why, session, plan)
         if a.record:
             (out / "hil.json").write_text(json.dumps(res, indent=1))
         if a.plot or a.animate or a.trace:

@@ -1,10 +1,14 @@
 """One HIL session on a machine whose kernel has SocketCAN (natively, or inside the micro-VM of vm.py):
-bring up vcan0 and the LCM multicast route, then run each scenario of the spec (scenarios/, one module a
-kind) and write a summary.
+set up the bus, then run each scenario of the spec (scenarios/, one module a kind) and write a summary.
 
     python -m trunk_tools.hil.session SPEC.json
 
-SPEC: {"build": DIR, "iface": "vcan0", "setup_bus": true, "summary": FILE, "scenarios": [SCENARIO, ...]}
+SPEC: {"build": DIR, "iface": "vcan0", "own_bus": true, "summary": FILE, "scenarios": [SCENARIO, ...]}
+
+own_bus true (a private network namespace, or the micro-VM): the vcan interface is created if this
+namespace has none and brought up, with LCM's multicast route on lo. false (the user's interface, in the
+user's namespace): nothing is changed; the interface must exist here, be up, and (a real controller) run at
+the DBC's bit rate and not be bus-off, else the session ends with a one-line error.
 """
 from __future__ import annotations
 
@@ -16,7 +20,8 @@ from pathlib import Path
 from . import scenarios
 from .lcm_link import SESSION_URL, LcmMissing
 from .processes import SessionError
-from .vcan import kernel_has_can, setup_bus
+from .link import dbc_bitrate_bps
+from .vcan import check_bus, kernel_has_can, setup_bus
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,8 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if not kernel_has_can():
             raise SessionError("this kernel has no SocketCAN (socket(AF_CAN) fails)")
-        if spec.get("setup_bus", True):
+        if spec.get("own_bus", True):
             summary["bus_setup"] = setup_bus(iface)
+        else:
+            summary["bus_setup"] = check_bus(iface, dbc_bitrate_bps())
         for sc in spec["scenarios"]:
             r = scenarios.runner(sc)(sc, build, iface)
             summary["scenarios"].append({"name": r["scenario"], "out": sc["out"]})

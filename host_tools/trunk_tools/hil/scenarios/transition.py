@@ -22,7 +22,7 @@ from ...sim import trunk_sim
 from ..host_script import HostScript, session_db
 from ..lcm_link import lcm_tool
 from ..processes import Proc, binaries, read_json, udp_counters, wait_drained
-from ..vcan import CANDUMP_RCVBUF_BYTES
+from ..vcan import candump_buffer_args
 
 
 def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
@@ -42,7 +42,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
     notes: list[str] = []
     try:
         if record:
-            procs.append(Proc("candump", ["candump", "-L", "-r", str(CANDUMP_RCVBUF_BYTES), iface], out,
+            procs.append(Proc("candump", ["candump", "-L", *candump_buffer_args(), iface], out,
                               stdout=out / "candump.log"))
             procs.append(Proc("lcm-logger", [str(lcm_tool("lcm-logger")), "-f", "-q", str(out / "lcm.log")], out))
         t_host = time.monotonic()
