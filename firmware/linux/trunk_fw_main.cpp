@@ -22,7 +22,9 @@
 // A host program (CLI11 and nlohmann-json may throw); the loop itself allocates nothing: statistics
 // are fixed histograms.
 #include <CLI/CLI.hpp>
+#include <net/if.h>
 #include <nlohmann/json.hpp>
+#include <sys/ioctl.h>
 
 #include <cerrno>
 #include <cinttypes>
@@ -215,6 +217,28 @@ void write_status(const Options& o, const FirmwareNode& node, const CycleRunner:
   if (!f) std::fprintf(stderr, "trunk-fw: cannot write %s: %s\n", o.status_file.c_str(), std::strerror(errno));
 }
 
+// What to do about a SocketCAN open failure, in the words of the machine it happened on.
+const char* open_failure_hint(SocketCanOpenStatus status, int err) {
+  switch (status) {
+    case SocketCanOpenStatus::NoCanSupport:
+      return "this kernel has no SocketCAN: the can and can-raw modules are missing";
+    case SocketCanOpenStatus::NoSuchInterface:
+      return "no interface of that name in this network namespace: ip link show";
+    case SocketCanOpenStatus::PermissionDenied:
+      return "permission denied";
+    default:
+      return std::strerror(err);
+  }
+}
+
+// Whether the interface is administratively up (a down one binds, then fails every send).
+bool interface_is_up(int fd, const std::string& iface) {
+  ifreq req{};
+  std::strncpy(req.ifr_name, iface.c_str(), IFNAMSIZ - 1);
+  if (ioctl(fd, SIOCGIFFLAGS, &req) != 0) return true;  // unknown: let the port report what happens
+  return (req.ifr_flags & IFF_UP) != 0;
+}
+
 // The runner's schedule from the options, on the wall clock.
 CycleRunner::Config runner_config(const Options& o, int64_t control_period_us) {
   CycleRunner::Config c;
@@ -244,8 +268,13 @@ int main(int argc, char** argv) {
   static SocketCanPort port;
   const SocketCanOpenStatus open_status = port.open(o.iface.c_str());
   if (open_status != SocketCanOpenStatus::Ok) {
-    std::fprintf(stderr, "trunk-fw: error: cannot open CAN interface %s: %s (errno %d)\n", o.iface.c_str(),
-                 trunk::fw::socketcan_open_status_name(open_status), port.last_errno());
+    std::fprintf(stderr, "trunk-fw: error: cannot open CAN interface %s: %s (%s)\n", o.iface.c_str(),
+                 trunk::fw::socketcan_open_status_name(open_status), open_failure_hint(open_status, port.last_errno()));
+    return 2;
+  }
+  if (!interface_is_up(port.fd(), o.iface)) {
+    std::fprintf(stderr, "trunk-fw: error: CAN interface %s is down (sudo ip link set %s up)\n", o.iface.c_str(),
+                 o.iface.c_str());
     return 2;
   }
   static FirmwareNode node(config, port);
