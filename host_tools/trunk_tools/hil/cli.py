@@ -153,8 +153,6 @@ class NoBus(RuntimeError):
     """No bus for the session: the message says what is missing (a permission, a module, an interface)."""
 
 
-
-
 def plan_user_iface(iface: str) -> BusPlan:
     """--iface: the user's interface as it is, checked in this (the session's) namespace."""
     try:
