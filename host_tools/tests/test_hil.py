@@ -3,7 +3,12 @@ booted ONCE for all scenarios here), started by the host's START over CAN, with 
 
 Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
 killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
-(a refused RESET, a RESET to model B and its run, a second run ended by STOP). The checks are independent of
+(a refused RESET, a RESET to model B and its run, a second run ended by STOP). The lockstep and the
+real-time runs are `./trunk hil` itself, run natively on the session's kernel bus as a user would: lockstep
+as root where vcan0 already exists and is up (the session made it: `./trunk hil` makes its own in a private
+namespace, whose /sys/class/net still lists this one), real time as an ordinary user in a fresh network
+namespace without vcan0 (a private user namespace with its own); plus the one-line refusals of a user
+without a bus. The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
 """
@@ -11,6 +16,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -22,6 +28,7 @@ from trunk_tools.protocol.decode import FrameDecoder
 from trunk_tools.bus.log import convert, read_log
 from trunk_tools.protocol.candump_log import read_candump
 from trunk_tools.hil.trace import trace_from_lcm_log
+from trunk_tools.sim import trunk_sim
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -30,6 +37,13 @@ DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
 PERIOD_S = 0.001
 SILENCE_MS = 3000
 SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "hold_s": 1.0}  # = SHORT
+RUN_SUBDIR = "run"  # `./trunk hil --record` of a scenario that runs the command itself
+NOBODY = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+
+
+def trunk_hil(build_dir: Path, *args: str) -> list[str]:
+    """`./trunk hil` as the session's kernel runs it (the trunk script's command)."""
+    return [sys.executable, "-m", "trunk_tools.hil", "--build", str(build_dir), "--transport", "native", *args]
 
 
 @pytest.fixture(scope="module")
@@ -39,21 +53,30 @@ def session(build_dir):
             pytest.fail(f"{exe} is missing: build first (./trunk setup)")
     try:
         transport, why = hil.choose_transport("auto")
-    except SystemExit as e:
+    except hil.NoBus as e:
         pytest.skip(f"no SocketCAN bus here: {e}")
     scale = hil.VM_TIME_SCALE if transport == "vm" else 1.0
     root = Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
+    root.chmod(0o755)  # the ordinary user's run reaches its folder (made writable for it) through this one
     fw_args = ["--silence-ms", str(SILENCE_MS)]
     scenarios = [
-        {"name": "lockstep", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15"], "fw_args": fw_args,
-         "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15"]},
+        # ./trunk hil as root, the session's vcan0 up: its own vcan0 in a private namespace, SIL compared there.
+        {"name": "lockstep", "kind": "command", "timeout_s": 400,
+         "cmd": trunk_hil(build_dir, "--record", f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200",
+                          "--ts", "0.15")},
         {"name": "fw_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", "--wait-ms", "300", *SHORT],
          "fw_args": fw_args, "kill": {"node": "fw", "at_t_s": 0.1}},
         {"name": "twin_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", *SHORT],
          "fw_args": fw_args, "kill": {"node": "twin", "at_t_s": 0.1, "after_s": SILENCE_MS / 1000 + 2.0}},
-        {"name": "realtime", "mode": "realtime",
-         "twin_args": ["--model", "A", "--ts", "0.15", *RT_SHORT, "--time-scale", str(scale)],
-         "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT]},
+        # ./trunk hil as an ordinary user in a fresh network namespace: no vcan0 there (sysfs lists the session's).
+        {"name": "realtime", "kind": "command", "timeout_s": 400,
+         "cmd": ["sh", "-c", 'chmod 777 "$0" && exec unshare -n "$@"', "{out}", *NOBODY,
+                 *trunk_hil(build_dir, "--realtime", "--time-scale", str(scale), "--record", f"{{out}}/{RUN_SUBDIR}",
+                            "--json", "--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT)]},
+        # A user in a namespace without the interface asked for: one line, exit 2, before anything starts.
+        {"name": "no_bus", "kind": "command", "timeout_s": 120,
+         "cmd": ["unshare", "-n", *NOBODY, *trunk_hil(build_dir, "--iface", "vcan7", "--model", "A", "--kp", "200",
+                                                      "--ts", "0.15")]},
         {"name": "socketcan_tests", "kind": "command",
          "cmd": [str(build_dir / "firmware/hal/trunk_fw_hal_test"), "--gtest_filter=*Vcan0*",
                  "--gtest_output=json:{out}/gtest.json"]},
@@ -62,15 +85,22 @@ def session(build_dir):
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
     ]
     for sc in scenarios:
-        sc.update(out=str(root / sc["name"]), start=START, record=True, timeout_s=240)
+        sc.setdefault("timeout_s", 240)
+        sc.update(out=str(root / sc["name"]), start=START, record=True)
     spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
     facts = hil.run_session(spec, root / "spec.json", transport, 900.0, root / "console.log")
     results = {}
     for sc in scenarios:
         try:
             results[sc["name"]] = json.loads((Path(sc["out"]) / "result.json").read_text())
+            if RUN_SUBDIR in " ".join(sc.get("cmd", [])):  # ./trunk hil's own record: the run's result
+                results[sc["name"] + "_cmd"] = cmd = results[sc["name"]]
+                results[sc["name"]] = None
+                results[sc["name"]] = json.loads((Path(sc["out"]) / RUN_SUBDIR / "result.json").read_text())
         except (OSError, ValueError):
             console = (root / "console.log").read_text()[-3000:] if (root / "console.log").exists() else ""
+            if results.get(sc["name"], 0) is None:
+                console = f"exit {cmd.get('exit')}: {cmd.get('stderr', '')[-3000:]} {cmd.get('error', '')}"
             pytest.fail(f"scenario {sc['name']} left no result (session exit {facts['exit']}):\n{console}")
     print(f"\nHIL session via {transport}: {facts['wall_s']:.1f} s for {len(scenarios)} scenarios")
     rt = (results["realtime"].get("twin") or {}).get("cycle_time_us")
@@ -81,7 +111,8 @@ def session(build_dir):
 
 
 def out_dir(session, name) -> Path:
-    return session["root"] / name
+    d = session["root"] / name
+    return d / RUN_SUBDIR if (d / RUN_SUBDIR).is_dir() else d
 
 
 def decoded_candump(path: Path):
@@ -231,9 +262,10 @@ def test_sim_control_resets_runs_and_stops_the_twin(session):
 
 # ---- real time ---------------------------------------------------------------------------------------------
 
-def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
+def test_realtime_gives_the_sil_outcome_and_reports_timing(session, build_dir):
     r = session["results"]["realtime"]
-    twin, sil = r["twin"], r["sil"]
+    twin = r["twin"]
+    sil = trunk_sim.run(build_dir, ["--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT])
     assert twin["hil_ok"], twin["hil_failure"]
     assert twin["outcome"] == sil["outcome"] == "success"
     assert twin["cycles"] == sil["cycles"]
@@ -251,3 +283,36 @@ def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
         window_us = 10 * period_us
         assert fw["fault_flags"] & ~0xF == 0, fw["fault_flags"]
         assert fw["loop"]["tick_late_us"]["max"] >= window_us or twin["cycle_time_us"]["max"] >= window_us
+
+
+# ---- ./trunk hil natively on a kernel with SocketCAN ---------------------------------------------------
+
+def hil_json(session, name) -> dict:
+    cmd = session["results"][f"{name}_cmd"]
+    assert cmd["exit"] == 0, cmd.get("stderr", "")[-3000:]
+    return json.loads(cmd["stdout"])
+
+
+def test_trunk_hil_as_root_beside_an_existing_vcan0_makes_its_own_and_equals_sil(session):
+    """The issue's case: vcan0 made and up before, `./trunk hil` as root (a private namespace, where the
+    existing vcan0 is not, though /sys/class/net lists it)."""
+    out = hil_json(session, "lockstep")
+    assert (out["transport"], out["bus_namespace"], out["iface"], out["lcm_isolated"]) == ("native", "private",
+                                                                                         "vcan0", True)
+    assert out["hil_ok"], out.get("hil_failure")
+    assert out["equals_sil"] is True and out["trajectory_sha256"] == out["sil_trajectory_sha256"]
+
+
+def test_trunk_hil_as_a_user_without_vcan0_runs_real_time_in_a_user_namespace(session):
+    out = hil_json(session, "realtime")
+    assert (out["transport"], out["bus_namespace"], out["lcm_isolated"]) == ("native", "private", True)
+    assert "user" in out["transport_reason"]
+    assert out["hil_ok"], out.get("hil_failure")
+
+
+def test_trunk_hil_without_the_interface_asked_for_is_one_line_and_exit_2(session):
+    r = session["results"]["no_bus"]
+    assert r["exit"] == 2, r
+    lines = r["stderr"].strip().splitlines()
+    assert lines == ["trunk hil: error: no interface vcan7 here (ip link show vcan7); a vcan: sudo modprobe vcan && "
+                     "sudo ip link add dev vcan7 type vcan && sudo ip link set vcan7 up"]
