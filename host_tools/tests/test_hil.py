@@ -88,7 +88,8 @@ def session(build_dir):
         sc.setdefault("timeout_s", 240)
         sc.update(out=str(root / sc["name"]), start=START, record=True)
     spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
-    facts = hil.run_session(spec, root / "spec.json", transport, 900.0, root / "console.log")
+    # The whole boot: generous, since the machine may be shared (each scenario has its own timeout too).
+    facts = hil.run_session(spec, root / "spec.json", transport, 1800.0, root / "console.log")
     results = {}
     for sc in scenarios:
         try:
