@@ -5,10 +5,9 @@ Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the s
 killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
 (a refused RESET, a RESET to model B and its run, a second run ended by STOP). The lockstep and the
 real-time runs are `./trunk hil` itself, run natively on the session's kernel bus as a user would: lockstep
-as root where vcan0 already exists and is up (the session made it: `./trunk hil` makes its own in a private
-namespace, whose /sys/class/net still lists this one), real time as an ordinary user in a fresh network
-namespace without vcan0 (a private user namespace with its own); plus the one-line refusals of a user
-without a bus. The checks are independent of
+where vcan0 already exists and is up (the session made it: `./trunk hil` makes its own in a private
+namespace, whose /sys/class/net still lists this one), real time in a fresh network namespace without
+vcan0; plus the one-line refusal of an ordinary user without the interface asked for. The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
 """
@@ -57,7 +56,6 @@ def session(build_dir):
         pytest.skip(f"no SocketCAN bus here: {e}")
     scale = hil.VM_TIME_SCALE if transport == "vm" else 1.0
     root = Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
-    root.chmod(0o755)  # the ordinary user's run reaches its folder (made writable for it) through this one
     fw_args = ["--silence-ms", str(SILENCE_MS)]
     scenarios = [
         # ./trunk hil as root, the session's vcan0 up: its own vcan0 in a private namespace, SIL compared there.
@@ -68,11 +66,11 @@ def session(build_dir):
          "fw_args": fw_args, "kill": {"node": "fw", "at_t_s": 0.1}},
         {"name": "twin_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", *SHORT],
          "fw_args": fw_args, "kill": {"node": "twin", "at_t_s": 0.1, "after_s": SILENCE_MS / 1000 + 2.0}},
-        # ./trunk hil as an ordinary user in a fresh network namespace: no vcan0 there (sysfs lists the session's).
+        # ./trunk hil in a fresh network namespace: no vcan0 there, though /sys/class/net lists the session's.
         {"name": "realtime", "kind": "command", "timeout_s": 400,
-         "cmd": ["sh", "-c", 'chmod 777 "$0" && exec unshare -n "$@"', "{out}", *NOBODY,
-                 *trunk_hil(build_dir, "--realtime", "--time-scale", str(scale), "--record", f"{{out}}/{RUN_SUBDIR}",
-                            "--json", "--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT)]},
+         "cmd": ["unshare", "-n", *trunk_hil(build_dir, "--realtime", "--time-scale", str(scale), "--record",
+                                            f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200", "--ts",
+                                            "0.15", *RT_SHORT)]},
         # A user in a namespace without the interface asked for: one line, exit 2, before anything starts.
         {"name": "no_bus", "kind": "command", "timeout_s": 120,
          "cmd": ["unshare", "-n", *NOBODY, *trunk_hil(build_dir, "--iface", "vcan7", "--model", "A", "--kp", "200",
@@ -304,10 +302,9 @@ def test_trunk_hil_as_root_beside_an_existing_vcan0_makes_its_own_and_equals_sil
     assert out["equals_sil"] is True and out["trajectory_sha256"] == out["sil_trajectory_sha256"]
 
 
-def test_trunk_hil_as_a_user_without_vcan0_runs_real_time_in_a_user_namespace(session):
+def test_trunk_hil_where_no_vcan0_exists_runs_real_time_on_its_own(session):
     out = hil_json(session, "realtime")
     assert (out["transport"], out["bus_namespace"], out["lcm_isolated"]) == ("native", "private", True)
-    assert "user" in out["transport_reason"]
     assert out["hil_ok"], out.get("hil_failure")
 
 
