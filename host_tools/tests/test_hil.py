@@ -92,7 +92,7 @@ def session(build_dir):
     for sc in scenarios:
         try:
             results[sc["name"]] = json.loads((Path(sc["out"]) / "result.json").read_text())
-            if RUN_SUBDIR in " ".join(sc.get("cmd", [])):  # ./trunk hil's own record: the run's result
+            if f"{{out}}/{RUN_SUBDIR}" in sc.get("cmd", []):  # ./trunk hil's own record: the run's result
                 results[sc["name"] + "_cmd"] = cmd = results[sc["name"]]
                 results[sc["name"]] = None
                 results[sc["name"]] = json.loads((Path(sc["out"]) / RUN_SUBDIR / "result.json").read_text())
