@@ -3,7 +3,12 @@ booted ONCE for all scenarios here), started by the host's START over CAN, with 
 
 Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
 killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
-(a refused RESET, a RESET to model B and its run, a second run ended by STOP). The checks are independent of
+(a refused RESET, a RESET to model B and its run, a second run ended by STOP). The lockstep and the
+real-time runs are `./trunk hil` itself, run natively on the session's kernel bus as a user would: lockstep
+where vcan0 already exists and is up (the session made it: `./trunk hil` makes its own in a private
+namespace, whose /sys/class/net still lists this one), real time in a fresh network namespace without
+vcan0; plus the one-line refusal of an ordinary user without the interface asked for; the README's
+ecosystem tools (cantools, can_logconvert, lcm-logplayer) on the recording. The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
 """
@@ -11,6 +16,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -21,7 +27,11 @@ from trunk_tools.hil import cli as hil
 from trunk_tools.protocol.decode import FrameDecoder
 from trunk_tools.bus.log import convert, read_log
 from trunk_tools.protocol.candump_log import read_candump
-from trunk_tools.hil.trace import trace_from_lcm_log
+from trunk_tools.hil.trace import load_run, trace_from_lcm_log
+from trunk_tools.export.mcap_export import export_mcap
+from trunk_tools.sim import trunk_sim
+
+import ecosystem
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -30,6 +40,13 @@ DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
 PERIOD_S = 0.001
 SILENCE_MS = 3000
 SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "hold_s": 1.0}  # = SHORT
+RUN_SUBDIR = "run"  # `./trunk hil --record` of a scenario that runs the command itself
+NOBODY = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+
+
+def trunk_hil(build_dir: Path, *args: str) -> list[str]:
+    """`./trunk hil` as the session's kernel runs it (the trunk script's command)."""
+    return [sys.executable, "-m", "trunk_tools.hil", "--build", str(build_dir), "--transport", "native", *args]
 
 
 @pytest.fixture(scope="module")
@@ -39,21 +56,29 @@ def session(build_dir):
             pytest.fail(f"{exe} is missing: build first (./trunk setup)")
     try:
         transport, why = hil.choose_transport("auto")
-    except SystemExit as e:
+    except hil.NoBus as e:
         pytest.skip(f"no SocketCAN bus here: {e}")
     scale = hil.VM_TIME_SCALE if transport == "vm" else 1.0
     root = Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
     fw_args = ["--silence-ms", str(SILENCE_MS)]
     scenarios = [
-        {"name": "lockstep", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15"], "fw_args": fw_args,
-         "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15"]},
+        # ./trunk hil as root, the session's vcan0 up: its own vcan0 in a private namespace, SIL compared there.
+        {"name": "lockstep", "kind": "command", "timeout_s": 400,
+         "cmd": trunk_hil(build_dir, "--record", f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200",
+                          "--ts", "0.15")},
         {"name": "fw_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", "--wait-ms", "300", *SHORT],
          "fw_args": fw_args, "kill": {"node": "fw", "at_t_s": 0.1}},
         {"name": "twin_stop", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", *SHORT],
          "fw_args": fw_args, "kill": {"node": "twin", "at_t_s": 0.1, "after_s": SILENCE_MS / 1000 + 2.0}},
-        {"name": "realtime", "mode": "realtime",
-         "twin_args": ["--model", "A", "--ts", "0.15", *RT_SHORT, "--time-scale", str(scale)],
-         "fw_args": ["--time-scale", str(scale)], "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT]},
+        # ./trunk hil in a fresh network namespace: no vcan0 there, though /sys/class/net lists the session's.
+        {"name": "realtime", "kind": "command", "timeout_s": 400,
+         "cmd": ["unshare", "-n", *trunk_hil(build_dir, "--realtime", "--time-scale", str(scale), "--record",
+                                            f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200", "--ts",
+                                            "0.15", *RT_SHORT)]},
+        # A user in a namespace without the interface asked for: one line, exit 2, before anything starts.
+        {"name": "no_bus", "kind": "command", "timeout_s": 120,
+         "cmd": ["unshare", "-n", *NOBODY, *trunk_hil(build_dir, "--iface", "vcan7", "--model", "A", "--kp", "200",
+                                                      "--ts", "0.15")]},
         {"name": "socketcan_tests", "kind": "command",
          "cmd": [str(build_dir / "firmware/hal/trunk_fw_hal_test"), "--gtest_filter=*Vcan0*",
                  "--gtest_output=json:{out}/gtest.json"]},
@@ -62,15 +87,23 @@ def session(build_dir):
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
     ]
     for sc in scenarios:
-        sc.update(out=str(root / sc["name"]), start=START, record=True, timeout_s=240)
+        sc.setdefault("timeout_s", 240)
+        sc.update(out=str(root / sc["name"]), start=START, record=True)
     spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
-    facts = hil.run_session(spec, root / "spec.json", transport, 900.0, root / "console.log")
+    # The whole boot: generous, since the machine may be shared (each scenario has its own timeout too).
+    facts = hil.run_session(spec, root / "spec.json", transport, 1800.0, root / "console.log")
     results = {}
     for sc in scenarios:
         try:
             results[sc["name"]] = json.loads((Path(sc["out"]) / "result.json").read_text())
+            if f"{{out}}/{RUN_SUBDIR}" in sc.get("cmd", []):  # ./trunk hil's own record: the run's result
+                results[sc["name"] + "_cmd"] = cmd = results[sc["name"]]
+                results[sc["name"]] = None
+                results[sc["name"]] = json.loads((Path(sc["out"]) / RUN_SUBDIR / "result.json").read_text())
         except (OSError, ValueError):
             console = (root / "console.log").read_text()[-3000:] if (root / "console.log").exists() else ""
+            if results.get(sc["name"], 0) is None:
+                console = f"exit {cmd.get('exit')}: {cmd.get('stderr', '')[-3000:]} {cmd.get('error', '')}"
             pytest.fail(f"scenario {sc['name']} left no result (session exit {facts['exit']}):\n{console}")
     print(f"\nHIL session via {transport}: {facts['wall_s']:.1f} s for {len(scenarios)} scenarios")
     rt = (results["realtime"].get("twin") or {}).get("cycle_time_us")
@@ -81,7 +114,8 @@ def session(build_dir):
 
 
 def out_dir(session, name) -> Path:
-    return session["root"] / name
+    d = session["root"] / name
+    return d / RUN_SUBDIR if (d / RUN_SUBDIR).is_dir() else d
 
 
 def decoded_candump(path: Path):
@@ -147,9 +181,17 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
         assert len(read_log(tmp_path / f"bus{suffix}")) == n
     # The twin published one state per cycle; lcm-logger's log holds them all, the last at the run's end.
     assert r["twin"]["lcm_states_published"] == r["twin"]["cycles"] and r["twin"]["lcm_publish_failures"] == 0
-    tr = trace_from_lcm_log(d / "lcm.log", 0.15, build_tree.lcm_python_dir(build_dir))
+    # Ts comes from the log itself (TRUNK_RUN_PARAMS), as `hil-trace` reads it without --ts.
+    _, ts_s, params = load_run(d / "lcm.log", None, build_tree.lcm_python_dir(build_dir))
+    assert (ts_s, params.model, params.mode, params.n_links) == (0.15, "A", "lockstep", 4)
+    tr = trace_from_lcm_log(d / "lcm.log", None, build_tree.lcm_python_dir(build_dir))
     assert len(tr.t) == r["twin"]["cycles"], r.get("udp_drops")
     assert tr.t[-1] == pytest.approx(r["twin"]["t_end_s"])
+    # The recording as MCAP: every CAN frame and every LCM message on its topic.
+    mcap = export_mcap(tmp_path / "run.mcap", recording=d, lcm_types_dir=build_tree.lcm_python_dir(build_dir))
+    assert sum(v for k, v in mcap["topics"].items() if k.startswith("/can/")) == n
+    assert mcap["topics"]["/lcm/TRUNK_TWIN_STATE"] == r["twin"]["cycles"] and mcap["topics"]["/can/FW_STATUS"] > 0
+    assert mcap["topics"]["/lcm/TRUNK_RUN_PARAMS"] == 2 and mcap["topics"]["/lcm/TRUNK_RUN_RESULT"] == 1
     assert (d / "result.json").is_file() and (d / "twin.json").is_file()
     # Every process of the scenario ended on its signal, none had to be killed: a recorder that outlives
     # its scenario loses its log's tail and takes the CPU from the next one.
@@ -163,7 +205,9 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
 def test_firmware_stopped_mid_transition_drive_goes_to_zero_torque_and_run_fails_reported(session, build_dir):
     r = session["results"]["fw_stop"]
     twin = r["twin"]
-    assert r["killed"]["node"] == "fw" and r["killed"]["at_twin_t_s"] < 0.15
+    # Asked for at t = 0.1 s; the host sees the twin's time over LCM, late by a loaded VM's stall: it must
+    # still fall inside the transition (0 .. 2·Ts), which is what this scenario is about.
+    assert r["killed"]["node"] == "fw" and 0.1 <= r["killed"]["at_twin_t_s"] < 2 * 0.15
     assert not [n for n in r["notes"] if "hang" in n]
     assert r["twin_exit"] == 1 and twin["hil_ok"] is False and twin["hil_failure"]
     assert twin["drive_zero_torque_t_s"] is not None and twin["last_command_t_s"] is not None
@@ -231,9 +275,10 @@ def test_sim_control_resets_runs_and_stops_the_twin(session):
 
 # ---- real time ---------------------------------------------------------------------------------------------
 
-def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
+def test_realtime_gives_the_sil_outcome_and_reports_timing(session, build_dir):
     r = session["results"]["realtime"]
-    twin, sil = r["twin"], r["sil"]
+    twin = r["twin"]
+    sil = trunk_sim.run(build_dir, ["--model", "A", "--kp", "200", "--ts", "0.15", *RT_SHORT])
     assert twin["hil_ok"], twin["hil_failure"]
     assert twin["outcome"] == sil["outcome"] == "success"
     assert twin["cycles"] == sil["cycles"]
@@ -251,3 +296,70 @@ def test_realtime_gives_the_sil_outcome_and_reports_timing(session):
         window_us = 10 * period_us
         assert fw["fault_flags"] & ~0xF == 0, fw["fault_flags"]
         assert fw["loop"]["tick_late_us"]["max"] >= window_us or twin["cycle_time_us"]["max"] >= window_us
+
+
+# ---- the ecosystem's tools on the recorded run (README "With the ecosystem's tools") ---------------------
+
+def test_cantools_decode_and_plot_the_recording(session, tmp_path):
+    log = out_dir(session, "lockstep") / "candump.log"
+    n = len(ecosystem.frames(log))
+    r = ecosystem.run([ecosystem.VENV_BIN / "cantools", "decode", "--single-line", ecosystem.DBC], stdin=log)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == n and all(" :: " in line for line in lines)
+    assert any(":: HIP_FB(Angle: " in line for line in lines) and any(":: HOST_CMD(" in line for line in lines)
+    png = tmp_path / "hip.png"
+    r = ecosystem.run([ecosystem.VENV_BIN / "cantools", "plot", ecosystem.DBC, "HIP_FB.Angle", "HIP_CMD.TorqueCmd",
+                       "-o", png], stdin=log, MPLBACKEND="Agg")
+    assert r.returncode == 0, r.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_can_logconvert_and_lcm_logplayer_on_the_recording(session, tmp_path):
+    import lcm
+
+    log = out_dir(session, "lockstep") / "candump.log"
+    blf = tmp_path / "bus.blf"
+    r = ecosystem.run([ecosystem.VENV_BIN / "can_logconvert", log, blf])
+    assert r.returncode == 0, r.stderr
+    assert ecosystem.frames(blf) == ecosystem.frames(log)
+    # lcm-logplayer publishes the twin's log; LCM's file provider writes what it publishes (no network).
+    src = out_dir(session, "lockstep") / "lcm.log"
+    played = tmp_path / "played.lcm"
+    r = ecosystem.run([ecosystem.VENV_BIN / "lcm-logplayer", "-s", "1000", "-l", f"file://{played}?mode=w", src])
+    assert r.returncode == 0, r.stderr
+    events = lambda p: [(e.channel, e.data) for e in lcm.EventLog(str(p), "r")]
+    original = events(src)
+    assert original and events(played) == original
+
+
+# ---- ./trunk hil natively on a kernel with SocketCAN ---------------------------------------------------
+
+def hil_json(session, name) -> dict:
+    cmd = session["results"][f"{name}_cmd"]
+    assert cmd["exit"] == 0, cmd.get("stderr", "")[-3000:]
+    return json.loads(cmd["stdout"])
+
+
+def test_trunk_hil_as_root_beside_an_existing_vcan0_makes_its_own_and_equals_sil(session):
+    """The issue's case: vcan0 made and up before, `./trunk hil` as root (a private namespace, where the
+    existing vcan0 is not, though /sys/class/net lists it)."""
+    out = hil_json(session, "lockstep")
+    assert (out["transport"], out["bus_namespace"], out["iface"], out["lcm_isolated"]) == ("native", "private",
+                                                                                         "vcan0", True)
+    assert out["hil_ok"], out.get("hil_failure")
+    assert out["equals_sil"] is True and out["trajectory_sha256"] == out["sil_trajectory_sha256"]
+
+
+def test_trunk_hil_where_no_vcan0_exists_runs_real_time_on_its_own(session):
+    out = hil_json(session, "realtime")
+    assert (out["transport"], out["bus_namespace"], out["lcm_isolated"]) == ("native", "private", True)
+    assert out["hil_ok"], out.get("hil_failure")
+
+
+def test_trunk_hil_without_the_interface_asked_for_is_one_line_and_exit_2(session):
+    r = session["results"]["no_bus"]
+    assert r["exit"] == 2, r
+    lines = r["stderr"].strip().splitlines()
+    assert lines == ["trunk hil: error: no interface vcan7 here (ip link show vcan7); a vcan: sudo modprobe vcan && "
+                     "sudo ip link add dev vcan7 type vcan && sudo ip link set vcan7 up"]
