@@ -142,7 +142,7 @@ TEST(CodecVectors, E2EFramesCarryTheRightCrcAndDataId) {
     E2EReceiver rx(m->meta->e2e_data_id, m->meta->dlc, m->meta->e2e_max_delta);
     EXPECT_EQ(rx.check(data.data(), m->meta->dlc), E2EStatus::Initial);
   }
-  EXPECT_GE(protected_vectors, 9);  // HOST_CMD, HIP_CMD, WINCH_CMD: min, max and hand cases
+  EXPECT_GE(protected_vectors, 12);  // HOST_CMD, HIP_CMD, WINCH_CMD, WINCH_FB: min, max and hand cases
 }
 
 // Independent hand encodings (little endian, two's complement), not from any tool.
@@ -161,8 +161,8 @@ TEST(CodecVectors, HandEncodedFrames) {
   w.tension = trunk_can_winch_fb_tension_encode(5000.0f);  // raw 50000 = 0xC350
   w.winch_state = 1;
   w.alive_counter = 2;
-  ASSERT_EQ(trunk_can_winch_fb_pack(out, &w, sizeof out), 3);
-  EXPECT_EQ(to_hex(out, 3), "50C321");
+  ASSERT_EQ(trunk_can_winch_fb_pack(out, &w, sizeof out), 4);
+  EXPECT_EQ(to_hex(out, 4), "001250C3");  // Crc 0 (not yet protected), counter 2 | state 1 << 4, tension
 }
 
 }  // namespace

@@ -51,9 +51,9 @@ CASES: dict[str, list[tuple[str, dict]]] = {
         ("pi/2 small", {"Angle": math.pi / 2, "Velocity": 0.002, "Torque": -0.1, "DriveState": 3, "AliveCounter": 0}),
     ],
     "WINCH_FB": [
-        ("5000 N", {"Tension": 5000.0, "WinchState": 1, "AliveCounter": 5}),
-        ("1234.5 N", {"Tension": 1234.5, "WinchState": 2, "AliveCounter": 12}),
-        ("0.1 N", {"Tension": 0.1, "WinchState": 3, "AliveCounter": 15}),
+        ("5000 N", {"Tension": 5000.0, "WinchState": 1, "_counter": 5}),
+        ("1234.5 N", {"Tension": 1234.5, "WinchState": 2, "_counter": 12}),
+        ("0.1 N", {"Tension": 0.1, "WinchState": 3, "_counter": 15}),
     ],
     "POSTURE_1": [
         ("+-pi", {"Link1Pitch": 3.1416, "Link2Pitch": -3.1416, "Link3Pitch": math.pi / 2, "Link4Pitch": -0.0001}),

@@ -1,4 +1,4 @@
-// End-to-end protection of the command frames (HOST_CMD, HIP_CMD, WINCH_CMD), in the manner of the
+// End-to-end protection of the command frames (HOST_CMD, HIP_CMD, WINCH_CMD) and WINCH_FB, in the manner of the
 // AUTOSAR E2E profile 1.
 //
 // Layout of a protected payload of dlc bytes (2 <= dlc <= 8):

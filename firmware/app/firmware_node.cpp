@@ -38,6 +38,9 @@ constexpr float kTensionCmdMax_N = static_cast<float>(meta::kWinchCmdTensionCmdR
 constexpr uint8_t kFaultState = TRUNK_CAN_HIP_FB_DRIVE_STATE_FAULT_CHOICE;
 constexpr uint32_t kEmcyDetailMask = 0xFFFFFFu;  // 24-bit signal
 constexpr uint16_t kCounterMax16 = 0xFFFFu;
+// HIP_FB's AliveCounter: bits 60..63 (the DBC), the largest accepted step as for the E2E frames.
+constexpr size_t kHipFbCounterByte = 7;
+constexpr uint8_t kHipFbMaxCounterDelta = 2;
 
 uint16_t saturate16(uint32_t x) { return x > kCounterMax16 ? kCounterMax16 : static_cast<uint16_t>(x); }
 
@@ -60,7 +63,9 @@ CanFrame frame_for(const can::MessageMeta& m) {
 FirmwareNode::FirmwareNode(const FirmwareConfig& config, CanPort& port)
     : port_(&port),
       core_(config),
-      host_cmd_e2e_(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta) {
+      host_cmd_e2e_(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta),
+      hip_fb_sequence_(kHipFbMaxCounterDelta),
+      winch_fb_e2e_(meta::kWinchFb.e2e_data_id, meta::kWinchFb.dlc, meta::kWinchFb.e2e_max_delta) {
   telemetry_.params = core_.params();
 }
 
@@ -133,6 +138,17 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
   }
   const uint8_t* d = frame.data;
   const size_t n = frame.dlc;
+  // The feedback the control loop lives on: WINCH_FB is E2E protected like the commands, HIP_FB has
+  // its alive counter only (high nibble of byte 7).
+  const bool sequence_ok = frame.id == meta::kWinchFb.frame_id ? can::e2e_accepted(winch_fb_e2e_.check(d, frame.dlc))
+                           : frame.id == meta::kHipFb.frame_id
+                               ? hip_fb_sequence_.accept(static_cast<uint8_t>(d[kHipFbCounterByte] >> 4))
+                               : true;
+  if (!sequence_ok) {
+    ++rx.rejected_e2e;
+    ++rx.rejected;
+    return;
+  }
   // Every id below has been checked against the DBC's DLC, so unpack() cannot fail.
   switch (frame.id) {
     case TRUNK_CAN_SYNC_FRAME_ID: {

@@ -11,8 +11,10 @@
 //   Both loops, on a Clock: CycleRunner (cycle_runner.hpp).
 //
 // Frames in (decoded with the cantools codec generated from trunk.dbc): every frame of the DBC
-// addressed to the firmware must have the DBC's DLC (else rejected and counted); HOST_CMD must also
-// pass the E2E check (CRC-8 + alive counter); ids not in the DBC are ignored and counted; DBC frames
+// addressed to the firmware must have the DBC's DLC (else rejected and counted); HOST_CMD and WINCH_FB
+// must also pass the E2E check (CRC-8 + alive counter), HIP_FB its alive counter's sequence check
+// (alive_counter_check.hpp): a corrupted, repeated, reordered or replayed frame is rejected, counted
+// and never applied, the previous value stays in force; ids not in the DBC are ignored and counted; DBC frames
 // the firmware sends itself are ignored (counted apart). Nothing a frame contains reaches undefined
 // behaviour: all fields are bounded integers, scaled to float by the codec.
 //   SYNC       starts a cycle; HIP_FB, WINCH_FB after it complete it (cycle_ready()).
@@ -43,6 +45,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "app/alive_counter_check.hpp"
 #include "app/firmware_config.hpp"
 #include "app/firmware_telemetry.hpp"
 #include "app/transition_core.hpp"
@@ -100,6 +103,8 @@ class FirmwareNode {
   CanPort* port_;
   TransitionCore core_;
   can::E2EReceiver host_cmd_e2e_;
+  AliveCounterCheck hip_fb_sequence_;  // HIP_FB: alive counter, no CRC (its 8 bytes are full)
+  can::E2EReceiver winch_fb_e2e_;
   SensorSnapshot sensors_{};
 
   // Lockstep bookkeeping of the cycle being assembled.

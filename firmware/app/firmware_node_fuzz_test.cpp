@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "app/alive_counter_check.hpp"
 #include "app/firmware_node.hpp"
 #include "app/firmware_node_test_support.hpp"
 
@@ -67,7 +68,15 @@ TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCount
   NullPort port;
   FirmwareNode node(FirmwareConfig{}, port);
   ASSERT_TRUE(node.init());
-  can::E2EReceiver oracle(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta);
+  // Every E2E-protected frame the firmware receives, with its own receiver as the oracle.
+  can::E2EReceiver host_oracle(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta);
+  can::E2EReceiver winch_oracle(meta::kWinchFb.e2e_data_id, meta::kWinchFb.dlc, meta::kWinchFb.e2e_max_delta);
+  AliveCounterCheck hip_sequence(2);  // HIP_FB: alive counter only
+  auto oracle_for = [&](uint32_t id) -> can::E2EReceiver* {
+    if (id == meta::kHostCmd.frame_id) return &host_oracle;
+    if (id == meta::kWinchFb.frame_id) return &winch_oracle;
+    return nullptr;
+  };
 
   std::vector<uint32_t> ids;
   for (const can::MessageMeta& m : meta::kAll) ids.push_back(m.frame_id);
@@ -99,7 +108,8 @@ TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCount
           ++e.ignored;
         } else if (dlc != m->dlc) {
           ++e.rejected_dlc;
-        } else if (id == meta::kHostCmd.frame_id && !can::e2e_accepted(oracle.check(f.data, dlc))) {
+        } else if ((oracle_for(id) != nullptr && !can::e2e_accepted(oracle_for(id)->check(f.data, dlc))) ||
+                   (id == meta::kHipFb.frame_id && !hip_sequence.accept(static_cast<uint8_t>(f.data[7] >> 4)))) {
           ++e.rejected_e2e;
         } else {
           ++e.accepted;

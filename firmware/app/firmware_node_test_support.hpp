@@ -86,6 +86,7 @@ class FakeRobot {
       w.alive_counter = static_cast<uint8_t>(winch_alive_++ & 0xF);
       CanFrame f = frame_of(meta::kWinchFb);
       trunk_can_winch_fb_pack(f.data, &w, 8);
+      can::e2e_protect(meta::kWinchFb.e2e_data_id, f.data, f.dlc, w.alive_counter);
       ASSERT_EQ(port_.send(f), CanStatus::Ok);
     }
     if (send_posture && cycle_ % 10 == 0) {

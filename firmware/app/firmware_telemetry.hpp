@@ -17,7 +17,7 @@ struct RxCounters {
   uint32_t accepted = 0;          // decoded and used
   uint32_t rejected = 0;          // = rejected_dlc + rejected_e2e + rejected_invalid (FW_STATUS.RxRejected)
   uint32_t rejected_dlc = 0;      // a frame of the DBC with the wrong DLC
-  uint32_t rejected_e2e = 0;      // HOST_CMD failing the E2E check (CRC, repeated, out of sequence)
+  uint32_t rejected_e2e = 0;      // HOST_CMD, HIP_FB, WINCH_FB failing the E2E check (CRC, repeated, out of sequence)
   uint32_t rejected_invalid = 0;  // the port reported a frame it could not represent (poll())
   uint32_t unknown = 0;           // an id the DBC does not have (FW_STATUS.RxUnknown); dropped
   uint32_t ignored = 0;           // a DBC frame the firmware sends itself (not addressed to it)

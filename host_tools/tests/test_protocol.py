@@ -94,14 +94,16 @@ def test_1khz_control_cycle_and_timing_attributes(db):
 
 
 def test_command_frames_are_e2e_protected(db):
+    # The commands and the winch's feedback; HIP_FB has no room for a CRC (alive counter only).
+    protected = ("HOST_CMD", "HIP_CMD", "WINCH_CMD", "WINCH_FB")
     ids = set()
-    for name in ("HOST_CMD", "HIP_CMD", "WINCH_CMD"):
+    for name in protected:
         cfg = dbc_mod.e2e_config(db, db.get_message_by_name(name))
         assert cfg.protected and 1 <= cfg.max_delta <= 14, name
         ids.add(cfg.data_id)
-    assert len(ids) == 3
+    assert len(ids) == len(protected)
     for m in db.messages:
-        if m.name not in ("HOST_CMD", "HIP_CMD", "WINCH_CMD"):
+        if m.name not in protected:
             assert not dbc_mod.e2e_config(db, m).protected, m.name
 
 

@@ -80,7 +80,9 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
   winch.winch_state = static_cast<uint8_t>(winch_state());
   winch.alive_counter = winch_fb_counter_;
   winch_fb_counter_ = static_cast<uint8_t>((winch_fb_counter_ + 1u) & 0x0Fu);
-  send(meta::kWinchFb.frame_id, buf, static_cast<uint8_t>(trunk_can_winch_fb_pack(buf, &winch, sizeof buf)));
+  const auto winch_dlc = static_cast<uint8_t>(trunk_can_winch_fb_pack(buf, &winch, sizeof buf));
+  can::e2e_protect(meta::kWinchFb.e2e_data_id, buf, winch_dlc, winch.alive_counter);
+  send(meta::kWinchFb.frame_id, buf, winch_dlc);
 
   if (config_.posture_period_cycles > 0 && cycle_ % config_.posture_period_cycles == 0 && m.link_pitch_rad) {
     auto pitch = [&](size_t i, const char* msg, const char* sig) {
