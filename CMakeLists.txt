@@ -42,6 +42,7 @@ if(TRUNK_BUILD_SIM)
   add_subdirectory(sim)
   # The twin's CAN nodes, the SIL runner and the command line sit on the twin and the firmware core.
   if(TARGET trunk_fw_core)
+    add_subdirectory(sim/faults)
     add_subdirectory(sim/nodes)
     add_subdirectory(sim/sil)
     add_subdirectory(sim/apps)

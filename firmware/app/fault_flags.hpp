@@ -43,6 +43,21 @@ constexpr uint16_t emcy_error_code(FaultFlags flags) {
   return kEmcyErrorReset;
 }
 
+// A short name of one flag (for logs and the run's JSON); "?" for a bit without meaning.
+constexpr const char* fault_flag_name(FaultFlags flag) {
+  switch (flag) {
+    case kFaultSyncTimeout: return "sync_timeout";
+    case kFaultHipFbTimeout: return "hip_fb_timeout";
+    case kFaultWinchFbTimeout: return "winch_fb_timeout";
+    case kFaultPostureTimeout: return "posture_timeout";
+    case kFaultHipDrive: return "hip_drive";
+    case kFaultWinch: return "winch";
+    case kFaultConfigInvalid: return "config_invalid";
+    case kFaultHostAbort: return "host_abort";
+    default: return "?";
+  }
+}
+
 // Error register for the set of active faults.
 constexpr uint8_t emcy_error_register(FaultFlags active) {
   if (active == 0u) return 0u;

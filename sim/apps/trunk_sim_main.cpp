@@ -64,6 +64,28 @@ void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
                                 },
                                 "hip torque saturation, N.m (default: none)")
       ->group("firmware");
+  const std::string faults = "faults (KIND:TARGET[:KEY=VALUE,...]@START_S[+DURATION_S], t = 0 at the START)";
+  app.add_option_function<std::vector<std::string>>(
+         "--fault",
+         [&](const std::vector<std::string>& specs) {
+           for (const std::string& s : specs) o.sil.faults.push_back(trunk::sim::faults::parse_fault_spec(s));
+         },
+         "inject a fault (repeatable), e.g. drop:SYNC:burst=3@0.1, corrupt:HIP_CMD@0.2+0.05,\n"
+         "stuck:hip_encoder@0.3, jam:winch@-0.5 (bus: drop delay duplicate reorder corrupt replay dlc\n"
+         "babble busoff silent; plant: stuck/offset/noise/nan:hip_encoder saturate/fault:hip_drive\n"
+         "stuck/drift/dropout:tension jam:winch snap:string stuck:posture; sim/faults/fault_spec.hpp)")
+      ->type_name("SPEC")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+      ->group(faults);
+  app.add_option_function<std::string>(
+         "--fault-file",
+         [&](const std::string& path) {
+           for (auto& f : trunk::sim::faults::read_fault_file(path)) o.sil.faults.push_back(f);
+         },
+         "a JSON scenario {\"faults\": [SPEC, ...]}")
+      ->type_name("FILE.json")
+      ->group(faults);
   const std::string output = "output";
   app.add_flag("--json", o.json, "print one JSON object with the outcome and metrics")->group(output);
   app.add_option("--trace", o.trace_path, "write the time series, one row per control cycle")

@@ -24,6 +24,9 @@ double saturate(const char* message, const char* signal, double value) {
 }
 
 constexpr uint8_t kNmtOperational = 5;
+// HIP_FB.Angle's raw minimum: "no valid reading" (the DBC's comment), what an encoder reporting NaN sends.
+constexpr int32_t kHipAngleInvalidRaw = -(1 << 23);
+constexpr uint16_t kEmcyDriveFault = 0x2310;  // CiA 402: continuous over-current (the drive's own fault)
 
 }  // namespace
 
@@ -60,15 +63,27 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
   }
   hip_cmd_this_cycle_ = winch_cmd_this_cycle_ = false;
 
+  double angle = m.hip_angle_rad, velocity = m.hip_velocity_rad_s, tension = m.tension_N;
+  double pitch_buf[8] = {};
+  const double* link_pitch = m.link_pitch_rad;
+  bool angle_nan = false;
+  if (!plant_faults_.empty()) {
+    for (size_t i = 0; i < 8 && m.link_pitch_rad != nullptr && i < config_.trunk_links; ++i) {
+      pitch_buf[i] = m.link_pitch_rad[i];
+    }
+    apply_plant_faults(m, angle, velocity, tension, pitch_buf, angle_nan);
+    if (m.link_pitch_rad != nullptr) link_pitch = pitch_buf;
+  }
+
   uint8_t buf[8];
   trunk_can_sync_t sync{};
   sync.sync_counter = sync_counter_++;
   send(meta::kSync.frame_id, buf, static_cast<uint8_t>(trunk_can_sync_pack(buf, &sync, sizeof buf)));
 
   trunk_can_hip_fb_t hip{};
-  hip.angle = trunk_can_hip_fb_angle_encode(static_cast<float>(saturate("HIP_FB", "Angle", m.hip_angle_rad)));
-  hip.velocity =
-      trunk_can_hip_fb_velocity_encode(static_cast<float>(saturate("HIP_FB", "Velocity", m.hip_velocity_rad_s)));
+  hip.angle = angle_nan ? kHipAngleInvalidRaw
+                        : trunk_can_hip_fb_angle_encode(static_cast<float>(saturate("HIP_FB", "Angle", angle)));
+  hip.velocity = trunk_can_hip_fb_velocity_encode(static_cast<float>(saturate("HIP_FB", "Velocity", velocity)));
   hip.torque = trunk_can_hip_fb_torque_encode(static_cast<float>(saturate("HIP_FB", "Torque", m.hip_torque_Nm)));
   hip.drive_state = static_cast<uint8_t>(hip_state());
   hip.alive_counter = hip_fb_counter_;
@@ -76,7 +91,7 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
   send(meta::kHipFb.frame_id, buf, static_cast<uint8_t>(trunk_can_hip_fb_pack(buf, &hip, sizeof buf)));
 
   trunk_can_winch_fb_t winch{};
-  winch.tension = trunk_can_winch_fb_tension_encode(static_cast<float>(saturate("WINCH_FB", "Tension", m.tension_N)));
+  winch.tension = trunk_can_winch_fb_tension_encode(static_cast<float>(saturate("WINCH_FB", "Tension", tension)));
   winch.winch_state = static_cast<uint8_t>(winch_state());
   winch.alive_counter = winch_fb_counter_;
   winch_fb_counter_ = static_cast<uint8_t>((winch_fb_counter_ + 1u) & 0x0Fu);
@@ -84,9 +99,9 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
   can::e2e_protect(meta::kWinchFb.e2e_data_id, buf, winch_dlc, winch.alive_counter);
   send(meta::kWinchFb.frame_id, buf, winch_dlc);
 
-  if (config_.posture_period_cycles > 0 && cycle_ % config_.posture_period_cycles == 0 && m.link_pitch_rad) {
+  if (config_.posture_period_cycles > 0 && cycle_ % config_.posture_period_cycles == 0 && link_pitch) {
     auto pitch = [&](size_t i, const char* msg, const char* sig) {
-      return static_cast<float>(i < config_.trunk_links ? saturate(msg, sig, m.link_pitch_rad[i]) : 0.0);
+      return static_cast<float>(i < config_.trunk_links ? saturate(msg, sig, link_pitch[i]) : 0.0);
     };
     trunk_can_posture_1_t p1{};
     p1.link1_pitch = trunk_can_posture_1_link1_pitch_encode(pitch(0, "POSTURE_1", "Link1Pitch"));
@@ -165,6 +180,7 @@ void RobotNodes::on_frame(const fw::CanFrame& f) {
 }
 
 DriveState RobotNodes::hip_state() const {
+  if (drive_fault_) return DriveState::Fault;
   if (!hip_ever_) return DriveState::Disabled;
   if (hip_silent_cycles_ >= config_.command_timeout_cycles) return DriveState::CommandTimeout;
   return hip_enabled_ ? DriveState::Enabled : DriveState::Disabled;
@@ -179,8 +195,98 @@ DriveState RobotNodes::winch_state() const {
 RobotCommands RobotNodes::inputs() const {
   RobotCommands c;
   c.hip_torque_Nm = hip_state() == DriveState::Enabled ? hip_torque_cmd_Nm_ : 0.0;
+  if (drive_limit_Nm_ >= 0.0) c.hip_torque_Nm = std::clamp(c.hip_torque_Nm, -drive_limit_Nm_, drive_limit_Nm_);
   c.tension_command_N = tension_cmd_N_;
+  if (winch_jammed_) c.tension_command_N = jam_tension_N_;
+  if (string_snapped_) c.tension_command_N = 0.0;
   return c;
+}
+
+void RobotNodes::set_plant_faults(const std::vector<faults::FaultSpec>& faults) {
+  plant_faults_.clear();
+  uint64_t index = 0;
+  for (const faults::FaultSpec& f : faults) {
+    ++index;
+    if (f.is_bus()) continue;
+    PlantFault p;
+    p.spec = f;
+    p.record.spec = f.text;
+    p.record.kind = faults::kind_name(f.kind);
+    p.record.target = f.target;
+    p.record.start_s = f.start_s;
+    p.record.duration_s = f.duration_s;
+    p.rng.seed(f.seed * 0x9E3779B97F4A7C15ull + index);
+    plant_faults_.push_back(std::move(p));
+  }
+}
+
+std::vector<faults::InjectionRecord> RobotNodes::plant_fault_records() const {
+  std::vector<faults::InjectionRecord> out;
+  for (const PlantFault& p : plant_faults_) out.push_back(p.record);
+  return out;
+}
+
+void RobotNodes::apply_plant_faults(const RobotMeasurement& m, double& angle, double& velocity, double& tension,
+                                    double* pitch, bool& angle_nan) {
+  using faults::FaultKind;
+  bool drive_fault = false, jam = false, snap = false;
+  double limit = -1.0;
+  for (PlantFault& p : plant_faults_) {
+    if (!p.spec.active_at(m.t_s)) {
+      p.captured = false;
+      continue;
+    }
+    const bool onset = !p.captured;
+    p.captured = true;
+    faults::note_applied(p.record, m.t_s);
+    switch (p.spec.kind) {
+      case FaultKind::EncoderStuck:
+        if (onset) {
+          p.hold[0] = angle;
+          p.hold[1] = velocity;
+        }
+        angle = p.hold[0];
+        velocity = p.hold[1];
+        break;
+      case FaultKind::EncoderOffset: angle += p.spec.value; break;
+      case FaultKind::EncoderNoise: angle += std::normal_distribution<double>(0.0, p.spec.value)(p.rng); break;
+      case FaultKind::EncoderNan: angle_nan = true; break;
+      case FaultKind::DriveSaturation: limit = p.spec.value; break;
+      case FaultKind::DriveFault: drive_fault = true; break;
+      case FaultKind::TensionStuck:
+        if (onset) p.hold[0] = tension;
+        tension = p.hold[0];
+        break;
+      case FaultKind::TensionDrift: tension += p.spec.value * (m.t_s - p.spec.start_s); break;
+      case FaultKind::TensionDropout: tension = 0.0; break;
+      case FaultKind::WinchJam:
+        if (onset) p.hold[0] = m.tension_N;
+        jam = true;
+        jam_tension_N_ = p.hold[0];
+        break;
+      case FaultKind::StringSnap:
+        snap = true;
+        tension = 0.0;  // the sensor hangs on a string that carries nothing
+        break;
+      case FaultKind::PostureStuck:
+        if (onset) std::copy(pitch, pitch + 8, p.hold);
+        std::copy(p.hold, p.hold + 8, pitch);
+        break;
+      default: break;
+    }
+  }
+  if (drive_fault && !drive_fault_reported_) {
+    trunk_can_emcy_hip_t e{};
+    e.error_code = kEmcyDriveFault;
+    e.error_register = 1;
+    uint8_t buf[8];
+    send(meta::kEmcyHip.frame_id, buf, static_cast<uint8_t>(trunk_can_emcy_hip_pack(buf, &e, sizeof buf)));
+    drive_fault_reported_ = true;
+  }
+  drive_fault_ = drive_fault;
+  drive_limit_Nm_ = limit;
+  winch_jammed_ = jam;
+  string_snapped_ = snap;
 }
 
 }  // namespace trunk::sim

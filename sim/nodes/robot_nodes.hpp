@@ -11,13 +11,25 @@
 //     does. A drive that has heard no valid command for command_timeout_cycles goes to zero torque
 //     (DriveState = CommandTimeout) until commands come back; the winch holds its last tension (its
 //     brake) and reports CommandTimeout. A drive told Enable = 0 applies zero torque.
+//
+// Plant faults (faults/fault_spec.hpp; set_plant_faults) are played here, from the cycle whose time
+// t_s (RobotMeasurement::t_s) is inside their window: the hip encoder stuck (angle and velocity frozen
+// at the onset), offset, Gaussian noise, NaN (the angle's "no valid reading" raw minimum on the wire);
+// the drive saturating at N·m (the measured torque is the applied one) or in its fault state (DriveState
+// Fault, EMCY_HIP 0x2310 once, zero torque); the tension sensor stuck, drifting (N/s from the onset) or
+// dropping out (reads 0 N); the winch jammed (the command frozen at the onset's tension: with an ideal
+// winch the tension cannot change); the string snapped (no tension: the winch pulls on nothing, the
+// sensor reads 0); the posture sensors stuck.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
+#include <random>
+
 #include "e2e/e2e.hpp"
+#include "faults/fault_spec.hpp"
 #include "hal/can_port.hpp"
 
 namespace trunk::sim {
@@ -32,6 +44,7 @@ struct RobotNodesConfig {
 
 // What the nodes measure at the cycle boundary (SI units; quantised by the codec on the way out).
 struct RobotMeasurement {
+  double t_s = 0.0;  // transition time of this boundary (plant faults' windows)
   double hip_angle_rad = 0.0;
   double hip_velocity_rad_s = 0.0;
   double hip_torque_Nm = 0.0;
@@ -72,6 +85,10 @@ class RobotNodes {
   DriveState winch_state() const;
   const RobotNodesCounters& counters() const { return counters_; }
 
+  // Keeps the plant faults of `faults` (bus faults are the injector's business).
+  void set_plant_faults(const std::vector<faults::FaultSpec>& faults);
+  std::vector<faults::InjectionRecord> plant_fault_records() const;
+
  private:
   RobotNodes(const RobotNodes&) = default;
   void on_frame(const fw::CanFrame& frame);
@@ -91,6 +108,22 @@ class RobotNodes {
   uint32_t hip_silent_cycles_ = 0, winch_silent_cycles_ = 0;
   bool hip_ever_ = false, winch_ever_ = false;
   bool hip_cmd_this_cycle_ = false, winch_cmd_this_cycle_ = false;
+
+  struct PlantFault {
+    faults::FaultSpec spec;
+    faults::InjectionRecord record;
+    std::mt19937_64 rng;
+    bool captured = false;
+    double hold[8] = {};  // values frozen at the onset
+  };
+  // Applies the active plant faults to what is measured; sets the actuator effects for inputs().
+  void apply_plant_faults(const RobotMeasurement& m, double& angle, double& velocity, double& tension,
+                          double* pitch, bool& angle_nan);
+  std::vector<PlantFault> plant_faults_;
+  bool drive_fault_ = false, drive_fault_reported_ = false;
+  double drive_limit_Nm_ = -1.0;  // < 0: no saturation
+  bool winch_jammed_ = false, string_snapped_ = false;
+  double jam_tension_N_ = 0.0;
 };
 
 }  // namespace trunk::sim

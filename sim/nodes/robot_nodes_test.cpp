@@ -176,5 +176,100 @@ TEST_F(RobotNodesTest, BeforeAnyCommandTheDriveIsOffAndTheWinchHoldsItsInitialTe
   EXPECT_EQ(nodes_.inputs().tension_command_N, 1000.0);
 }
 
+// What the firmware decodes of HIP_FB / WINCH_FB in one cycle's frames.
+struct Decoded {
+  int32_t angle_raw = 0;
+  double velocity = 0.0, tension = 0.0;
+  uint8_t drive_state = 0;
+  bool emcy_hip = false;
+};
+Decoded decode(const std::vector<fw::CanFrame>& frames) {
+  Decoded d;
+  for (const fw::CanFrame& f : frames) {
+    if (f.id == meta::kHipFb.frame_id) {
+      trunk_can_hip_fb_t m{};
+      trunk_can_hip_fb_unpack(&m, f.data, f.dlc);
+      d.angle_raw = m.angle;
+      d.velocity = trunk_can_hip_fb_velocity_decode(m.velocity);
+      d.drive_state = m.drive_state;
+    } else if (f.id == meta::kWinchFb.frame_id) {
+      trunk_can_winch_fb_t m{};
+      trunk_can_winch_fb_unpack(&m, f.data, f.dlc);
+      d.tension = trunk_can_winch_fb_tension_decode(m.tension);
+    } else if (f.id == meta::kEmcyHip.frame_id) {
+      d.emcy_hip = true;
+    }
+  }
+  return d;
+}
+
+TEST_F(RobotNodesTest, PlantFaultsChangeWhatTheSensorsReportInsideTheirWindowOnly) {
+  nodes_.set_plant_faults({faults::parse_fault_spec("stuck:hip_encoder@0.001+0.002"),
+                           faults::parse_fault_spec("drift:tension:N_per_s=1000@0.002")});
+  RobotMeasurement m = measurement();
+  std::vector<Decoded> seen;
+  for (int k = 0; k < 5; ++k) {
+    m.t_s = k * 0.001;
+    m.hip_angle_rad = 0.1 * k;
+    m.hip_velocity_rad_s = 1.0 + k;
+    nodes_.send_cycle_frames(m);
+    seen.push_back(decode(drain()));
+  }
+  auto angle = [](const Decoded& d) { return trunk_can_hip_fb_angle_decode(d.angle_raw); };
+  EXPECT_NEAR(angle(seen[0]), 0.0, 1e-5);
+  EXPECT_NEAR(angle(seen[1]), 0.1, 1e-5);  // onset: the value of that instant, then frozen
+  EXPECT_NEAR(angle(seen[2]), 0.1, 1e-5);
+  EXPECT_NEAR(seen[2].velocity, 2.0, 0.002);
+  EXPECT_NEAR(angle(seen[3]), 0.3, 1e-5);  // the window [1 ms, 3 ms) is over
+  EXPECT_NEAR(seen[1].tension, 1234.5, 0.05);
+  EXPECT_NEAR(seen[3].tension, 1234.5 + 1.0, 0.05);  // 1000 N/s for 1 ms
+  EXPECT_NEAR(seen[4].tension, 1234.5 + 2.0, 0.05);
+}
+
+TEST_F(RobotNodesTest, NanOnTheWireIsTheAngleRawMinimum) {
+  nodes_.set_plant_faults({faults::parse_fault_spec("nan:hip_encoder@0")});
+  nodes_.send_cycle_frames(measurement());
+  EXPECT_EQ(decode(drain()).angle_raw, -(1 << 23));
+}
+
+TEST_F(RobotNodesTest, DriveSaturationAndDriveFaultActOnTheAppliedTorque) {
+  nodes_.set_plant_faults({faults::parse_fault_spec("saturate:hip_drive:Nm=100@0+0.002"),
+                           faults::parse_fault_spec("fault:hip_drive@0.002")});
+  RobotMeasurement m = measurement();
+  m.t_s = 0.0;
+  nodes_.send_cycle_frames(m);
+  drain();
+  send_hip_cmd(-400.0, true, 0);
+  nodes_.poll();
+  EXPECT_DOUBLE_EQ(nodes_.inputs().hip_torque_Nm, -100.0);
+  m.t_s = 0.002;
+  nodes_.send_cycle_frames(m);
+  const Decoded d = decode(drain());
+  EXPECT_EQ(d.drive_state, static_cast<uint8_t>(DriveState::Fault));
+  EXPECT_TRUE(d.emcy_hip);
+  send_hip_cmd(-400.0, true, 1);
+  nodes_.poll();
+  EXPECT_EQ(nodes_.inputs().hip_torque_Nm, 0.0);
+}
+
+TEST_F(RobotNodesTest, JammedWinchHoldsTheOnsetTensionAndASnappedStringCarriesNone) {
+  nodes_.set_plant_faults({faults::parse_fault_spec("jam:winch@0+0.002"), faults::parse_fault_spec("snap:string@0.002")});
+  RobotMeasurement m = measurement();
+  m.t_s = 0.0;
+  nodes_.send_cycle_frames(m);
+  drain();
+  send_winch_cmd(3000.0, 0);
+  nodes_.poll();
+  EXPECT_DOUBLE_EQ(nodes_.inputs().tension_command_N, 1234.5);  // not 3000: it cannot move
+  m.t_s = 0.002;
+  nodes_.send_cycle_frames(m);
+  EXPECT_EQ(decode(drain()).tension, 0.0);
+  EXPECT_EQ(nodes_.inputs().tension_command_N, 0.0);
+  const auto records = nodes_.plant_fault_records();
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].kind, "jam");
+  EXPECT_DOUBLE_EQ(records[1].first_applied_t_s, 0.002);
+}
+
 }  // namespace
 }  // namespace trunk::sim

@@ -1,5 +1,6 @@
 #include "sil/sil_result_json.hpp"
 
+#include "app/fault_flags.hpp"
 #include "run_result_json.hpp"
 
 namespace trunk::sim {
@@ -13,7 +14,29 @@ nlohmann::ordered_json sil_run_json(const SilResult& r, const SilConfig& config)
   extras.firmware_rx_rejected = r.firmware_rx.rejected;
   extras.k_low_Nm_rad = config.k_low_Nm_rad;
   extras.k_high_Nm_rad = config.k_high_Nm_rad;
-  return run_json(r.run, config.twin, extras);
+  nlohmann::ordered_json j = run_json(r.run, config.twin, extras);
+  if (!config.faults.empty()) {
+    j["faults_injected"] = faults::injections_json(r.faults_injected);
+    nlohmann::ordered_json events = nlohmann::ordered_json::array();
+    for (const FirmwareFaultEvent& e : r.fault_events) {
+      nlohmann::ordered_json ev;
+      ev["t_s"] = e.t_s;
+      nlohmann::ordered_json names = nlohmann::ordered_json::array();
+      for (int bit = 0; bit < 16; ++bit) {
+        if ((e.new_flags >> bit) & 1u) names.push_back(fw::fault_flag_name(static_cast<fw::FaultFlags>(1u << bit)));
+      }
+      ev["flags"] = names;
+      ev["emcy_code"] = e.emcy_code;
+      ev["state"] = e.state;
+      events.push_back(ev);
+    }
+    j["firmware_fault_events"] = events;
+    j["start_result"] = r.start_result;
+    j["peak_hip_torque_cmd_Nm"] = float_shortest_decimal(r.peak_hip_torque_cmd_Nm);
+    j["firmware_rx_rejected_e2e"] = r.firmware_rx.rejected_e2e;
+    j["firmware_rx_rejected_dlc"] = r.firmware_rx.rejected_dlc;
+  }
+  return j;
 }
 
 }  // namespace trunk::sim

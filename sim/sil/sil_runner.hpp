@@ -15,9 +15,11 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "app/firmware_config.hpp"
 #include "app/firmware_telemetry.hpp"
+#include "faults/fault_spec.hpp"
 #include "nodes/robot_nodes.hpp"
 #include "twin.hpp"
 
@@ -29,6 +31,17 @@ struct SilConfig {
   double k_low_Nm_rad = 0.0;         // sent in the START command (rigid trunk: any value inside the table)
   double k_high_Nm_rad = fw::kStiffnessHigh_Nm_per_rad;
   uint32_t drive_command_timeout_cycles = 5;
+  // Faults to inject (faults/fault_spec.hpp): bus faults in front of the firmware's port, plant faults in
+  // the robot's nodes. With faults, a START the firmware refuses is a result, not an error.
+  std::vector<faults::FaultSpec> faults{};
+};
+
+// A change of the firmware's latched faults, as the run saw it (cycle by cycle).
+struct FirmwareFaultEvent {
+  double t_s = 0.0;
+  uint16_t new_flags = 0;   // latched at this cycle
+  uint16_t emcy_code = 0;   // the firmware's EMCY error code for them
+  std::string state;        // the firmware's state after the cycle
 };
 
 // Everything one cycle produced, for traces (called after the cycle's physics).
@@ -47,6 +60,11 @@ struct SilResult {
   fw::RxCounters firmware_rx{};
   RobotNodesCounters nodes{};
   uint64_t cycles_not_ready = 0;   // cycles whose frames the firmware did not have complete (should be 0)
+  // With faults only:
+  std::vector<faults::InjectionRecord> faults_injected{};
+  std::vector<FirmwareFaultEvent> fault_events{};
+  std::string start_result;        // the firmware's answer to the START (or "not received")
+  double peak_hip_torque_cmd_Nm = 0.0;  // largest |torque| the firmware commanded (after t = 0)
 };
 
 // The one entry check of a SIL configuration: std::invalid_argument with a one-line message.

@@ -1,10 +1,14 @@
 #include "sil/sil_session.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
+#include "app/fault_flags.hpp"
 #include "app/firmware_node.hpp"
+#include "faults/bus_fault_injector.hpp"
 #include "hal/in_memory_bus.hpp"
 #include "sil/host_command.hpp"
 #include "sil/twin_cycle.hpp"
@@ -23,18 +27,26 @@ fw::InMemoryBus::Config bus_config() { return fw::InMemoryBus::Config{3, 64, 0};
 struct SilSession::Parts {
   Parts(const SilConfig& c)
       : bus(bus_config()),
-        firmware(c.firmware, bus.port(kFirmwarePort)),
-        robot(c.twin, c.drive_command_timeout_cycles, bus.port(kRobotPort)) {}
+        injector(bus.port(kFirmwarePort), c.faults, c.twin.control_period_s),
+        firmware(c.firmware, injector),
+        robot(c.twin, c.drive_command_timeout_cycles, bus.port(kRobotPort)) {
+    robot.set_plant_faults(c.faults);
+  }
   Parts(const Parts& settled, const SilConfig& c)
       : bus(bus_config()),
-        firmware(settled.firmware, bus.port(kFirmwarePort)),
+        injector(settled.injector, bus.port(kFirmwarePort)),
+        firmware(settled.firmware, injector),
         robot(settled.robot, c.twin, bus.port(kRobotPort)),
         cycles_not_ready(settled.cycles_not_ready) {}
 
   fw::InMemoryBus bus;
+  faults::BusFaultInjector injector;  // between the firmware and the bus; without faults a pass-through
   fw::FirmwareNode firmware;
   TwinCycle robot;
   uint64_t cycles_not_ready = 0;
+  std::vector<FirmwareFaultEvent> fault_events;
+  std::string start_result;
+  double peak_hip_torque_cmd_Nm = 0.0;
 };
 
 SilSession::SilSession(const SilConfig& config) : config_(config) {
@@ -66,6 +78,8 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
   fw::InMemoryBus::Port& host = p.bus.port(kHostPort);
   const int64_t start_cycle = config_.twin.settle_cycles();
   const bool starting = p.robot.cycle() == start_cycle;
+  const bool with_faults = !config_.faults.empty();
+  if (with_faults) p.injector.begin_cycle(static_cast<double>(p.robot.cycle() - start_cycle) * config_.twin.control_period_s);
   if (starting) {
     HostCommandArgs start{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad};
     fw::CanFrame frame{};
@@ -76,10 +90,25 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
   }
   p.robot.send_cycle_frames();
 
+  const uint16_t faults_before = p.firmware.telemetry().fault_flags;
+  const uint32_t host_commands_before = p.firmware.telemetry().host_commands;
   p.firmware.poll();
   if (!p.firmware.cycle_ready()) ++p.cycles_not_ready;
   p.firmware.step();
-  if (starting) {
+  if (with_faults) {
+    const fw::FirmwareTelemetry& t = p.firmware.telemetry();
+    const double t_s = static_cast<double>(p.robot.cycle() - start_cycle) * config_.twin.control_period_s;
+    const auto fresh = static_cast<uint16_t>(t.fault_flags & ~faults_before);
+    if (fresh != 0u) {
+      p.fault_events.push_back(FirmwareFaultEvent{t_s, fresh, fw::emcy_error_code(fresh), fw::to_string(t.state)});
+    }
+    if (starting) {
+      p.start_result = t.host_commands == host_commands_before ? "not received" : fw::to_string(t.last_cmd_result);
+    }
+    if (t_s >= 0.0 && t.hip_enable) {
+      p.peak_hip_torque_cmd_Nm = std::max(p.peak_hip_torque_cmd_Nm, static_cast<double>(std::fabs(t.hip_torque_cmd_Nm)));
+    }
+  } else if (starting) {
     const fw::FirmwareTelemetry& t = p.firmware.telemetry();
     if (t.last_cmd_result != fw::CmdResult::Accepted || t.state != fw::NodeState::Running) {
       throw std::invalid_argument(std::string("the firmware refused the START command: ") +
@@ -114,6 +143,13 @@ SilResult SilSession::run(const std::function<void(const SilCycleView&)>& on_cyc
   out.firmware_faults = p.firmware.telemetry().fault_flags;
   out.firmware_rx = p.firmware.telemetry().rx;
   out.nodes = p.robot.nodes().counters();
+  if (!config_.faults.empty()) {
+    out.faults_injected = p.injector.records();
+    for (const faults::InjectionRecord& r : p.robot.nodes().plant_fault_records()) out.faults_injected.push_back(r);
+    out.fault_events = p.fault_events;
+    out.start_result = p.start_result;
+    out.peak_hip_torque_cmd_Nm = p.peak_hip_torque_cmd_Nm;
+  }
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.wall_s = wall_s_;
   return out;

@@ -21,6 +21,7 @@ TwinCycle::TwinCycle(const TwinCycle& other, const TwinConfig& config, fw::CanPo
 void TwinCycle::send_cycle_frames() {
   const SensorSample& s = twin_.sensors();
   RobotMeasurement m;
+  m.t_s = s.t_s;
   m.hip_angle_rad = s.hip_angle_rad;
   m.hip_velocity_rad_s = s.hip_velocity_rad_s;
   m.hip_torque_Nm = s.hip_torque_Nm;

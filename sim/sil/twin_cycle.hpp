@@ -30,6 +30,8 @@ class TwinCycle {
   TwinCycle& operator=(const TwinCycle&) = delete;
 
   void send_cycle_frames();
+  // The plant faults the robot's nodes play (faults/fault_spec.hpp).
+  void set_plant_faults(const std::vector<faults::FaultSpec>& faults) { nodes_.set_plant_faults(faults); }
   void poll() { nodes_.poll(); }
   bool commands_complete() const { return nodes_.commands_complete(); }
   // Steps the physics one control period; returns what was applied over it.

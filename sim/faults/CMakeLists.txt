@@ -1,0 +1,12 @@
+# Fault injection: the one vocabulary (fault_spec), the bus fault layer in front of the firmware's port
+# (bus_fault_injector; SIL and the HIL gateway) and the gateway program between two SocketCAN buses.
+add_library(trunk_faults STATIC fault_spec.cpp bus_fault_injector.cpp)
+target_include_directories(trunk_faults PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(trunk_faults PUBLIC trunk_fw_hal_api trunk_can_meta nlohmann_json::nlohmann_json)
+target_compile_options(trunk_faults PRIVATE ${TRUNK_WARNINGS})
+target_compile_features(trunk_faults PUBLIC cxx_std_17)
+
+add_executable(trunk_faults_test fault_spec_test.cpp bus_fault_injector_test.cpp)
+target_link_libraries(trunk_faults_test PRIVATE trunk_faults trunk_fw_hal GTest::gtest_main)
+target_compile_options(trunk_faults_test PRIVATE ${TRUNK_WARNINGS})
+gtest_discover_tests(trunk_faults_test PROPERTIES LABELS sim)
