@@ -27,7 +27,7 @@ struct Recorder final : CycleRunner::Observer {
 
 class CycleRunnerTest : public ::testing::Test {
  protected:
-  CycleRunnerTest() : clock(kStart_us), node(FirmwareConfig{}, bus.port(0)), robot(bus.port(1)) { node.init(); }
+  CycleRunnerTest() : clock(kStart_us), node(testing::relaxed_config(), bus.port(0)), robot(bus.port(1)) { node.init(); }
 
   CycleRunner::Config config(Mode mode) const {
     CycleRunner::Config c;
@@ -81,7 +81,7 @@ TEST_F(CycleRunnerTest, LockstepStepsOnTheClockWhenTheRobotFallsSilentAndTheWatc
   EXPECT_FALSE(runner.service());  // a pause shorter than the guard is normal in lockstep
   clock.set_us(runner.wake_at_us());
   EXPECT_EQ(runner.wake_at_us(), last_cycle_us + kSilence_us);
-  const uint32_t sync_timeout = FirmwareConfig{}.watchdog.sync_timeout_cycles;
+  const uint32_t sync_timeout = testing::relaxed_config().watchdog.sync_timeout_cycles;
   for (uint32_t k = 0; k < sync_timeout; ++k) {
     ASSERT_TRUE(runner.service()) << k;
     EXPECT_EQ(runner.wake_at_us(), clock.now_us() + kPeriod_us);  // then every period

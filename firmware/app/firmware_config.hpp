@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "app/fault_monitor.hpp"
 #include "app/watchdog.hpp"
 #include "controllers/article_constants.hpp"
 #include "controllers/calibration_table.hpp"
@@ -28,6 +29,7 @@ struct FirmwareConfig {
   HipPdController::Config hip_pd{};  // hip_pd.torque_limit_Nm: 0 = no limit (the article)
   TensionLoop::Config tension_loop{};
   Watchdog::Config watchdog{};
+  FaultMonitor::Config monitor{};  // plausibility checks
 
   // Calibration table, string tension [N] -> trunk stiffness [N·m/rad]; validated at init().
   size_t calibration_points = kDefaultCalibrationPoints;
@@ -38,6 +40,7 @@ struct FirmwareConfig {
 
   uint32_t status_period_cycles = 100;  // FW_STATUS: DBC cycle time 100 ms at 1 ms cycles
   uint32_t emcy_inhibit_cycles = 100;   // EMCY_FW: DBC minimum interval 100 ms at 1 ms cycles
+  uint32_t host_cmd_min_interval_cycles = 100;  // HOST_CMD: DBC minimum interval 100 ms (0: not checked)
 };
 
 enum class ConfigError : uint8_t {

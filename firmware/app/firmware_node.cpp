@@ -24,6 +24,9 @@ static_assert(static_cast<int>(CmdResult::KHighOutOfRange) ==
 static_assert(static_cast<int>(CmdResult::NotFinite) == TRUNK_CAN_FW_STATUS_CMD_RESULT_NOT_FINITE_CHOICE);
 static_assert(static_cast<int>(CmdResult::WrongState) == TRUNK_CAN_FW_STATUS_CMD_RESULT_WRONG_STATE_CHOICE);
 static_assert(static_cast<int>(CmdResult::UnknownCommand) == TRUNK_CAN_FW_STATUS_CMD_RESULT_UNKNOWN_COMMAND_CHOICE);
+static_assert(static_cast<int>(CmdResult::TooFast) == TRUNK_CAN_FW_STATUS_CMD_RESULT_TOO_FAST_CHOICE);
+// The default minimum interval of host commands is the DBC's, at the default 1 ms cycle.
+static_assert(meta::kHostCmd.min_interval_ms * 1000 == 100 * kControlPeriod_us);
 // The default cadences are the DBC's timing at the default 1 ms cycle.
 static_assert(meta::kFwStatus.cycle_time_ms * 1000 == 100 * kControlPeriod_us);
 static_assert(meta::kEmcyFw.min_interval_ms * 1000 == 100 * kControlPeriod_us);
@@ -40,6 +43,8 @@ constexpr uint32_t kEmcyDetailMask = 0xFFFFFFu;  // 24-bit signal
 constexpr uint16_t kCounterMax16 = 0xFFFFu;
 // HIP_FB's AliveCounter: bits 60..63 (the DBC), the largest accepted step as for the E2E frames.
 constexpr size_t kHipFbCounterByte = 7;
+// HIP_FB.Angle's raw minimum means "no valid reading" (the DBC's comment on HIP_FB).
+constexpr int32_t kHipAngleInvalidRaw = -(1 << 23);
 constexpr uint8_t kHipFbMaxCounterDelta = 2;
 
 uint16_t saturate16(uint32_t x) { return x > kCounterMax16 ? kCounterMax16 : static_cast<uint16_t>(x); }
@@ -109,7 +114,7 @@ size_t FirmwareNode::poll() {
 void FirmwareNode::raise(FaultFlags flags) {
   const FaultFlags fresh = core_.raise_faults(flags);
   telemetry_.state = core_.state();
-  telemetry_.fault_flags = core_.fault_flags();
+  telemetry_.fault_flags = fault_flags_reported();
   if (fresh != 0u) note_fresh_faults(fresh);
 }
 
@@ -172,8 +177,11 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
       trunk_can_hip_fb_unpack(&h, d, n);
       sensors_.hip_angle_rad = trunk_can_hip_fb_angle_decode(h.angle);
       sensors_.hip_velocity_rad_s = trunk_can_hip_fb_velocity_decode(h.velocity);
+      sensors_.hip_angle_invalid = h.angle == kHipAngleInvalidRaw;
+      sensors_.hip_torque_measured_Nm = trunk_can_hip_fb_torque_decode(h.torque);
+      sensors_.drive_command_timeout = h.drive_state == TRUNK_CAN_HIP_FB_DRIVE_STATE_COMMAND_TIMEOUT_CHOICE;
       sensors_.arrived.hip_fb_seen = true;
-      telemetry_.hip_torque_measured_Nm = trunk_can_hip_fb_torque_decode(h.torque);
+      telemetry_.hip_torque_measured_Nm = sensors_.hip_torque_measured_Nm;
       telemetry_.hip_drive_state = h.drive_state;
       if (sync_pending_) hip_fb_since_sync_ = true;
       if (h.drive_state == kFaultState) raise(kFaultHipDrive);
@@ -184,6 +192,7 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
       trunk_can_winch_fb_unpack(&w, d, n);
       sensors_.tension_N = trunk_can_winch_fb_tension_decode(w.tension);
       sensors_.tension_measured = true;
+      sensors_.winch_command_timeout = w.winch_state == TRUNK_CAN_WINCH_FB_WINCH_STATE_COMMAND_TIMEOUT_CHOICE;
       sensors_.arrived.winch_fb_seen = true;
       telemetry_.winch_state = w.winch_state;
       if (sync_pending_) winch_fb_since_sync_ = true;
@@ -268,6 +277,25 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
   trunk_can_host_cmd_unpack(&c, frame.data, frame.dlc);
   ++telemetry_.host_commands;
   status_due_ = true;
+  // The DBC's minimum interval: a Start or ResetFaults sooner than that after the previous applied
+  // command is not applied (an Abort always is; a None only asks for a status frame).
+  const bool rate_limited =
+      c.command != TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE && c.command != TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE;
+  const uint32_t min_interval = core_.config().host_cmd_min_interval_cycles;
+  if (rate_limited && min_interval > 0 && have_host_cmd_cycle_ && telemetry_.cycle - last_host_cmd_cycle_ < min_interval) {
+    ++telemetry_.rx.host_cmd_too_fast;
+    telemetry_.last_cmd_result = CmdResult::TooFast;
+    if ((warnings_ & kWarningHostCmdRate) == 0u) {
+      warnings_ = static_cast<FaultFlags>(warnings_ | kWarningHostCmdRate);
+      note_fresh_faults(kWarningHostCmdRate);
+    }
+    telemetry_.fault_flags = fault_flags_reported();
+    return;
+  }
+  if (rate_limited) {
+    have_host_cmd_cycle_ = true;
+    last_host_cmd_cycle_ = telemetry_.cycle;
+  }
   CmdResult result = CmdResult::UnknownCommand;
   switch (c.command) {
     case TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE:
@@ -290,6 +318,7 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
     case TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE: {
       const bool was_fault = core_.state() == NodeState::Fault;
       result = core_.reset_faults();
+      warnings_ = 0;  // a reset clears the warnings in any state
       if (result == CmdResult::Accepted && was_fault) {
         emcy_pending_flags_ = 0;
         emcy_reset_pending_ = true;
@@ -301,7 +330,7 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
   }
   telemetry_.last_cmd_result = result;
   telemetry_.state = core_.state();
-  telemetry_.fault_flags = core_.fault_flags();
+  telemetry_.fault_flags = fault_flags_reported();
 }
 
 void FirmwareNode::step() {
@@ -339,9 +368,12 @@ void FirmwareNode::publish(const Commands& commands) {
   send_heartbeat();
 
   telemetry_.state = core_.state();
-  telemetry_.fault_flags = core_.fault_flags();
+  telemetry_.fault_flags = fault_flags_reported();
   telemetry_.params = core_.params();
   telemetry_.t_us = core_.t_us();
+  telemetry_.hip_held = commands.hip_held;
+  if (commands.hip_held) ++telemetry_.hip_held_cycles;
+  telemetry_.monitor = core_.monitor_counters();
   telemetry_.theta_d_rad = commands.theta_d_rad;
   telemetry_.stiffness_setpoint_Nm_per_rad = commands.stiffness_setpoint_Nm_per_rad;
   telemetry_.tension_setpoint_N = commands.tension_setpoint_N;
@@ -369,7 +401,7 @@ void FirmwareNode::send_emcy() {
   const FaultFlags active = core_.fault_flags();
   e.error_code = emcy_reset_pending_ ? kEmcyErrorReset : emcy_error_code(emcy_pending_flags_);
   e.error_register = emcy_error_register(active);
-  e.fault_flags = active;
+  e.fault_flags = static_cast<FaultFlags>(active | warnings_);
   e.detail = static_cast<uint32_t>(emcy_pending_flags_) & kEmcyDetailMask;
   CanFrame f = frame_for(meta::kEmcyFw);
   trunk_can_emcy_fw_pack(f.data, &e, sizeof f.data);
@@ -410,7 +442,7 @@ void FirmwareNode::send_status() {
   trunk_can_fw_status_t s{};
   s.state = static_cast<uint8_t>(core_.state());
   s.cmd_result = static_cast<uint8_t>(telemetry_.last_cmd_result);
-  s.fault_flags = core_.fault_flags();
+  s.fault_flags = fault_flags_reported();
   s.rx_rejected = saturate16(telemetry_.rx.rejected);
   s.rx_unknown = saturate16(telemetry_.rx.unknown);
   s.status_counter = status_counter_;

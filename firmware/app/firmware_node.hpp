@@ -18,12 +18,15 @@
 // the firmware sends itself are ignored (counted apart). Nothing a frame contains reaches undefined
 // behaviour: all fields are bounded integers, scaled to float by the codec.
 //   SYNC       starts a cycle; HIP_FB, WINCH_FB after it complete it (cycle_ready()).
-//   HIP_FB     hip angle/velocity/torque; DriveState 3 (Fault) -> kFaultHipDrive.
+//   HIP_FB     hip angle/velocity/torque; DriveState 3 (Fault) -> kFaultHipDrive; the readings go to
+//              the core's plausibility checks (fault_monitor.hpp).
 //   WINCH_FB   tension; WinchState 3 (Fault) -> kFaultWinch.
 //   POSTURE_1/2 link pitches (telemetry; POSTURE_1 is watched).
 //   EMCY_HIP / EMCY_WINCH with a non-zero error code -> kFaultHipDrive / kFaultWinch.
 //   HOST_CMD   1 Start (K_low, Ts, K_high, checked by the state machine), 2 Abort (-> Fault with
-//              kFaultHostAbort, from every state), 3 ResetFaults,
+//              kFaultHostAbort, from every state), 3 ResetFaults (also clears the warnings),
+//              a Start or ResetFaults sooner than host_cmd_min_interval_cycles after the previous one
+//              -> TooFast, not applied, kWarningHostCmdRate (reported, no Fault), EMCY_FW 0x8200;
 //              0 None (only asks for a status frame), others -> UnknownCommand. Applied at once;
 //              the result goes out in FW_STATUS at the next step().
 //
@@ -97,6 +100,7 @@ class FirmwareNode {
   void send_winch_cmd(float tension_N, bool enable);
   void send_status();
   void send_heartbeat();
+  FaultFlags fault_flags_reported() const { return static_cast<FaultFlags>(core_.fault_flags() | warnings_); }
 
   FirmwareNode(const FirmwareNode&) = default;  // only through the port-taking copy above
 
@@ -121,6 +125,9 @@ class FirmwareNode {
   bool emcy_reset_pending_ = false;
   bool emcy_ever_sent_ = false;
   uint64_t last_emcy_cycle_ = 0;
+  FaultFlags warnings_ = 0;  // kWarningHostCmdRate: reported, not latched in the core
+  bool have_host_cmd_cycle_ = false;
+  uint64_t last_host_cmd_cycle_ = 0;
 
   FirmwareTelemetry telemetry_{};
 };

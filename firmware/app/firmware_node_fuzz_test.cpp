@@ -139,7 +139,7 @@ TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCount
 TEST(FirmwareNodeFuzz, RandomHostCommandsGetTheResultTheRulesGive) {
   InMemoryBus bus({2, 64, 0});
   testing::FakeRobot robot(bus.port(1));
-  FirmwareNode node(FirmwareConfig{}, bus.port(0));
+  FirmwareNode node(testing::relaxed_config(), bus.port(0));
   ASSERT_TRUE(node.init());
   robot.send_cycle();
   node.poll();

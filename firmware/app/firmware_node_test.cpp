@@ -33,7 +33,7 @@ double tension_for(double k) { return (k - 100.0) * 2000.0 / 4900.0; }
 
 class FirmwareNodeTest : public ::testing::Test {
  protected:
-  explicit FirmwareNodeTest(const FirmwareConfig& cfg = FirmwareConfig{}) : node(cfg, bus.port(0)) {}
+  explicit FirmwareNodeTest(const FirmwareConfig& cfg = testing::relaxed_config()) : node(cfg, bus.port(0)) {}
 
   // One real-time-style cycle: the robot's frames, then the firmware's poll and step.
   FirmwareOutputs cycle() {
@@ -343,7 +343,7 @@ TEST_F(FirmwareNodeTest, EachMissingSensorFaultsWithItsFlag) {
   for (const Case& c : cases) {
     InMemoryBus b({2, 64, 0});
     FakeRobot r(b.port(1));
-    FirmwareNode n(FirmwareConfig{}, b.port(0));
+    FirmwareNode n(testing::relaxed_config(), b.port(0));
     ASSERT_TRUE(n.init());
     auto one = [&] {
       r.send_cycle();
@@ -421,7 +421,7 @@ TEST_F(FirmwareNodeTest, DriveAndWinchFaultsFromFeedbackOrEmergencyFrames) {
 
   InMemoryBus b({2, 64, 0});
   FakeRobot r(b.port(1));
-  FirmwareNode n(FirmwareConfig{}, b.port(0));
+  FirmwareNode n(testing::relaxed_config(), b.port(0));
   ASSERT_TRUE(n.init());
   trunk_can_emcy_winch_t e{};
   e.error_code = 0x2310;  // e.g. winch motor over-current
@@ -454,7 +454,7 @@ TEST_F(FirmwareNodeTest, EmergencyFramesRespectTheInhibitTimeWithoutLosingNews) 
 }
 
 TEST(FirmwareNodeConfig, AnInvalidCalibrationFaultsAtInitAndCannotBeReset) {
-  FirmwareConfig cfg;
+  FirmwareConfig cfg = testing::relaxed_config();
   cfg.calibration_stiffness_Nm_per_rad[1] = 50.0f;  // decreasing: not monotonic
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
@@ -481,7 +481,7 @@ TEST(FirmwareNodeConfig, AnInvalidCalibrationFaultsAtInitAndCannotBeReset) {
 }
 
 TEST(FirmwareNodeConfig, StartRangeFollowsTheConfiguredCalibrationTable) {
-  FirmwareConfig cfg;
+  FirmwareConfig cfg = testing::relaxed_config();
   cfg.calibration_points = 3;
   const float t[] = {100.0f, 1000.0f, 3000.0f};
   const float k[] = {500.0f, 2000.0f, 6000.0f};
@@ -510,7 +510,7 @@ TEST(FirmwareNodeConfig, StartRangeFollowsTheConfiguredCalibrationTable) {
 }
 
 TEST(FirmwareNodeConfig, TorqueLimitClipsTheHipCommand) {
-  FirmwareConfig cfg;
+  FirmwareConfig cfg = testing::relaxed_config();
   cfg.hip_pd.torque_limit_Nm = 50.0f;
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
@@ -528,7 +528,7 @@ TEST(FirmwareNodeConfig, TorqueLimitClipsTheHipCommand) {
 TEST(FirmwareNodeConfig, TorqueBeyondWhatHipCmdCarriesIsClampedAndCounted) {
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
-  FirmwareNode node(FirmwareConfig{}, bus.port(0));
+  FirmwareNode node(testing::relaxed_config(), bus.port(0));
   ASSERT_TRUE(node.init());
   robot.hip_angle_rad = -80.0;  // PD: +80000 N·m, far beyond the ±3276.7 N·m of the frame
   robot.send_cycle();
@@ -626,7 +626,7 @@ TEST(FirmwareNodePort, PollCountsBusErrorsAndInvalidFramesAndStopsWhenClosed) {
   port.script[3] = CanStatus::Closed;
   port.script[4] = CanStatus::Ok;  // never reached
   port.length = 5;
-  FirmwareNode node(FirmwareConfig{}, port);
+  FirmwareNode node(testing::relaxed_config(), port);
   ASSERT_TRUE(node.init());
   EXPECT_EQ(node.poll(), 1u);
   EXPECT_EQ(node.telemetry().rx.bus_errors, 1u);
@@ -646,7 +646,7 @@ TEST(FirmwareNodePort, PollIsBoundedOnAPortThatNeverRunsDry) {
       return CanStatus::Ok;
     }
   } endless;
-  FirmwareNode node(FirmwareConfig{}, endless);
+  FirmwareNode node(testing::relaxed_config(), endless);
   ASSERT_TRUE(node.init());
   EXPECT_EQ(node.poll(), FirmwareNode::kMaxFramesPerPoll);
   EXPECT_EQ(endless.calls, static_cast<int>(FirmwareNode::kMaxFramesPerPoll));
@@ -655,7 +655,7 @@ TEST(FirmwareNodePort, PollIsBoundedOnAPortThatNeverRunsDry) {
 TEST(FirmwareNodePort, SendFailuresAreCountedNotFatal) {
   ScriptedPort port;
   port.send_status = CanStatus::WouldBlock;
-  FirmwareNode node(FirmwareConfig{}, port);
+  FirmwareNode node(testing::relaxed_config(), port);
   ASSERT_TRUE(node.init());
   node.step();
   EXPECT_EQ(node.telemetry().tx.failed, 4u);  // HIP_CMD, WINCH_CMD, FW_STATUS, HB_FW

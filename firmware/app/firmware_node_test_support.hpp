@@ -6,8 +6,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
+#include "app/firmware_config.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/in_memory_bus.hpp"
 #include "trunk_can.h"
@@ -16,6 +18,21 @@
 namespace trunk::fw::testing {
 
 namespace meta = can::meta;
+
+// The default configuration with the hip reading's plausibility checks opened up (no bound, no jump
+// limit), the torque check off and no minimum interval between host commands: for tests of the
+// control law and the protocol that set readings and send commands freely. The checks themselves are
+// tested with the default configuration (fault_monitor_test.cpp, firmware_node_fault_test.cpp).
+inline FirmwareConfig relaxed_config() {
+  FirmwareConfig c;
+  const float inf = std::numeric_limits<float>::infinity();
+  c.monitor.hip_angle_bound_rad = inf;
+  c.monitor.hip_velocity_bound_rad_s = inf;
+  c.monitor.hip_jump_tolerance_rad = inf;
+  c.monitor.torque_fault_cycles = 0;
+  c.host_cmd_min_interval_cycles = 0;
+  return c;
+}
 
 inline CanFrame frame_of(const can::MessageMeta& m) {
   CanFrame f;
@@ -52,8 +69,14 @@ class FakeRobot {
   uint8_t drive_state = TRUNK_CAN_HIP_FB_DRIVE_STATE_ENABLED_CHOICE;
   uint8_t winch_state = TRUNK_CAN_WINCH_FB_WINCH_STATE_ENABLED_CHOICE;
   bool ideal_winch = true;        // reports the last tension command as measured
+  bool ideal_drive = true;        // reports the last torque command as its measured torque
   double tension_N = 0.0;         // reported when !ideal_winch
   bool send_sync = true, send_hip = true, send_winch = true, send_posture = true;
+  // Faults the fake can play: HIP_FB with the previous alive counter again, the angle's "no valid
+  // reading" marker, one bit of WINCH_FB flipped after its CRC (-1: none).
+  bool repeat_hip_counter = false;
+  bool hip_angle_invalid = false;
+  int flip_winch_bit = -1;
 
   // Raw values last put on the wire (what the firmware decodes).
   int32_t last_angle_raw = 0;
@@ -71,7 +94,11 @@ class FakeRobot {
       h.angle = trunk_can_hip_fb_angle_encode(static_cast<float>(hip_angle_rad));
       h.velocity = trunk_can_hip_fb_velocity_encode(static_cast<float>(hip_velocity_rad_s));
       h.drive_state = drive_state;
+      // An ideal drive measures the torque it applied: the last command (zero when disabled).
+      h.torque = trunk_can_hip_fb_torque_encode(static_cast<float>(ideal_drive ? last_hip_torque_cmd_Nm_ : 0.0));
+      if (repeat_hip_counter) --hip_alive_;
       h.alive_counter = static_cast<uint8_t>(hip_alive_++ & 0xF);
+      if (hip_angle_invalid) h.angle = -(1 << 23);
       last_angle_raw = h.angle;
       last_velocity_raw = h.velocity;
       CanFrame f = frame_of(meta::kHipFb);
@@ -87,6 +114,7 @@ class FakeRobot {
       CanFrame f = frame_of(meta::kWinchFb);
       trunk_can_winch_fb_pack(f.data, &w, 8);
       can::e2e_protect(meta::kWinchFb.e2e_data_id, f.data, f.dlc, w.alive_counter);
+      if (flip_winch_bit >= 0) f.data[flip_winch_bit / 8] = static_cast<uint8_t>(f.data[flip_winch_bit / 8] ^ (1u << (flip_winch_bit % 8)));
       ASSERT_EQ(port_.send(f), CanStatus::Ok);
     }
     if (send_posture && cycle_ % 10 == 0) {
@@ -139,6 +167,7 @@ class FakeRobot {
         o.hip_enable = h.enable;
         o.hip_counter = h.alive_counter;
         o.hip_e2e = hip_rx_.check(f.data, f.dlc);
+        last_hip_torque_cmd_Nm_ = h.enable ? o.hip_torque_Nm : 0.0;
       } else if (f.id == meta::kWinchCmd.frame_id) {
         trunk_can_winch_cmd_t w;
         EXPECT_EQ(f.dlc, meta::kWinchCmd.dlc);
@@ -177,6 +206,7 @@ class FakeRobot {
   uint32_t winch_alive_ = 0;
   uint8_t host_counter_ = 0;
   uint64_t cycle_ = 0;
+  double last_hip_torque_cmd_Nm_ = 0.0;
   double last_tension_cmd_N_ = 2000.0;  // the robot starts stiff (K_high), as the twin does
   can::E2EReceiver hip_rx_{meta::kHipCmd.e2e_data_id, meta::kHipCmd.dlc, 1};
   can::E2EReceiver winch_rx_{meta::kWinchCmd.e2e_data_id, meta::kWinchCmd.dlc, 1};

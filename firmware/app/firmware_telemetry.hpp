@@ -22,6 +22,7 @@ struct RxCounters {
   uint32_t unknown = 0;           // an id the DBC does not have (FW_STATUS.RxUnknown); dropped
   uint32_t ignored = 0;           // a DBC frame the firmware sends itself (not addressed to it)
   uint32_t bus_errors = 0;        // error frames / bus errors reported by the port (poll())
+  uint32_t host_cmd_too_fast = 0; // HOST_CMD sooner than its minimum interval: not applied
 };
 
 struct TxCounters {
@@ -54,6 +55,9 @@ struct FirmwareTelemetry {
   bool tension_saturated = false;
   uint32_t hip_torque_clamped = 0;      // cycles the torque exceeded what HIP_CMD can carry
   uint32_t tension_lookup_clamped = 0;  // cycles Kp fell (by rounding) outside the table: its end used
+  bool hip_held = false;                // no usable hip reading: the previous torque held (degrade)
+  uint32_t hip_held_cycles = 0;
+  FaultMonitor::Counters monitor{};     // the plausibility checks' counters
 
   // Latest values of what the core does not use (its inputs: FirmwareNode::sensors()).
   float hip_torque_measured_Nm = 0.0f;

@@ -1,5 +1,7 @@
 #include "app/transition_core.hpp"
 
+#include <cmath>
+
 namespace trunk::fw {
 
 namespace {
@@ -11,7 +13,8 @@ TransitionCore::TransitionCore(const FirmwareConfig& config)
       watchdog_(config.watchdog),
       trajectory_(config.trajectory),
       hip_pd_(config.hip_pd),
-      tension_loop_(config.tension_loop) {}
+      tension_loop_(config.tension_loop),
+      monitor_(config.monitor) {}
 
 TransitionCore::InitResult TransitionCore::init() {
   InitResult result;
@@ -39,7 +42,10 @@ CmdResult TransitionCore::start(const TransitionStateMachine::Params& params) {
 
 CmdResult TransitionCore::reset_faults() {
   const CmdResult result = sm_.reset_faults();
-  if (result == CmdResult::Accepted) watchdog_.reset();
+  if (result == CmdResult::Accepted) {
+    watchdog_.reset();
+    monitor_.reset();
+  }
   return result;
 }
 
@@ -53,27 +59,61 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
 
   // 2. The state machine.
   sm_.on_cycle(sensors.sync_after_start);
-  const NodeState state = sm_.state();
+  NodeState state = sm_.state();
   const TransitionStateMachine::Params& params = sm_.params();
   if (state == NodeState::Running && sm_.t_us() == 0) schedule_ = StiffnessSchedule(params);
+  float theta_d_rad = 0.0f;
+  if (state == NodeState::Running || state == NodeState::Hold) {
+    theta_d_rad = trajectory_.sample(sm_.t_us(), params.ts_s).angle_rad;
+  } else if (state == NodeState::Done) {
+    theta_d_rad = trajectory_.config().theta_max_rad;
+  }
+
+  // 1b. Plausibility of this cycle's readings against the previous cycle's commands.
+  FaultMonitor::Inputs mi;
+  mi.watching = state != NodeState::Boot && state != NodeState::Fault;
+  mi.running = state == NodeState::Running;
+  mi.dt_s = static_cast<float>(config_.control_period_us) * kUsToS;
+  mi.hip_fresh = sensors.arrived.hip_fb_seen;
+  mi.hip_angle_rad = sensors.hip_angle_rad;
+  mi.hip_velocity_rad_s = sensors.hip_velocity_rad_s;
+  mi.hip_angle_invalid = sensors.hip_angle_invalid;
+  mi.hip_torque_measured_Nm = sensors.hip_torque_measured_Nm;
+  mi.last_hip_enable = have_last_ && last_hip_enable_;
+  mi.last_hip_torque_Nm = last_hip_torque_Nm_;
+  mi.winch_fresh = sensors.arrived.winch_fb_seen;
+  mi.tension_N = sensors.tension_N;
+  mi.last_loop_closed = have_last_ && last_loop_closed_;
+  mi.last_tension_setpoint_N = last_tension_setpoint_N_;
+  mi.last_tension_command_N = last_tension_command_N_;
+  mi.drive_command_timeout = sensors.drive_command_timeout;
+  mi.winch_command_timeout = sensors.winch_command_timeout;
+  const bool finite_inputs = std::isfinite(sensors.tension_N) && std::isfinite(sensors.hip_torque_measured_Nm);
+  const FaultMonitor::Outputs mo = monitor_.step(mi);
+  FaultFlags detected = mo.detected;
+  if (!finite_inputs && mi.watching) detected = static_cast<FaultFlags>(detected | kFaultSensorNonFinite);
+  if (initialized_ && detected != 0u) {
+    out.new_faults = static_cast<FaultFlags>(out.new_faults | sm_.raise_faults(detected));
+    state = sm_.state();
+  }
 
   // 3. Set-points.
   const bool safe = state == NodeState::Fault || state == NodeState::Boot;
-  out.theta_d_rad = 0.0f;
+  out.theta_d_rad = safe ? 0.0f : theta_d_rad;
   out.stiffness_setpoint_Nm_per_rad = params.k_high;
   if (state == NodeState::Running || state == NodeState::Hold) {
-    out.theta_d_rad = trajectory_.sample(sm_.t_us(), params.ts_s).angle_rad;
     out.stiffness_setpoint_Nm_per_rad = schedule_.stiffness_at(sm_.t_us());
-  } else if (state == NodeState::Done) {
-    out.theta_d_rad = trajectory_.config().theta_max_rad;
   }
 
   // 4. Controllers.
   out.hip_enable = !safe;
-  if (!safe) {
+  if (!safe && !mo.hip_usable && have_last_ && last_hip_enable_) {
+    out.hip_torque_Nm = last_hip_torque_Nm_;  // degrade: hold, never a stale or implausible reading
+    out.hip_held = true;
+  } else if (!safe) {
     HipPdController::Inputs in;
-    in.angle_rad = sensors.hip_angle_rad;
-    in.velocity_rad_s = sensors.hip_velocity_rad_s;
+    in.angle_rad = mo.hip_angle_rad;
+    in.velocity_rad_s = mo.hip_velocity_rad_s;
     in.target_angle_rad = out.theta_d_rad;
     const HipPdController::Outputs pd = hip_pd_.step(in);
     out.hip_torque_Nm = pd.torque_Nm;
@@ -83,8 +123,11 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   out.tension_lookup_clamped = calibration_.tension_for_stiffness(out.stiffness_setpoint_Nm_per_rad,
                                                                   out.tension_setpoint_N) != CalibrationStatus::Ok;
   out.winch_tension_N = out.tension_setpoint_N;
-  if (safe || !sensors.tension_measured) {
+  const bool loop_closed = !safe && sensors.tension_measured;
+  if (!loop_closed) {
     tension_loop_.reset(out.tension_setpoint_N);
+  } else if (!sensors.arrived.winch_fb_seen && have_last_ && last_loop_closed_) {
+    out.winch_tension_N = last_tension_command_N_;  // degrade: no fresh tension, hold the command
   } else {
     TensionLoop::Inputs in;
     in.setpoint_N = out.tension_setpoint_N;
@@ -94,6 +137,12 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
     out.winch_tension_N = loop.command_N;
     out.tension_saturated = loop.saturated;
   }
+  have_last_ = true;
+  last_hip_enable_ = out.hip_enable;
+  last_hip_torque_Nm_ = out.hip_torque_Nm;
+  last_loop_closed_ = loop_closed;
+  last_tension_setpoint_N_ = out.tension_setpoint_N;
+  last_tension_command_N_ = out.winch_tension_N;
   return out;
 }
 

@@ -4,14 +4,20 @@
 //
 // Per cycle (step):
 //   1. Watchdogs on what arrived since the previous cycle (only once init() ran): a timeout
-//      latches its fault (Commands::new_faults tells which flags are news).
+//      latches its fault (Commands::new_faults tells which flags are news). The plausibility checks
+//      (FaultMonitor, fault_monitor.hpp) judge the fresh readings: an implausible hip reading is not
+//      used, and a condition that persists latches its fault too.
 //   2. The state machine's cycle: this cycle's state and transition time t.
 //   3. Set-points by state: Idle θd = 0, K = K_high; Running/Hold θd = HipTrajectory(t),
 //      K = StiffnessSchedule(t); Done θd = θmax, K = K_high; Fault/Boot: K = K_high (safe state).
 //      K is the trunk's stiffness set-point [N·m/rad] (K_low … K_high), not the hip's gain.
 //   4. Controllers: τ = HipPdController(θ, θ̇, θd), enabled — in Fault/Boot τ = 0, disabled.
+//      Without a fresh plausible hip reading this cycle (HIP_FB lost, rejected or implausible) the
+//      previous cycle's torque is held (degrade: no stale value goes into the law; the watchdog or
+//      the plausibility check ends it within 10 / 3 cycles).
 //      T = TensionLoop(calibration⁻¹(K), measured) — in Fault/Boot, or before any tension was
-//      measured, the set-point itself (open loop, and the loop resumes bumplessly from it).
+//      measured, the set-point itself (open loop, and the loop resumes bumplessly from it); without a
+//      fresh WINCH_FB the previous command is held.
 //
 // Host commands and faults reported by the robot take effect at once (start, reset_faults,
 // raise_faults), between cycles; the results follow the state machine's rules.
@@ -22,6 +28,7 @@
 #include <cstdint>
 
 #include "app/fault_flags.hpp"
+#include "app/fault_monitor.hpp"
 #include "app/firmware_config.hpp"
 #include "app/transition_state_machine.hpp"
 #include "app/watchdog.hpp"
@@ -39,6 +46,10 @@ struct SensorSnapshot {
   float hip_velocity_rad_s = 0.0f;
   float tension_N = 0.0f;           // latest WINCH_FB
   bool tension_measured = false;    // a tension has been received: the winch loop can close
+  bool hip_angle_invalid = false;   // the latest HIP_FB's angle is the wire's "no valid reading"
+  float hip_torque_measured_Nm = 0.0f;  // latest HIP_FB: the torque the drive applied
+  bool drive_command_timeout = false;   // latest HIP_FB / WINCH_FB report a command timeout
+  bool winch_command_timeout = false;
   Watchdog::Inputs arrived{};       // which sources reported since the previous cycle
   bool sync_after_start = false;    // this cycle's SYNC came after the pending start
 };
@@ -57,6 +68,7 @@ struct Commands {
   bool hip_pd_invalid = false;          // the PD law had unusable input: torque 0
   bool tension_saturated = false;
   bool tension_lookup_clamped = false;  // K fell (by rounding) outside the table: its end's tension used
+  bool hip_held = false;                // no usable hip reading: the previous torque held (degrade)
 };
 
 class TransitionCore {
@@ -88,6 +100,7 @@ class TransitionCore {
   bool start_pending() const { return sm_.start_pending(); }
   int64_t t_us() const { return sm_.t_us(); }
   const TransitionStateMachine::Params& params() const { return sm_.params(); }
+  const FaultMonitor::Counters& monitor_counters() const { return monitor_.counters(); }
 
  private:
   FirmwareConfig config_;
@@ -99,6 +112,14 @@ class TransitionCore {
   HipPdController hip_pd_;
   StiffnessSchedule schedule_{};
   TensionLoop tension_loop_;
+  FaultMonitor monitor_;
+  // The previous cycle's commands (held in degrade, compared by the monitor).
+  bool have_last_ = false;
+  bool last_hip_enable_ = false;
+  float last_hip_torque_Nm_ = 0.0f;
+  bool last_loop_closed_ = false;
+  float last_tension_setpoint_N_ = 0.0f;
+  float last_tension_command_N_ = 0.0f;
 };
 
 }  // namespace trunk::fw

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "app/firmware_node_test_support.hpp"
+
 #include <cmath>
 
 namespace trunk::fw {
@@ -18,7 +20,7 @@ SensorSnapshot live(float angle_rad, float velocity_rad_s, float tension_N) {
 }
 
 TEST(TransitionCore, IdleHoldsTheHipAtZeroWithTheStiffTrunk) {
-  TransitionCore core(FirmwareConfig{});
+  TransitionCore core(testing::relaxed_config());
   ASSERT_EQ(core.init().config_error, ConfigError::None);
   const Commands c = core.step(live(0.1f, 2.0f, 2000.0f));
   EXPECT_EQ(core.state(), NodeState::Idle);
@@ -31,7 +33,7 @@ TEST(TransitionCore, IdleHoldsTheHipAtZeroWithTheStiffTrunk) {
 }
 
 TEST(TransitionCore, RunsTheTransitionFromTheCycleAfterAStartAndRecomputesTheLaw) {
-  const FirmwareConfig config;
+  const FirmwareConfig config = testing::relaxed_config();
   TransitionCore core(config);
   core.init();
   core.step(live(0.0f, 0.0f, 2000.0f));  // the robot is there: inputs live
@@ -54,7 +56,7 @@ TEST(TransitionCore, RunsTheTransitionFromTheCycleAfterAStartAndRecomputesTheLaw
 }
 
 TEST(TransitionCore, ASilentRobotTimesOutAndTheSafeStateDisablesTheHip) {
-  TransitionCore core(FirmwareConfig{});
+  TransitionCore core(testing::relaxed_config());
   core.init();
   core.step(live(0, 0, 2000));
   Commands c;

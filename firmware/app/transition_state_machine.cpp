@@ -49,6 +49,7 @@ const char* to_string(CmdResult result) {
     case CmdResult::NotFinite: return "NotFinite";
     case CmdResult::WrongState: return "WrongState";
     case CmdResult::UnknownCommand: return "UnknownCommand";
+    case CmdResult::TooFast: return "TooFast";
   }
   return "?";
 }

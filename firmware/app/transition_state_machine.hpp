@@ -36,6 +36,7 @@ enum class CmdResult : uint8_t {
   NotFinite = 4,
   WrongState = 5,
   UnknownCommand = 6,
+  TooFast = 7,  // sooner than HOST_CMD's minimum interval: not applied
 };
 
 const char* to_string(NodeState state);

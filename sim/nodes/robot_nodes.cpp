@@ -229,6 +229,7 @@ std::vector<faults::InjectionRecord> RobotNodes::plant_fault_records() const {
 void RobotNodes::apply_plant_faults(const RobotMeasurement& m, double& angle, double& velocity, double& tension,
                                     double* pitch, bool& angle_nan) {
   using faults::FaultKind;
+  (void)velocity;  // the drive's motor-side velocity: no plant fault acts on it
   bool drive_fault = false, jam = false, snap = false;
   double limit = -1.0;
   for (PlantFault& p : plant_faults_) {
@@ -240,13 +241,9 @@ void RobotNodes::apply_plant_faults(const RobotMeasurement& m, double& angle, do
     p.captured = true;
     faults::note_applied(p.record, m.t_s);
     switch (p.spec.kind) {
-      case FaultKind::EncoderStuck:
-        if (onset) {
-          p.hold[0] = angle;
-          p.hold[1] = velocity;
-        }
+      case FaultKind::EncoderStuck:  // the joint-side encoder; the drive's velocity is its motor's, live
+        if (onset) p.hold[0] = angle;
         angle = p.hold[0];
-        velocity = p.hold[1];
         break;
       case FaultKind::EncoderOffset: angle += p.spec.value; break;
       case FaultKind::EncoderNoise: angle += std::normal_distribution<double>(0.0, p.spec.value)(p.rng); break;

@@ -13,8 +13,8 @@
 //     brake) and reports CommandTimeout. A drive told Enable = 0 applies zero torque.
 //
 // Plant faults (faults/fault_spec.hpp; set_plant_faults) are played here, from the cycle whose time
-// t_s (RobotMeasurement::t_s) is inside their window: the hip encoder stuck (angle and velocity frozen
-// at the onset), offset, Gaussian noise, NaN (the angle's "no valid reading" raw minimum on the wire);
+// t_s (RobotMeasurement::t_s) is inside their window: the hip encoder stuck (the joint angle frozen at
+// the onset; the velocity, the drive's motor-side measurement, stays live), offset, Gaussian noise, NaN (the angle's "no valid reading" raw minimum on the wire);
 // the drive saturating at N·m (the measured torque is the applied one) or in its fault state (DriveState
 // Fault, EMCY_HIP 0x2310 once, zero torque); the tension sensor stuck, drifting (N/s from the onset) or
 // dropping out (reads 0 N); the winch jammed (the command frozen at the onset's tension: with an ideal

@@ -219,7 +219,7 @@ TEST_F(RobotNodesTest, PlantFaultsChangeWhatTheSensorsReportInsideTheirWindowOnl
   EXPECT_NEAR(angle(seen[0]), 0.0, 1e-5);
   EXPECT_NEAR(angle(seen[1]), 0.1, 1e-5);  // onset: the value of that instant, then frozen
   EXPECT_NEAR(angle(seen[2]), 0.1, 1e-5);
-  EXPECT_NEAR(seen[2].velocity, 2.0, 0.002);
+  EXPECT_NEAR(seen[2].velocity, 3.0, 0.002);  // the motor-side velocity stays live
   EXPECT_NEAR(angle(seen[3]), 0.3, 1e-5);  // the window [1 ms, 3 ms) is over
   EXPECT_NEAR(seen[1].tension, 1234.5, 0.05);
   EXPECT_NEAR(seen[3].tension, 1234.5 + 1.0, 0.05);  // 1000 N/s for 1 ms
