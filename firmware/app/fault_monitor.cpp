@@ -11,7 +11,7 @@ float max2(float a, float b) { return a > b ? a : b; }
 void FaultMonitor::reset() {
   rejected_in_row_ = 0;
   stuck_ref_ = false;
-  stuck_cycles_ = 0;
+  stuck_travel_rad_ = 0.0f;
   torque_in_row_ = 0;
   tension_lost_in_row_ = tension_off_in_row_ = 0;
 }
@@ -59,19 +59,19 @@ FaultMonitor::Outputs FaultMonitor::step(const Inputs& in) {
     return out;
   }
 
-  // A stuck encoder: the reading does not move while the target does (Running only).
-  if (in.running && out.hip_usable) {
-    if (!stuck_ref_ || hip_angle_rad_ != stuck_angle_rad_ ||
-        std::fabs(hip_velocity_rad_s_) < config_.stuck_velocity_rad_s) {
+  // A stuck encoder: the drive's velocity says the hip moved, the angle does not.
+  if (out.hip_usable) {
+    if (!stuck_ref_ || hip_angle_rad_ != stuck_angle_rad_) {
       stuck_ref_ = true;
       stuck_angle_rad_ = hip_angle_rad_;
-      stuck_cycles_ = 0;
-    } else if (++stuck_cycles_ >= config_.stuck_velocity_cycles && config_.stuck_velocity_cycles > 0) {
-      ++counters_.hip_stuck;
-      out.detected = static_cast<FaultFlags>(out.detected | kFaultHipStuck);
+      stuck_travel_rad_ = 0.0f;
+    } else {
+      stuck_travel_rad_ += hip_velocity_rad_s_ * in.dt_s;
+      if (config_.stuck_travel_rad > 0.0f && std::fabs(stuck_travel_rad_) > config_.stuck_travel_rad) {
+        ++counters_.hip_stuck;
+        out.detected = static_cast<FaultFlags>(out.detected | kFaultHipStuck);
+      }
     }
-  } else if (!in.running) {
-    stuck_ref_ = false;
   }
 
   // The drive's torque against the previous command.

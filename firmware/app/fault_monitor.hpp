@@ -8,11 +8,11 @@
 //     trapezoid of the two velocities by more than hip_jump_tolerance per cycle of gap. After
 //     hip_implausible_cycles rejected readings in a row: kFaultSensorNonFinite (marker / non-finite) or
 //     kFaultHipImplausible.
-//   stuck encoder (Running only)          the accepted angle has not changed by a single step for
-//     stuck_velocity_cycles while the drive's velocity (its own motor-side measurement) says
-//     |θ̇| ≥ stuck_velocity: kFaultHipStuck. At standstill a stuck encoder cannot be told from a still
-//     robot, nor from a hip blocked by its support: a rigid trunk's hip stays exactly still while the
-//     target moves by 0.14 rad at Ts 0.3 s (measured), so the target's travel is no evidence.
+//   stuck encoder                         the accepted angle has not changed by a single step while the
+//     drive's velocity (its own motor-side measurement), integrated since the angle last changed, says
+//     the hip moved by more than stuck_travel: kFaultHipStuck. A still hip (or one blocked by its
+//     support: a rigid trunk's hip stays exactly still while the target moves by 0.14 rad at Ts 0.3 s,
+//     measured) has no velocity, so the target's travel is no evidence and is not used.
 //   hip torque (enabled, each fresh HIP_FB)  the drive's measured torque differs from the previous
 //     cycle's command by more than max(torque_tolerance, torque_tolerance_fraction·|τ|) for
 //     torque_fault_cycles in a row (saturation, a drive that does not follow): kFaultHipTorqueTracking.
@@ -22,7 +22,7 @@
 //     tension_fault_cycles (jam, stuck or drifting sensor): kFaultTensionTracking.
 //   command link                           the drive or the winch reports CommandTimeout (it does not
 //     get the firmware's commands): kFaultCommandLink at once.
-// A count of 0 cycles switches its check off. Conditions are evaluated only while `watching` (outside Boot and Fault); the core latches what step()
+// A count of 0 cycles (or a travel of 0) switches its check off. Conditions are evaluated only while `watching` (outside Boot and Fault); the core latches what step()
 // reports.
 #pragma once
 
@@ -39,8 +39,7 @@ class FaultMonitor {
     float hip_velocity_bound_rad_s = 60.0f;  // HIP_FB carries ±65.5 rad/s
     float hip_jump_tolerance_rad = 0.02f;    // per cycle of gap
     uint32_t hip_implausible_cycles = 3;
-    float stuck_velocity_rad_s = 0.5f;
-    uint32_t stuck_velocity_cycles = 5;
+    float stuck_travel_rad = 0.005f;  // 500 steps of HIP_FB's 1e-5 rad
     float torque_tolerance_Nm = 20.0f;
     float torque_tolerance_fraction = 0.1f;
     uint32_t torque_fault_cycles = 20;
@@ -49,12 +48,11 @@ class FaultMonitor {
     uint32_t tension_lost_cycles = 100;
     float tension_tolerance_N = 100.0f;
     float tension_tolerance_fraction = 0.2f;
-    uint32_t tension_fault_cycles = 1000;
+    uint32_t tension_fault_cycles = 1000;  // > the winch's settling: with a lag of 0.2 s, 500 trips (measured)
   };
 
   struct Inputs {
     bool watching = false;               // a controlling state (not Boot, not Fault)
-    bool running = false;                // the Running phase (the target moves)
     float dt_s = 0.001f;
     bool hip_fresh = false;              // a HIP_FB since the previous cycle
     float hip_angle_rad = 0.0f;
@@ -107,7 +105,7 @@ class FaultMonitor {
   uint32_t rejected_in_row_ = 0;
   bool stuck_ref_ = false;
   float stuck_angle_rad_ = 0.0f;
-  uint32_t stuck_cycles_ = 0;
+  float stuck_travel_rad_ = 0.0f;  // ∫θ̇ dt since the angle last changed
   uint32_t torque_in_row_ = 0;
   uint32_t tension_lost_in_row_ = 0, tension_off_in_row_ = 0;
 };

@@ -13,10 +13,9 @@ namespace {
 constexpr float kDt_s = 0.001f;
 
 // A hip moving at constant velocity w from angle 0, its readings consistent.
-FaultMonitor::Inputs moving(int k, float w_rad_s, bool running = true) {
+FaultMonitor::Inputs moving(int k, float w_rad_s, bool watching = true) {
   FaultMonitor::Inputs in;
-  in.watching = true;
-  in.running = running;
+  in.watching = watching;
   in.dt_s = kDt_s;
   in.hip_fresh = true;
   in.hip_angle_rad = w_rad_s * kDt_s * static_cast<float>(k);
@@ -76,32 +75,38 @@ TEST(FaultMonitor, TheNoValidReadingMarkerAndNonFiniteValuesLatchNonFinite) {
   EXPECT_EQ(got, kFaultSensorNonFinite);
 }
 
-TEST(FaultMonitor, AStuckEncoderIsFoundWhenTheDrivesVelocitySaysItMoves) {
-  {  // the angle frozen while the drive measures 3 rad/s: five cycles without a single step
+TEST(FaultMonitor, AStuckEncoderIsFoundWhenTheDrivesVelocitySaysTheHipMoved) {
+  {  // the angle frozen while the drive measures 3 rad/s: 5 mrad of travel after 2 cycles
     FaultMonitor m;
     m.step(moving(4, 3.0f));
     FaultMonitor::Inputs in = moving(5, 3.0f);
-    in.hip_angle_rad = moving(4, 3.0f).hip_angle_rad + 0.003f;  // consistent once, then frozen
     FaultFlags got = 0;
     int k = 0;
     for (; k < 20 && got == 0u; ++k) got = m.step(in).detected;
     EXPECT_EQ(got, kFaultHipStuck);
-    EXPECT_EQ(k, 6);  // the reference cycle, then 5 unchanged
+    EXPECT_EQ(k, 3);  // the reference cycle, then 3 + 3 mrad > 5 mrad
   }
-  {  // still (or blocked by the support): a still reading is no evidence
+  {  // a slow drift, 0.05 rad/s: 5 mrad after 100 cycles
+    FaultMonitor m;
+    FaultMonitor::Inputs in = moving(0, 0.05f);
+    int k = 0;
+    for (; k < 200 && m.step(in).detected == 0u; ++k) {
+    }
+    EXPECT_EQ(k, 101);
+  }
+  {  // still (or blocked by the support): no velocity, no evidence
     FaultMonitor m;
     for (int k = 0; k < 5000; ++k) ASSERT_EQ(m.step(moving(0, 0.0f)).detected, 0u);
   }
-  {  // not running: not watched
+  {  // a moving, consistent hip: the angle changes every cycle
     FaultMonitor m;
-    FaultMonitor::Inputs in = moving(0, 3.0f, false);
-    for (int k = 0; k < 100; ++k) ASSERT_EQ(m.step(in).detected & kFaultHipStuck, 0u);
+    for (int k = 0; k < 1000; ++k) ASSERT_EQ(m.step(moving(k, 0.5f)).detected, 0u);
   }
 }
 
 TEST(FaultMonitor, TorqueNotFollowingTheCommandFor20CyclesLatches) {
   FaultMonitor m;
-  FaultMonitor::Inputs in = moving(0, 0.0f, false);
+  FaultMonitor::Inputs in = moving(0, 0.0f);
   in.last_hip_enable = true;
   in.last_hip_torque_Nm = 400.0f;
   in.hip_torque_measured_Nm = 365.0f;  // inside max(20, 10 %) = 40 N·m
@@ -140,7 +145,7 @@ TEST(FaultMonitor, TensionLostLatchesAfter100CyclesAndTensionOffAfter1000) {
 
 TEST(FaultMonitor, ACommandTimeoutReportedByANodeLatchesAtOnceAndNothingIsWatchedInFault) {
   FaultMonitor m;
-  FaultMonitor::Inputs in = moving(0, 0.0f, false);
+  FaultMonitor::Inputs in = moving(0, 0.0f);
   in.drive_command_timeout = true;
   EXPECT_EQ(m.step(in).detected, kFaultCommandLink);
   in.watching = false;  // Boot / Fault

@@ -20,7 +20,7 @@ namespace trunk::fw::testing {
 namespace meta = can::meta;
 
 // The default configuration with the hip reading's plausibility checks opened up (no bound, no jump
-// limit), the torque check off and no minimum interval between host commands: for tests of the
+// limit, no stuck check), the torque check off and no minimum interval between host commands: for tests of the
 // control law and the protocol that set readings and send commands freely. The checks themselves are
 // tested with the default configuration (fault_monitor_test.cpp, firmware_node_fault_test.cpp).
 inline FirmwareConfig relaxed_config() {
@@ -30,6 +30,7 @@ inline FirmwareConfig relaxed_config() {
   c.monitor.hip_velocity_bound_rad_s = inf;
   c.monitor.hip_jump_tolerance_rad = inf;
   c.monitor.torque_fault_cycles = 0;
+  c.monitor.stuck_travel_rad = 0.0f;
   c.host_cmd_min_interval_cycles = 0;
   return c;
 }

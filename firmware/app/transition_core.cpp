@@ -72,7 +72,6 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   // 1b. Plausibility of this cycle's readings against the previous cycle's commands.
   FaultMonitor::Inputs mi;
   mi.watching = state != NodeState::Boot && state != NodeState::Fault;
-  mi.running = state == NodeState::Running;
   mi.dt_s = static_cast<float>(config_.control_period_us) * kUsToS;
   mi.hip_fresh = sensors.arrived.hip_fb_seen;
   mi.hip_angle_rad = sensors.hip_angle_rad;

@@ -35,6 +35,13 @@ nlohmann::ordered_json sil_run_json(const SilResult& r, const SilConfig& config)
     j["peak_hip_torque_cmd_Nm"] = float_shortest_decimal(r.peak_hip_torque_cmd_Nm);
     j["firmware_rx_rejected_e2e"] = r.firmware_rx.rejected_e2e;
     j["firmware_rx_rejected_dlc"] = r.firmware_rx.rejected_dlc;
+    j["firmware_rx_host_cmd_too_fast"] = r.firmware_rx.host_cmd_too_fast;
+    j["firmware_hip_held_cycles"] = r.hip_held_cycles;
+    j["firmware_monitor"] = {{"hip_rejected", r.monitor.hip_rejected},
+                             {"hip_stuck", r.monitor.hip_stuck},
+                             {"torque_mismatch", r.monitor.torque_mismatch},
+                             {"tension_mismatch", r.monitor.tension_mismatch},
+                             {"command_link", r.monitor.command_link}};
   }
   return j;
 }

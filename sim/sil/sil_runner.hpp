@@ -65,6 +65,8 @@ struct SilResult {
   std::vector<FirmwareFaultEvent> fault_events{};
   std::string start_result;        // the firmware's answer to the START (or "not received")
   double peak_hip_torque_cmd_Nm = 0.0;  // largest |torque| the firmware commanded (after t = 0)
+  uint32_t hip_held_cycles = 0;    // cycles the firmware held its torque (no usable hip reading)
+  fw::FaultMonitor::Counters monitor{};
 };
 
 // The one entry check of a SIL configuration: std::invalid_argument with a one-line message.

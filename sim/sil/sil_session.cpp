@@ -149,6 +149,8 @@ SilResult SilSession::run(const std::function<void(const SilCycleView&)>& on_cyc
     out.fault_events = p.fault_events;
     out.start_result = p.start_result;
     out.peak_hip_torque_cmd_Nm = p.peak_hip_torque_cmd_Nm;
+    out.hip_held_cycles = p.firmware.telemetry().hip_held_cycles;
+    out.monitor = p.firmware.telemetry().monitor;
   }
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.wall_s = wall_s_;

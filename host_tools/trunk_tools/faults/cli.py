@@ -1,0 +1,63 @@
+"""./trunk faults: the fault matrix in SIL, each row judged against the specified reactions."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..sim import trunk_sim
+from . import matrix, spec
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="trunk faults",
+        description="Run every fault of the specified reactions (host_tools/trunk_tools/faults/reactions.json, "
+                    "the README's 'Faults and safety' table) at each onset of one transition (idle before the "
+                    "START, the swing before Ts, the stiffness ramp, the hold) in SIL, and print, per row: the "
+                    "fault, its onset, what the firmware detected (flag, ms from the onset), its reaction, the "
+                    "final state, the transition's outcome, the peak hip torque and whether that is as "
+                    "specified. Exit 1 if any row is not.")
+    p.add_argument("--build", type=Path, default=None, help="the CMake build directory (default: build/)")
+    p.add_argument("--workers", type=int, default=2, help="runs in parallel (default 2)")
+    p.add_argument("--json", action="store_true", help='print {"faults": [rows]} and nothing else')
+    p.add_argument("--only", metavar="TEXT", help="only the faults whose spec contains TEXT (e.g. HIP_FB)")
+    p.add_argument("--onset", action="append", choices=("idle", "swing", "ramp", "hold"),
+                   help="only this onset (repeatable; default all four)")
+    p.add_argument("--reactions", type=Path, default=matrix.REACTIONS, metavar="FILE.json",
+                   help="the specified reactions to judge against (default: the project's reactions.json)")
+    p.add_argument("--readme-table", action="store_true",
+                   help="print the README's table of specified reactions (generated from reactions.json) and exit")
+    a = p.parse_args(argv)
+    if a.workers < 1:
+        p.error("--workers must be >= 1")
+    try:
+        doc = matrix.load(a.reactions)
+    except (matrix.MatrixError, spec.FaultSpecError, KeyError, TypeError) as e:
+        print(f"trunk faults: error: {e}", file=sys.stderr)
+        return 2
+    if a.readme_table:
+        print(matrix.readme_table(doc))
+        return 0
+    selected = matrix.cases(doc, a.only, a.onset)
+    if not selected:
+        print("trunk faults: error: no fault matches --only/--onset", file=sys.stderr)
+        return 2
+    try:
+        rows, wall_s = matrix.run(a.build, doc, selected, a.workers)
+    except trunk_sim.TrunkSimError as e:
+        print(f"trunk faults: error: {e}", file=sys.stderr)
+        return 2
+    ok = sum(r.as_specified for r in rows)
+    if a.json:
+        print(json.dumps({"faults": matrix.rows_json(rows)}))
+    else:
+        print(matrix.table(rows))
+        print(f"\n{ok}/{len(rows)} rows as specified ({100.0 * ok / len(rows):.1f} %), {len(rows) + 1} SIL runs in "
+              f"{wall_s:.1f} s on {a.workers} workers")
+    return 0 if ok == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
