@@ -63,6 +63,10 @@ SilSession::SilSession(const SilConfig& config) : config_(config) {
 SilSession::SilSession(const SilSession& settled, const SilConfig& config) : config_(config) {
   validate_sil_config(config_);
   if (!settled.settled()) throw std::invalid_argument("SIL snapshot: the session to copy is not settled");
+  if (!config_.faults.empty() || !settled.config_.faults.empty()) {
+    // A fault may act while settling: a run with faults settles itself (trunk-sim run does).
+    throw std::invalid_argument("SIL snapshot: runs with faults are not run from a settled snapshot");
+  }
   if (settled.parts_->robot.cycle() != config_.twin.settle_cycles()) {
     throw std::invalid_argument("SIL snapshot: the settling time differs");
   }
