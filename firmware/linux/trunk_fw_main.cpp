@@ -40,6 +40,7 @@
 #include "app/firmware_node.hpp"
 #include "hal/linux_clock.hpp"
 #include "hal/socketcan_port.hpp"
+#include "trunk_can_meta.hpp"
 
 namespace {
 
@@ -240,6 +241,12 @@ int main(int argc, char** argv) {
   FirmwareConfig config;
   config.control_period_us = static_cast<int64_t>(std::llround(1e6 / o.control_hz));
   if (o.hip_torque_limit_Nm > 0.0) config.hip_pd.torque_limit_Nm = static_cast<float>(o.hip_torque_limit_Nm);
+  // HOST_CMD's minimum interval, in cycles of this rate. In lockstep the cycle clock stands still while
+  // the twin waits for the host (its commands then all fall in one cycle): the interval cannot be
+  // measured there, so the check runs on the board's own timer only (real time).
+  config.host_cmd_min_interval_cycles =
+      o.lockstep ? 0u
+                 : static_cast<uint32_t>(trunk::can::meta::kHostCmd.min_interval_ms * 1000 / config.control_period_us);
 
   static SocketCanPort port;
   const SocketCanOpenStatus open_status = port.open(o.iface.c_str());
