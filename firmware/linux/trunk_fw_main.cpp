@@ -1,6 +1,6 @@
 // trunk-fw: the firmware core as the board runs it, on a Linux SocketCAN interface.
 //
-//   trunk-fw --iface vcan0 --lockstep | --realtime [options]     (--help lists them)
+//   trunk-fw -c vcan0 --lockstep | --realtime [options]     (--help lists them)
 //
 // The node (FirmwareNode) is the unchanged MCU core and CycleRunner (app/cycle_runner.hpp) the loop
 // that steps it; this file is the board support: the options, the SocketCAN port and its wait, the
@@ -22,7 +22,9 @@
 // A host program (CLI11 and nlohmann-json may throw); the loop itself allocates nothing: statistics
 // are fixed histograms.
 #include <CLI/CLI.hpp>
+#include <net/if.h>
 #include <nlohmann/json.hpp>
+#include <sys/ioctl.h>
 
 #include <cerrno>
 #include <cinttypes>
@@ -118,7 +120,7 @@ Options parse(int argc, char** argv) {
   Options o;
   CLI::App app("The firmware node on a SocketCAN interface (e.g. vcan0).", "trunk-fw");
   app.option_defaults()->always_capture_default();
-  app.add_option("--iface", o.iface, "CAN interface");
+  app.add_option("-c,--channel,--iface", o.iface, "SocketCAN interface (python-can's -c/--channel; --iface the old name)");
   auto* lockstep = app.add_flag("--lockstep", o.lockstep, "step once per SYNC cycle of the twin (deterministic HIL)");
   auto* realtime = app.add_flag("--realtime", o.realtime, "step on the firmware's own timer, every control period");
   lockstep->excludes(realtime);
@@ -216,6 +218,28 @@ void write_status(const Options& o, const FirmwareNode& node, const CycleRunner:
   if (!f) std::fprintf(stderr, "trunk-fw: cannot write %s: %s\n", o.status_file.c_str(), std::strerror(errno));
 }
 
+// What to do about a SocketCAN open failure, in the words of the machine it happened on.
+const char* open_failure_hint(SocketCanOpenStatus status, int err) {
+  switch (status) {
+    case SocketCanOpenStatus::NoCanSupport:
+      return "this kernel has no SocketCAN: the can and can-raw modules are missing";
+    case SocketCanOpenStatus::NoSuchInterface:
+      return "no interface of that name in this network namespace: ip link show";
+    case SocketCanOpenStatus::PermissionDenied:
+      return "permission denied";
+    default:
+      return std::strerror(err);
+  }
+}
+
+// Whether the interface is administratively up (a down one binds, then fails every send).
+bool interface_is_up(int fd, const std::string& iface) {
+  ifreq req{};
+  std::strncpy(req.ifr_name, iface.c_str(), IFNAMSIZ - 1);
+  if (ioctl(fd, SIOCGIFFLAGS, &req) != 0) return true;  // unknown: let the port report what happens
+  return (req.ifr_flags & IFF_UP) != 0;
+}
+
 // The runner's schedule from the options, on the wall clock.
 CycleRunner::Config runner_config(const Options& o, int64_t control_period_us) {
   CycleRunner::Config c;
@@ -251,8 +275,13 @@ int main(int argc, char** argv) {
   static SocketCanPort port;
   const SocketCanOpenStatus open_status = port.open(o.iface.c_str());
   if (open_status != SocketCanOpenStatus::Ok) {
-    std::fprintf(stderr, "trunk-fw: error: cannot open CAN interface %s: %s (errno %d)\n", o.iface.c_str(),
-                 trunk::fw::socketcan_open_status_name(open_status), port.last_errno());
+    std::fprintf(stderr, "trunk-fw: error: cannot open CAN interface %s: %s (%s)\n", o.iface.c_str(),
+                 trunk::fw::socketcan_open_status_name(open_status), open_failure_hint(open_status, port.last_errno()));
+    return 2;
+  }
+  if (!interface_is_up(port.fd(), o.iface)) {
+    std::fprintf(stderr, "trunk-fw: error: CAN interface %s is down (sudo ip link set %s up)\n", o.iface.c_str(),
+                 o.iface.c_str());
     return 2;
   }
   static FirmwareNode node(config, port);

@@ -45,7 +45,8 @@ struct TwinCommandLine {
     auto count = [&](const std::string& name, uint32_t& target, const std::string& description) {
       return number(name, "N", [name, &target](double v) { target = to_count(name, v, 1); }, description, target);
     };
-    app.add_option("--iface", o.iface, "CAN interface")->type_name("IFACE")->capture_default_str()->group(session);
+    app.add_option("-c,--channel,--iface", o.iface, "SocketCAN interface (python-can's -c/--channel; --iface the old name)")
+        ->type_name("IFACE")->capture_default_str()->group(session);
     app.add_flag("--lockstep", lockstep,
                  "wait for the firmware's commands each cycle (deterministic; = SIL bit for bit)")
         ->group(session);
@@ -77,6 +78,14 @@ struct TwinCommandLine {
              o.start_guard_us = v;
            },
            "lockstep: pause between seeing START and sending SYNC, us", o.start_guard_us);
+    number("--listen-ms", "MS",
+           [this](double v) {
+             if (!(v >= 0.0 && v <= 60000.0)) throw HilOptionError("--listen-ms must be in 0..60000");
+             o.listen_ms = v;
+           },
+           "listen MS before sending anything and refuse the bus if a hip drive, winch or posture sensor "
+           "heartbeat is heard (a robot or another twin on it; 0: no check)",
+           o.listen_ms);
     app.add_option("--lcm-url", o.lcm_url, "LCM provider (default: LCM_DEFAULT_URL or LCM's own default)")
         ->type_name("URL")
         ->group(session);
