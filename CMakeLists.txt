@@ -53,6 +53,7 @@ if(TRUNK_BUILD_SIM)
     add_subdirectory(sim/batch)
   endif()
 elseif(TRUNK_FUZZ)
-  add_subdirectory(sim/nodes)  # the robot nodes' fuzz target needs no Bullet
+  add_subdirectory(sim/faults)  # the robot nodes play the plant faults
+  add_subdirectory(sim/nodes)   # the robot nodes' fuzz target needs no Bullet
 endif()
 add_subdirectory(tests)
