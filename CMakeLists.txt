@@ -44,6 +44,7 @@ if(TRUNK_BUILD_SIM)
   add_subdirectory(sim)
   # The twin's CAN nodes, the SIL runner and the command line sit on the twin and the firmware core.
   if(TARGET trunk_fw_core)
+    add_subdirectory(sim/faults)
     add_subdirectory(sim/nodes)
     add_subdirectory(sim/sil)
     add_subdirectory(sim/apps)
@@ -53,6 +54,7 @@ if(TRUNK_BUILD_SIM)
     add_subdirectory(sim/pil)   # PIL: the firmware image under QEMU against the twin
   endif()
 elseif(TRUNK_FUZZ)
-  add_subdirectory(sim/nodes)  # the robot nodes' fuzz target needs no Bullet
+  add_subdirectory(sim/faults)  # the robot nodes play the plant faults
+  add_subdirectory(sim/nodes)   # the robot nodes' fuzz target needs no Bullet
 endif()
 add_subdirectory(tests)

@@ -11,17 +11,22 @@
 //   Both loops, on a Clock: CycleRunner (cycle_runner.hpp).
 //
 // Frames in (decoded with the cantools codec generated from trunk.dbc): every frame of the DBC
-// addressed to the firmware must have the DBC's DLC (else rejected and counted); HOST_CMD must also
-// pass the E2E check (CRC-8 + alive counter); ids not in the DBC are ignored and counted; DBC frames
+// addressed to the firmware must have the DBC's DLC (else rejected and counted); HOST_CMD and WINCH_FB
+// must also pass the E2E check (CRC-8 + alive counter), HIP_FB its alive counter's sequence check
+// (alive_counter_check.hpp): a corrupted, repeated, reordered or replayed frame is rejected, counted
+// and never applied, the previous value stays in force; ids not in the DBC are ignored and counted; DBC frames
 // the firmware sends itself are ignored (counted apart). Nothing a frame contains reaches undefined
 // behaviour: all fields are bounded integers, scaled to float by the codec.
 //   SYNC       starts a cycle; HIP_FB, WINCH_FB after it complete it (cycle_ready()).
-//   HIP_FB     hip angle/velocity/torque; DriveState 3 (Fault) -> kFaultHipDrive.
+//   HIP_FB     hip angle/velocity/torque; DriveState 3 (Fault) -> kFaultHipDrive; the readings go to
+//              the core's plausibility checks (fault_monitor.hpp).
 //   WINCH_FB   tension; WinchState 3 (Fault) -> kFaultWinch.
 //   POSTURE_1/2 link pitches (telemetry; POSTURE_1 is watched).
 //   EMCY_HIP / EMCY_WINCH with a non-zero error code -> kFaultHipDrive / kFaultWinch.
 //   HOST_CMD   1 Start (K_low, Ts, K_high, checked by the state machine), 2 Abort (-> Fault with
-//              kFaultHostAbort, from every state), 3 ResetFaults,
+//              kFaultHostAbort, from every state), 3 ResetFaults (also clears the warnings),
+//              a Start or ResetFaults sooner than host_cmd_min_interval_cycles after the previous one
+//              -> TooFast, not applied, kWarningHostCmdRate (reported, no Fault), EMCY_FW 0x8200;
 //              0 None (only asks for a status frame), others -> UnknownCommand. Applied at once;
 //              the result goes out in FW_STATUS at the next step().
 //
@@ -43,6 +48,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "app/alive_counter_check.hpp"
 #include "app/firmware_config.hpp"
 #include "app/firmware_telemetry.hpp"
 #include "app/transition_core.hpp"
@@ -94,12 +100,15 @@ class FirmwareNode {
   void send_winch_cmd(float tension_N, bool enable);
   void send_status();
   void send_heartbeat();
+  FaultFlags fault_flags_reported() const { return static_cast<FaultFlags>(core_.fault_flags() | warnings_); }
 
   FirmwareNode(const FirmwareNode&) = default;  // only through the port-taking copy above
 
   CanPort* port_;
   TransitionCore core_;
   can::E2EReceiver host_cmd_e2e_;
+  AliveCounterCheck hip_fb_sequence_;  // HIP_FB: alive counter, no CRC (its 8 bytes are full)
+  can::E2EReceiver winch_fb_e2e_;
   SensorSnapshot sensors_{};
 
   // Lockstep bookkeeping of the cycle being assembled.
@@ -116,6 +125,9 @@ class FirmwareNode {
   bool emcy_reset_pending_ = false;
   bool emcy_ever_sent_ = false;
   uint64_t last_emcy_cycle_ = 0;
+  FaultFlags warnings_ = 0;  // kWarningHostCmdRate: reported, not latched in the core
+  bool have_host_cmd_cycle_ = false;
+  uint64_t last_host_cmd_cycle_ = 0;
 
   FirmwareTelemetry telemetry_{};
 };

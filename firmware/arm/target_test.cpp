@@ -303,8 +303,9 @@ void node_over_slcan() {
     winch.tension = trunk_can_winch_fb_tension_encode(100.0f);
     winch.winch_state = TRUNK_CAN_WINCH_FB_WINCH_STATE_ENABLED_CHOICE;
     winch.alive_counter = alive;
-    send_or_fail(host, trunk::can::meta::kWinchFb.frame_id, buf,
-                 static_cast<uint8_t>(trunk_can_winch_fb_pack(buf, &winch, sizeof buf)));
+    const auto winch_dlc = static_cast<uint8_t>(trunk_can_winch_fb_pack(buf, &winch, sizeof buf));
+    trunk::can::e2e_protect(trunk::can::meta::kWinchFb.e2e_data_id, buf, winch_dlc, alive);  // WINCH_FB's E2E
+    send_or_fail(host, trunk::can::meta::kWinchFb.frame_id, buf, winch_dlc);
     trunk_can_posture_1_t p1{};
     send_or_fail(host, trunk::can::meta::kPosture1.frame_id, buf,
                  static_cast<uint8_t>(trunk_can_posture_1_pack(buf, &p1, sizeof buf)));

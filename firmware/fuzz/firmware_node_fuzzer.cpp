@@ -89,6 +89,10 @@ class Harness {
     h.angle = angle_raw;
     h.velocity = velocity_raw;
     h.drive_state = drive_state;
+    // The drive follows the last command (the firmware checks the measured torque against it).
+    h.torque = trunk_can_hip_fb_torque_encode(std::clamp(drive_torque_Nm_,
+                                                         static_cast<float>(meta::kHipFbTorqueRange.minimum),
+                                                         static_cast<float>(meta::kHipFbTorqueRange.maximum)));
     h.alive_counter = static_cast<uint8_t>(hip_alive_++ & 0xFu);
     CanFrame f = frame_of(meta::kHipFb);
     trunk_can_hip_fb_pack(f.data, &h, sizeof f.data);
@@ -98,9 +102,11 @@ class Harness {
     trunk_can_winch_fb_t w{};
     w.tension = tension_raw;
     w.winch_state = winch_state;
-    w.alive_counter = static_cast<uint8_t>(winch_alive_++ & 0xFu);
+    const auto counter = static_cast<uint8_t>(winch_alive_++ & 0xFu);
+    w.alive_counter = counter;
     CanFrame f = frame_of(meta::kWinchFb);
     trunk_can_winch_fb_pack(f.data, &w, sizeof f.data);
+    can::e2e_protect(meta::kWinchFb.e2e_data_id, f.data, f.dlc, counter);  // WINCH_FB carries E2E
     port_.rx.push_back(f);
   }
   void posture() {
@@ -206,6 +212,7 @@ class Harness {
     trunk_can_hip_cmd_unpack(&h, f.data, f.dlc);
     const float torque_Nm = trunk_can_hip_cmd_torque_cmd_decode(h.torque_cmd);
     if (!std::isfinite(torque_Nm)) violated("HIP_CMD torque not finite", s, cycle_);
+    drive_torque_Nm_ = h.enable != 0 ? torque_Nm : 0.0f;
     if (torque_Nm < static_cast<float>(meta::kHipCmdTorqueCmdRange.minimum) ||
         torque_Nm > static_cast<float>(meta::kHipCmdTorqueCmdRange.maximum)) {
       violated("HIP_CMD torque outside the frame's range", s, cycle_);
@@ -253,12 +260,13 @@ class Harness {
       }
       return node_.state() == NodeState::Fault;
     }
-    // A valid START: K_low 100..5000 N·m/rad, Ts 10..60 ms (short prefixes), K_high of the table's range.
+    // A valid START: K_low 100..5000 N·m/rad, Ts 60..120 ms (short prefixes, yet a swing whose velocity
+    // stays inside the firmware's plausibility bound, as a real hip's must), K_high of the table's range.
     const uint16_t k_low_raw = static_cast<uint16_t>(in.range(1000, 50000));
-    const uint16_t ts_raw = static_cast<uint16_t>(in.range(10, 60));
+    const uint16_t ts_raw = static_cast<uint16_t>(in.range(60, 120));
     const uint16_t k_high_raw = static_cast<uint16_t>(in.range(1000, 50000));
     host_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, k_low_raw, ts_raw, k_high_raw);
-    const uint64_t bound = 8u * 60u + 2000u + 100u;  // cycles: 8·Ts + hold + margin
+    const uint64_t bound = 8u * 120u + 2000u + 100u;  // cycles: 8·Ts + hold + margin
     for (uint64_t i = 0; i < bound && node_.state() != target; ++i) {
       good_cycle();
       if (node_.state() == NodeState::Fault) return false;
@@ -338,6 +346,7 @@ class Harness {
   FirmwareNode node_;
   uint8_t sync_counter_ = 0, host_counter_ = 0;
   uint32_t hip_alive_ = 0, winch_alive_ = 0;
+  float drive_torque_Nm_ = 0.0f;  // what the drive applies: the last HIP_CMD
   uint64_t cycle_ = 0;
   float last_theta_d_ = 0.0f;
   float tension_cmd_N_ = 2000.0f;
@@ -363,8 +372,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (target == NodeState::Hold && config.hold_s == 0.0f) config.hold_s = holds_s[0];  // hold 0 skips Hold
   Harness h(config);
   if (!h.reach(target, in)) {
-    std::fprintf(stderr, "firmware_node fuzz: the valid prefix did not reach %s (now %s)\n", to_string(target),
-                 to_string(h.node().state()));
+    std::fprintf(stderr, "firmware_node fuzz: the valid prefix did not reach %s (now %s, fault flags 0x%x)\n",
+                 to_string(target), to_string(h.node().state()),
+                 static_cast<unsigned>(h.node().telemetry().fault_flags));
     std::abort();
   }
   for (size_t i = 0; i < kMaxOperations && !in.empty(); ++i) h.operate(in);
