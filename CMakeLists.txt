@@ -42,6 +42,7 @@ add_subdirectory(can_protocol)
 add_subdirectory(firmware)
 if(TRUNK_BUILD_SIM)
   add_subdirectory(sim)
+  add_subdirectory(sim/compare)  # the same robot in MuJoCo and in Bullet's stock world (./trunk bench)
   # The twin's CAN nodes, the SIL runner and the command line sit on the twin and the firmware core.
   if(TARGET trunk_fw_core)
     add_subdirectory(sim/nodes)
