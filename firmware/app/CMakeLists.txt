@@ -26,3 +26,10 @@ add_executable(trunk_fw_app_test
 target_link_libraries(trunk_fw_app_test PRIVATE trunk_fw_core trunk_fw_hal GTest::gtest_main)
 target_compile_options(trunk_fw_app_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(trunk_fw_app_test PROPERTIES LABELS unit)
+
+if(TRUNK_BUILD_BENCH)  # the control step's cost on the host (./trunk bench)
+  find_package(benchmark REQUIRED)
+  add_executable(trunk_fw_step_bench transition_core_bench.cpp)
+  target_link_libraries(trunk_fw_step_bench PRIVATE trunk_fw_core benchmark::benchmark)
+  target_compile_options(trunk_fw_step_bench PRIVATE ${TRUNK_WARNINGS})
+endif()

@@ -34,6 +34,17 @@ def test_quick_json_is_one_document_with_the_figures(build_dir: Path):
     assert f["bus/load_measured_percent"] is None
     for k, v in f.items():
         assert v is None or isinstance(v, (int, float, str)), k
+    # Side by side (sim/compare): every engine's step measured, the ratios are their parts' quotients.
+    from trunk_tools.bench import COMPARE_RATIOS
+    for k in ("compare/twin_step_us", "compare/twin_default_step_us", "compare/bullet_world_step_us",
+              "firmware/step_host_ns", "sweep/dask2_runs_per_s", "sweep/pool1_runs_per_s"):
+        assert f[k] > 0, k
+    if f["compare/mujoco_step_us"] is None:  # a build without the mujoco wheel: its ratios are null too
+        assert f["compare/twin_over_mujoco"] is None and f["compare/twin_default_over_mujoco"] is None
+    for ratio, (num, den) in COMPARE_RATIOS.items():
+        if f[den] is not None:
+            assert f[den] > 0 and f[ratio] == pytest.approx(f[num] / f[den], rel=1e-12), ratio
+    assert f["sweep/dask2_speedup"] == pytest.approx(f["sweep/dask2_runs_per_s"] / f["sweep/pool1_runs_per_s"])
 
 
 def test_hil_json_figures_are_read_from_a_run(build_dir: Path, tmp_path: Path):

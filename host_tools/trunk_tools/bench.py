@@ -6,10 +6,13 @@ the machines are noisy (compare figures as ratios within one run, not across ses
 `--json` prints one document, {"figures": {...}, "machine": "..."}, and nothing else on stdout:
 every benchmark's median (real and CPU time, µs), the sweep throughput (in-process on one core and over
 pools of workers), the bus load computed from the DBC and, when given a HIL run's JSON (`--hil-json`),
-the measured one with the lockstep cycle rate and the real-time jitter; the target's instructions per
-control step come from a PIL result file (`--pil-json`). A figure that was not measured is null.
+the measured one with the lockstep cycle rate and the real-time jitter; the twin's physics step beside
+the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld (CPU µs, one process, and their
+ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes, the firmware's control step
+on the host (ns); the target's instructions per control step come from a PIL result file (`--pil-json`).
+A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
 `--quick` (for CI: checks that the command works, no figure is meaningful) runs each program once,
-briefly, and the sweep on two points with one worker.
+briefly, and the sweep on two points with one pool worker and the 2-worker Dask cluster.
 """
 from __future__ import annotations
 
@@ -81,7 +84,7 @@ def benchmark_figures(b: dict, program: str) -> dict[str, float]:
     return out
 
 
-def sweep_figures(build: Path, quick: bool) -> dict[str, float | None]:
+def sweep_figures(build: Path, quick: bool, dask: bool = True) -> dict[str, float | None]:
     from .sweep.bench import bench_inprocess, bench_pool, sample_points
     from .sweep.native import NativeMissing, load, module_dir
     try:
@@ -99,7 +102,39 @@ def sweep_figures(build: Path, quick: bool) -> dict[str, float | None]:
         out[f"sweep/pool{w}_runs_per_s"] = r["runs_per_s"]
     if "sweep/pool2_runs_per_s" in out and out["sweep/pool1_runs_per_s"]:
         out["sweep/pool2_speedup"] = out["sweep/pool2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
-    out["sweep/dask2_runs_per_s"] = None  # not measured by this command yet
+    # A local Dask scheduler with 2 worker processes (its dashboard's address on stderr), the same work;
+    # not started under --filter (a few seconds of start-up for a figure the filter did not ask for).
+    out["sweep/dask2_runs_per_s"] = None if not dask else bench_pool(str(mdir), pts, 2, dask_local=True)["runs_per_s"]
+    if out["sweep/dask2_runs_per_s"] and out["sweep/pool1_runs_per_s"]:
+        out["sweep/dask2_speedup"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
+    return out
+
+
+# The side-by-side figures (sim/compare/compare_bench.cpp, one process): CPU time, since the real time of a
+# shared machine counts the waits for a core. The twin beside the rigs is its explicit-contact step, the same
+# law at the same dt as theirs; its default (implicit contacts, default dt) is quoted beside MuJoCo too.
+_COMPARE = "trunk_compare_bench"
+_COMPARE_PARTS = {
+    "compare/twin_step_us": f"{_COMPARE}/BM_Twin/A_explicit/cpu_us",
+    "compare/twin_default_step_us": f"{_COMPARE}/BM_Twin/A_default/cpu_us",
+    "compare/mujoco_step_us": f"{_COMPARE}/BM_MuJoCo/A/cpu_us",
+    "compare/bullet_world_step_us": f"{_COMPARE}/BM_BulletWorld/A/cpu_us",
+}
+COMPARE_RATIOS = {  # ratio: (numerator, denominator)
+    "compare/twin_over_mujoco": ("compare/twin_step_us", "compare/mujoco_step_us"),
+    "compare/twin_over_bullet_world": ("compare/twin_step_us", "compare/bullet_world_step_us"),
+    "compare/twin_default_over_mujoco": ("compare/twin_default_step_us", "compare/mujoco_step_us"),
+}
+
+
+def compare_figures(figures: dict[str, Any]) -> dict[str, float | None]:
+    """The engines' step times and their ratios (null where a part was not measured, e.g. no MuJoCo), and
+    the firmware's control step on the host in ns."""
+    out: dict[str, float | None] = {k: figures.get(src) for k, src in _COMPARE_PARTS.items()}
+    for k, (num, den) in COMPARE_RATIOS.items():
+        out[k] = out[num] / out[den] if out[num] is not None and out[den] else None
+    step = figures.get("trunk_fw_step_bench/BM_TransitionCoreStep/cpu_us")
+    out["firmware/step_host_ns"] = None if step is None else 1e3 * step
     return out
 
 
@@ -146,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", type=Path, default=Path("build"), help="CMake build directory (default: build)")
     ap.add_argument("--repetitions", type=int, default=5, help="repetitions per benchmark (median quoted)")
-    ap.add_argument("--filter", default=None, help="Google Benchmark regex filter")
+    ap.add_argument("--filter", default=None, help="Google Benchmark regex filter (the Dask cluster is then "
+                    "not started: its figure is null)")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
                     "(sweep/bench.py; always part of --json)")
     ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
@@ -197,21 +233,18 @@ def main(argv: list[str] | None = None) -> int:
         print("trunk bench: no benchmark programs in the build (TRUNK_BUILD_BENCH off?)", file=sys.stderr)
         return 1
     if args.json or args.sweep:
-        figures.update(sweep_figures(args.build, args.quick))
+        figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
     figures.update(bus_figures(hil))
     figures.update(hil_figures(hil))
     figures["pil/instructions_per_step_median"] = (
         pil.get("instructions_per_step", {}).get("median") if isinstance(pil, dict)
         and isinstance(pil.get("instructions_per_step"), dict) else None)
-    # Not built yet: the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld.
-    for k in ("compare/mujoco_step_us", "compare/bullet_world_step_us", "compare/twin_over_mujoco",
-              "compare/twin_over_bullet_world"):
-        figures[k] = None
+    figures.update(compare_figures(figures))
     if args.json:
         print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
     else:
         for k, v in figures.items():
-            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/")):
+            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/")):
                 print(f"  {k:50s} {'n/a' if v is None else (f'{v:.4g}' if isinstance(v, float) else v)}")
     return 0
 

@@ -81,6 +81,8 @@ def firmware_arm_manifest(build: Path | str | None = None) -> Path:
 BENCHMARKS = [
     (Path("sim") / "trunk_sim_bench", "Bullet twin: physics step and whole runs"),
     (Path("sim") / "sil" / "trunk_sil_bench", "SIL: firmware + codecs + twin, whole runs"),
+    (Path("sim") / "compare" / "trunk_compare_bench", "The same robot: the twin, Bullet's stock world, MuJoCo (C)"),
+    (Path("firmware") / "app" / "trunk_fw_step_bench", "Firmware: TransitionCore::step on the host"),
 ]
 
 

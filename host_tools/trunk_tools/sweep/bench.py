@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from .executors import LocalPool, run_chunks
+from .executors import make_pool, run_chunks
 from .grid import native_point
 from .native import NativeMissing, load, module_dir
 
@@ -44,8 +44,10 @@ def bench_inprocess(mod, pts: list[dict]) -> dict:
             "mean_run_ms": 1e3 * el / len(pts)}
 
 
-def bench_pool(mod_dir: str, pts: list[dict], workers: int) -> dict:
-    pool = LocalPool(mod_dir, workers)
+def bench_pool(mod_dir: str, pts: list[dict], workers: int, dask_local: bool = False) -> dict:
+    """A process pool's throughput, or with dask_local a Dask LocalCluster's of as many worker processes
+    (its start-up and the workers' first import are not timed)."""
+    pool = make_pool(mod_dir, workers, dask_local=dask_local)
     try:
         run_chunks(pool, [[p] for p in pts[:workers]], lambda c, r: None)  # start-up and import, not timed
         t0 = time.perf_counter()
