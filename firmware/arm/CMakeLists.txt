@@ -30,6 +30,10 @@ foreach(src IN LISTS TRUNK_ARM_SOURCES)
   set_source_files_properties("${src}" PROPERTIES GENERATED TRUE)  # the codec may be generated later
 endforeach()
 
+# No fused multiply-adds, so the float results equal the host build's (firmware/CMakeLists.txt). Set here,
+# not only in the toolchain's *_FLAGS_INIT, which a build directory configured before keeps in its cache.
+add_compile_options(-ffp-contract=off)
+
 set(warnings -Wall -Wextra)
 add_library(trunk_fw_core_arm STATIC ${TRUNK_ARM_SOURCES})
 target_include_directories(trunk_fw_core_arm PUBLIC ${TRUNK_ARM_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
@@ -57,7 +61,7 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/firmware_arm_manifest.json CONT
 "{
   \"compiler\": \"${CMAKE_CXX_COMPILER}\",
   \"compiler_version\": \"${CMAKE_CXX_COMPILER_VERSION}\",
-  \"cxx_flags\": \"${CMAKE_CXX_FLAGS}\",
+  \"cxx_flags\": \"${CMAKE_CXX_FLAGS} -ffp-contract=off\",
   \"size\": \"${TRUNK_ARM_SIZE}\",
   \"nm\": \"${CMAKE_NM}\",
   \"library\": \"$<TARGET_FILE:trunk_fw_core_arm>\",
