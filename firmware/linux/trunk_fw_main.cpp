@@ -12,6 +12,10 @@
 //               without a cycle, a step every period so the watchdogs see the silence (SYNC timeout
 //               after 10 such steps). The guard is long because in lockstep a pause is normal (the
 //               twin waits at t = 0 for the host's START).
+//   --lockstep-turns  lockstep behind the HIL fault gateway (sim/faults/fault_gateway.hpp): a step per
+//               turn frame the gateway passes on after a cycle's frames, and a turn frame back after the
+//               step's frames (with faults a cycle cannot be told by its frames: a dropped HIP_FB, a
+//               silent drive); no step on the clock.
 //   --realtime  as on the MCU: a tick every period (times --time-scale), phase-locked toward
 //               --sync-offset-us after SYNC (0: the timer runs free).
 //
@@ -41,6 +45,7 @@
 #include "app/firmware_config.hpp"
 #include "app/firmware_node.hpp"
 #include "hal/linux_clock.hpp"
+#include "hal/lockstep_turn.hpp"
 #include "hal/socketcan_port.hpp"
 #include "trunk_can_meta.hpp"
 
@@ -52,6 +57,37 @@ using trunk::fw::FirmwareNode;
 using trunk::fw::LinuxClock;
 using trunk::fw::SocketCanOpenStatus;
 using trunk::fw::SocketCanPort;
+
+// The firmware's port behind the fault gateway: a turn frame is taken out of the stream and ends what
+// one poll() sees (the cycle's frames); answer() steps past it and sends the turn back.
+class TurnPort final : public trunk::fw::CanPort {
+ public:
+  explicit TurnPort(trunk::fw::CanPort& inner) : inner_(inner) {}
+  trunk::fw::CanStatus send(const trunk::fw::CanFrame& frame) override { return inner_.send(frame); }
+  trunk::fw::CanStatus receive(trunk::fw::CanFrame& out) override {
+    if (turn_) return trunk::fw::CanStatus::WouldBlock;
+    const trunk::fw::CanStatus s = inner_.receive(out);
+    if (s == trunk::fw::CanStatus::Ok && out.id == trunk::fw::kLockstepTurnId) {
+      turn_ = true;
+      ++turns_;
+      return trunk::fw::CanStatus::WouldBlock;
+    }
+    return s;
+  }
+  bool turn() const { return turn_; }
+  void answer() {
+    turn_ = false;
+    trunk::fw::CanFrame t{};
+    t.id = trunk::fw::kLockstepTurnId;
+    (void)inner_.send(t);
+  }
+  uint64_t turns() const { return turns_; }
+
+ private:
+  trunk::fw::CanPort& inner_;
+  bool turn_ = false;
+  uint64_t turns_ = 0;
+};
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -95,6 +131,7 @@ class Histogram {
 struct Options {
   std::string iface = "vcan0";
   bool lockstep = false;
+  bool lockstep_turns = false;
   bool realtime = false;
   double control_hz = 1000.0;
   double hip_torque_limit_Nm = 0.0;  // 0: none
@@ -123,7 +160,11 @@ Options parse(int argc, char** argv) {
   app.add_option("-c,--channel,--iface", o.iface, "SocketCAN interface (python-can's -c/--channel; --iface the old name)");
   auto* lockstep = app.add_flag("--lockstep", o.lockstep, "step once per SYNC cycle of the twin (deterministic HIL)");
   auto* realtime = app.add_flag("--realtime", o.realtime, "step on the firmware's own timer, every control period");
+  auto* turns = app.add_flag("--lockstep-turns", o.lockstep_turns,
+                             "lockstep behind the HIL fault gateway: step once per turn frame, answer with one");
   lockstep->excludes(realtime);
+  turns->excludes(realtime);
+  turns->excludes(lockstep);
   app.add_option("--control-hz", o.control_hz, "control rate [Hz]")
       ->check(number_check([](double v) { return v > 0.0; }, "must be > 0"));
   app.add_option("--hip-torque-limit", o.hip_torque_limit_Nm, "hip torque saturation [N.m] (default: none)")
@@ -148,7 +189,8 @@ Options parse(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     fail(e.what());
   }
-  if (o.lockstep == o.realtime) fail("give exactly one of --lockstep and --realtime");
+  if (o.lockstep_turns) o.lockstep = true;
+  if (o.lockstep == o.realtime) fail("give exactly one of --lockstep, --lockstep-turns and --realtime");
   const double period_us = 1e6 / o.control_hz;
   if (std::fabs(period_us - std::round(period_us)) > 1e-9) fail("--control-hz: must give a whole number of us");
   return o;
@@ -185,7 +227,7 @@ void write_status(const Options& o, const FirmwareNode& node, const CycleRunner:
   std::fputs(line, stderr);
   if (o.status_file.empty()) return;
   nlohmann::ordered_json j;
-  j["mode"] = o.lockstep ? "lockstep" : "realtime";
+  j["mode"] = o.lockstep_turns ? "lockstep-turns" : (o.lockstep ? "lockstep" : "realtime");
   j["iface"] = o.iface;
   j["time_scale"] = o.time_scale;
   j["wall_s"] = wall_s;
@@ -203,7 +245,14 @@ void write_status(const Options& o, const FirmwareNode& node, const CycleRunner:
   j["rx"] = {{"frames", t.rx.frames},         {"accepted", t.rx.accepted},
              {"rejected", t.rx.rejected},     {"rejected_dlc", t.rx.rejected_dlc},
              {"rejected_e2e", t.rx.rejected_e2e}, {"unknown", t.rx.unknown},
-             {"ignored", t.rx.ignored},       {"bus_errors", t.rx.bus_errors}};
+             {"ignored", t.rx.ignored},       {"bus_errors", t.rx.bus_errors},
+             {"host_cmd_too_fast", t.rx.host_cmd_too_fast}};
+  j["hip_held_cycles"] = t.hip_held_cycles;
+  j["monitor"] = {{"hip_rejected", t.monitor.hip_rejected},
+                  {"hip_stuck", t.monitor.hip_stuck},
+                  {"torque_mismatch", t.monitor.torque_mismatch},
+                  {"tension_mismatch", t.monitor.tension_mismatch},
+                  {"command_link", t.monitor.command_link}};
   j["tx"] = {{"frames", t.tx.frames}, {"failed", t.tx.failed}};
   j["loop"] = {{"ticks", c.ticks},
                {"lockstep_cycles", c.lockstep_cycles},
@@ -284,7 +333,8 @@ int main(int argc, char** argv) {
                  o.iface.c_str());
     return 2;
   }
-  static FirmwareNode node(config, port);
+  static TurnPort turn_port(port);
+  static FirmwareNode node(config, o.lockstep_turns ? static_cast<trunk::fw::CanPort&>(turn_port) : port);
   if (!node.init()) {
     std::fprintf(stderr, "trunk-fw: the configuration is invalid (%s): the node stays in Fault\n",
                  trunk::fw::to_string(node.telemetry().config_error));
@@ -305,6 +355,21 @@ int main(int argc, char** argv) {
                o.lockstep ? 1.0 : o.time_scale);
   CycleRunner runner(runner_config(o, config.control_period_us), node, clock, &g_stats);
   constexpr uint64_t kStopCheck_us = 100000;  // look at the stop flag at least every 100 ms
+  const auto stop = [&] { return g_stop != 0 || (end_us != 0 && clock.now_us() >= end_us); };
+  if (o.lockstep_turns) {
+    while (!stop()) {
+      port.wait_readable(static_cast<uint32_t>(kStopCheck_us));
+      node.poll();
+      while (turn_port.turn()) {
+        node.step();
+        turn_port.answer();
+        node.poll();
+      }
+    }
+    write_status(o, node, runner.counters(), static_cast<double>(clock.now_us() - start_us) * 1e-6);
+    port.close();
+    return 0;
+  }
   runner.run(
       [&](uint64_t deadline_us) {
         const uint64_t now = clock.now_us();

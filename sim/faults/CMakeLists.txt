@@ -10,3 +10,11 @@ add_executable(trunk_faults_test fault_spec_test.cpp bus_fault_injector_test.cpp
 target_link_libraries(trunk_faults_test PRIVATE trunk_faults trunk_fw_hal GTest::gtest_main)
 target_compile_options(trunk_faults_test PRIVATE ${TRUNK_WARNINGS})
 gtest_discover_tests(trunk_faults_test PROPERTIES LABELS sim)
+
+# The HIL gateway: its logic (testable on in-memory ports) and the program around two SocketCAN buses.
+add_library(trunk_fault_gateway STATIC fault_gateway.cpp)
+target_link_libraries(trunk_fault_gateway PUBLIC trunk_faults trunk_fw_core trunk_can_codec)
+target_compile_options(trunk_fault_gateway PRIVATE ${TRUNK_WARNINGS})
+add_executable(trunk-fault-gateway fault_gateway_main.cpp)
+target_link_libraries(trunk-fault-gateway PRIVATE trunk_fault_gateway trunk_fw_hal_linux CLI11::CLI11)
+target_compile_options(trunk-fault-gateway PRIVATE ${TRUNK_WARNINGS})

@@ -62,6 +62,11 @@ std::string report_json(const HilReport& r) {
   js["late_frames"] = r.late_frames;
   js["missing_frames"] = r.missing_frames;
   js["lockstep_timeouts"] = r.lockstep_timeouts;
+  if (r.lockstep_turns) {
+    js["lockstep_turns"] = true;
+    js["start_answer"] = r.start_answer;
+  }
+  if (!r.plant_faults.empty()) js["plant_faults_injected"] = faults::injections_json(r.plant_faults);
   js["deadline_misses"] = r.deadline_misses;
   js["cycle_time_us"] = percentiles_json(r.sync_interval_us);
   js["cycle_jitter_us"] = percentiles_json(r.sync_interval_deviation_us);  // meaning per mode: hil_report.hpp

@@ -2,6 +2,8 @@
 // the HIL session's) and its LCM TRUNK_RUN_RESULT message.
 #pragma once
 
+#include "faults/fault_spec.hpp"
+
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -33,6 +35,9 @@ struct HilReport {
   bool hil_ok = true;
   std::string hil_failure;   // first reason the session did not go as planned
   bool stopped = false;      // ended by SIGTERM/SIGINT or sim-control STOP
+  bool lockstep_turns = false;                     // behind the fault gateway
+  std::string start_answer;                        // turns: the firmware's answer to the START, as seen
+  std::vector<faults::InjectionRecord> plant_faults;  // with --fault: what the nodes played
   std::optional<HostStart> start;     // the host's START, as decoded from the bus
   int64_t start_wait_ms = 0;          // wall time the twin waited at t = 0
   uint64_t late_frames = 0, missing_frames = 0;

@@ -36,6 +36,23 @@ void HilRun::wait_until(int64_t deadline_us, bool until_commands) {
   }
 }
 
+void HilRun::send_turn() {
+  turns_sent_ = port_.turns();
+  fw::CanFrame turn{};
+  turn.id = fw::kLockstepTurnId;
+  (void)port_.send(turn);
+}
+
+bool HilRun::wait_turn(int64_t deadline_us) {
+  for (;;) {
+    tc.poll();  // the commands before the turn, and the turn itself (counted by the port)
+    if (port_.turns() > turns_sent_) return true;
+    const int64_t t = now();
+    if (stopping() || t >= deadline_us) return false;
+    server.wait_io(deadline_us - t);
+  }
+}
+
 void HilRun::send_sync(int64_t t_sync_us) {
   observer.end_cycle();
   observer.begin_cycle(t_sync_us);
@@ -94,6 +111,7 @@ void HilRun::check_drive(bool& fw_lost) {
   if (fw_lost || tc.nodes().hip_state() != DriveState::CommandTimeout) return;
   fw_lost = true;
   report.drive_zero_torque_t_s = tc.twin().time_s();
+  if (opt.lockstep_turns) return;  // behind the fault gateway a lost command is the fault's effect: a result
   fail("firmware lost: no HIP_CMD for " + std::to_string(opt.drive_timeout_cycles) +
        " cycles, the hip drive applies zero torque from " + t_text());
   server.status("failed", report.hil_failure);

@@ -42,6 +42,10 @@ class HilRun {
   // Polls the nodes until now() >= deadline_us, the process stops, or (until_commands) the cycle's
   // HIP_CMD and WINCH_CMD have both arrived.
   void wait_until(int64_t deadline_us, bool until_commands);
+  // Lockstep turns: sends the turn after the cycle's frames; waits until it comes back (true) or the
+  // deadline (false).
+  void send_turn();
+  bool wait_turn(int64_t deadline_us);
   // Closes the observer's cycle and opens the next at t_sync_us; sends SYNC and the sensor frames.
   void send_sync(int64_t t_sync_us);
   // The drive's timeout check, the twin's physics over the cycle, the ground truth on LCM.
@@ -67,6 +71,7 @@ class HilRun {
   ObservingPort& port_;
   LcmLink* lcm_;
   LcmLinkCounters lcm_at_begin_;  // the link's counters when this run began
+  uint64_t turns_sent_ = 0;       // the port's turn count when the last turn went out
 };
 
 }  // namespace trunk::sim

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hil/firmware_status_names.hpp"
 #include "trunk_can_meta.hpp"
 
 namespace trunk::sim {
@@ -74,6 +75,18 @@ void run_lockstep(HilRun& run) {
     have_interval = true;
     last_sync = t_sync;
     run.send_sync(t_sync);
+    if (run.opt.lockstep_turns) {
+      // Behind the fault gateway: the firmware's answer is complete when the turn comes back.
+      run.send_turn();
+      if (run.wait_turn(t_sync + wait_us)) {
+        if (tc.commands_complete()) r.last_command_t_s = tc.twin().time_s();
+      } else if (!run.stopping()) {
+        ++r.lockstep_timeouts;
+        run.fail("no lockstep turn back from the fault gateway within " + fixed_text(run.opt.wait_ms, 0) +
+                 " ms of the SYNC at " + run.t_text() + " (cycle " + std::to_string(k) + ")");
+        break;
+      }
+    } else {
     tc.poll();
     if (!fw_lost) {
       run.wait_until(t_sync + wait_us, true);
@@ -85,7 +98,14 @@ void run_lockstep(HilRun& run) {
                  run.t_text() + " (cycle " + std::to_string(k) + ")");
       }
     }
-    if (start_cycle_now && run.check_start_answer(false) != 1) {
+    }
+    if (start_cycle_now && run.opt.lockstep_turns) {
+      // With faults a refused or unanswered START is a result (as in SIL), not a session failure.
+      r.start_answer = run.observer.status_after_start()
+                           ? std::string(cmd_result_name(run.observer.fw_cmd_result())) + ", " +
+                                 fw_state_name(run.observer.fw_state())
+                           : "not answered";
+    } else if (start_cycle_now && run.check_start_answer(false) != 1) {
       if (r.hil_failure.empty()) run.fail("no FW_STATUS answered the START in the cycle of t = 0");
       break;
     }

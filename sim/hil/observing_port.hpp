@@ -8,6 +8,7 @@
 #include <functional>
 
 #include "hal/can_port.hpp"
+#include "hal/lockstep_turn.hpp"
 
 namespace trunk::sim {
 
@@ -30,6 +31,10 @@ class ObservingPort final : public fw::CanPort {
         ++invalid_frames_;
         continue;
       }
+      if (s == fw::CanStatus::Ok && out.id == fw::kLockstepTurnId) {  // the fault gateway's, not the nodes'
+        ++turns_;
+        continue;
+      }
       if (s == fw::CanStatus::Ok && observer_) observer_(out);
       return s;
     }
@@ -37,12 +42,14 @@ class ObservingPort final : public fw::CanPort {
 
   uint64_t bus_errors() const { return bus_errors_; }
   uint64_t invalid_frames() const { return invalid_frames_; }
+  uint64_t turns() const { return turns_; }  // lockstep turn frames received (hal/lockstep_turn.hpp)
 
  private:
   fw::CanPort& inner_;
   Observer observer_;
   uint64_t bus_errors_ = 0;
   uint64_t invalid_frames_ = 0;
+  uint64_t turns_ = 0;
 };
 
 }  // namespace trunk::sim

@@ -97,6 +97,20 @@ struct TwinCommandLine {
     app.add_flag("--json", o.json, "print the run's JSON object (the `trunk-sim run --json` keys + HIL figures)")
         ->group(session);
     app.add_option("--result", o.result_path, "write that JSON object to FILE")->type_name("FILE")->group(session);
+    app.add_flag("--lockstep-turns", o.lockstep_turns,
+                 "lockstep behind the fault gateway: a turn frame after the cycle's frames, the physics steps when "
+                 "the turn comes back (missing commands and a refused START are results, not session failures)")
+        ->group(session);
+    app.add_option_function<std::vector<std::string>>(
+           "--fault",
+           [this](const std::vector<std::string>& v) {
+             for (const std::string& s : v) o.faults.push_back(faults::parse_fault_spec(s));
+           },
+           "a plant fault the robot's nodes play (KIND:TARGET[:PARAMS]@START[+DURATION]; bus faults are the "
+           "gateway's and ignored here); repeatable")
+        ->type_name("SPEC")
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
+        ->group(session);
     add_twin_options(app, o.twin, twin_args);
   }
 
@@ -108,6 +122,7 @@ struct TwinCommandLine {
     if (lockstep == realtime) throw HilOptionError("give exactly one of --lockstep and --realtime");
     o.mode = lockstep ? HilMode::Lockstep : HilMode::Realtime;
     o.mode_given = true;
+    if (o.lockstep_turns && o.mode != HilMode::Lockstep) throw HilOptionError("--lockstep-turns needs --lockstep");
     finish_twin_options(o.twin, twin_args);
     o.model = twin_args.model;
     o.have_ts = twin_args.have_ts;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "faults/fault_spec.hpp"
 #include "hil/bus_listen.hpp"
 #include "twin_config.hpp"
 
@@ -41,6 +42,10 @@ struct TwinOptions {
   bool wait_sim_control = false;       // idle until LCM sim control START (RESET first to change parameters)
   bool json = false;
   std::string result_path;
+  // Behind the fault gateway (sim/faults/fault_gateway.hpp): lockstep by turn frames, and the plant
+  // faults the robot's nodes play (bus faults are the gateway's; they are listed here for the record).
+  bool lockstep_turns = false;
+  std::vector<faults::FaultSpec> faults;
 };
 
 // argv[1..] (no program name), `--opt value` or `--opt=value`. --help prints the usage and exits 0.

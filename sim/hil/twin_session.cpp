@@ -92,6 +92,7 @@ struct TwinSession::Impl {
       try {
         check_ts_grid(config);
         tc = std::make_unique<TwinCycle>(config, opt.drive_timeout_cycles, *port);
+        if (!opt.faults.empty()) tc->set_plant_faults(opt.faults);
       } catch (const std::invalid_argument& e) {
         if (!opt.wait_sim_control) {
           std::fprintf(stderr, "trunk-twin: error: %s\n", e.what());
@@ -109,6 +110,8 @@ struct TwinSession::Impl {
         run_realtime(run);
       }
       server->end_run();
+      run.report.lockstep_turns = opt.lockstep_turns;
+      if (!opt.faults.empty()) run.report.plant_faults = tc->nodes().plant_fault_records();
       const HilReport& r = run.report;
       output(r);  // before the status: whoever sees "finished" finds the result written
       server->status(r.hil_ok ? "finished" : (r.stopped ? "stopped" : "failed"),
