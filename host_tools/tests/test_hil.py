@@ -32,6 +32,7 @@ from trunk_tools.export.mcap_export import export_mcap
 from trunk_tools.sim import trunk_sim
 
 import ecosystem
+from trunk_tools.faults import hil_matrix, matrix as fault_matrix
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -42,6 +43,12 @@ SILENCE_MS = 3000
 SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "hold_s": 1.0}  # = SHORT
 RUN_SUBDIR = "run"  # `./trunk hil --record` of a scenario that runs the command itself
 NOBODY = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
+# The HIL fault slice: rows of reactions.json's matrix (the shorter run of SHORT) through the fault gateway.
+FAULT_DOC = {**fault_matrix.load(), "transition": [*fault_matrix.load()["transition"], *SHORT]}
+FAULT_SLICE = [("corrupt:HIP_FB:bits=1", "swing"),  # HIP_FB has no CRC: the alive counter and plausibility
+               ("stuck:hip_encoder", "swing"),      # a plant fault played by the twin's drive node
+               ("silent:HIP", "swing")]             # the twin's drive (and its SYNC) stops: the watchdogs
+FAULT_CASES = [c for c in fault_matrix.cases(FAULT_DOC) if (c.fault, c.onset) in FAULT_SLICE]
 
 
 def trunk_hil(build_dir: Path, *args: str) -> list[str]:
@@ -86,6 +93,7 @@ def session(build_dir):
          "fw_args": fw_args, "bad_reset": {"ts_s": 0.1234}, "reset": SIM_RESET, "stop_at_t_s": 0.05,
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
     ]
+    scenarios += [hil_matrix.scenario(FAULT_DOC, c, root / f"fault_{i}", f"fault_{i}") for i, c in enumerate(FAULT_CASES)]
     for sc in scenarios:
         sc.setdefault("timeout_s", 240)
         sc.update(out=str(root / sc["name"]), start=START, record=True)
@@ -363,3 +371,37 @@ def test_trunk_hil_without_the_interface_asked_for_is_one_line_and_exit_2(sessio
     lines = r["stderr"].strip().splitlines()
     assert lines == ["trunk hil: error: no interface vcan7 here (ip link show vcan7); a vcan: sudo modprobe vcan && "
                      "sudo ip link add dev vcan7 type vcan && sudo ip link set vcan7 up"]
+
+
+# ---- faults through the gateway ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("i", range(len(FAULT_SLICE)))
+def test_hil_fault_reacts_as_specified_and_as_in_sil(session, build_dir, i):
+    case = FAULT_CASES[i]
+    r = session["results"][f"fault_{i}"]
+    res = hil.compose(r, session["transport"], "", {"wall_s": 0.0})
+    assert res["hil_ok"], res["hil_failure"]
+    assert res["lockstep_turns"] and res["lockstep_timeouts"] == 0
+    baseline = trunk_sim.run(build_dir, FAULT_DOC["transition"])
+    row = fault_matrix.judge(case, res, baseline)
+    sil = fault_matrix.judge(case, trunk_sim.run(build_dir, [*FAULT_DOC["transition"], "--fault", case.spec]), baseline)
+    # As the README's table says: a safe-state fault latches one of its flags within its time, ends in Fault.
+    assert case.reaction == "safe_state"
+    assert row.as_specified, row.why
+    assert row.final_state == "Fault" and set(row.detected_flag.split("+")) & set(case.flags)
+    assert 0.0 <= row.detected_ms <= case.max_detect_ms
+    # The firmware's safe state as the twin saw it: no hip torque after the fault, the drive disabled.
+    assert r["fw"]["state"] == "Fault" and r["fw"]["fault_flags"] != 0
+    # The same verdict as SIL for the same fault (same reaction, same first flag, both as specified).
+    assert (row.reaction, row.detected_flag, row.as_specified) == (sil.reaction, sil.detected_flag, sil.as_specified)
+    # What was injected and when: the fault acted from its onset on.
+    injected = [f for f in res["faults_injected"] if f["spec"] == case.spec]
+    assert len(injected) == 1 and injected[0]["frames_affected"] > 0
+    assert injected[0]["first_applied_t_s"] >= case.onset_s - 1e-9
+    # The recordings carry it: both sides of the gateway recorded, the twin's side with the turn frames.
+    out = out_dir(session, f"fault_{i}")
+    twin_side, fw_side = read_candump(out / "candump.log"), read_candump(out / "candump_fw.log")
+    assert sum(f.can_id == 0x7F0 for f in twin_side) >= 2 * res["cycles"] - 2
+    hip_fb = [f for f in fw_side if f.can_id == 0x182]
+    if case.fault.startswith("silent:HIP"):  # the firmware's bus has no HIP_FB after the onset
+        assert len(hip_fb) < sum(f.can_id == 0x182 for f in twin_side)

@@ -35,6 +35,10 @@ def trunk_twin(build: Path | str | None = None) -> Path:
     return build_dir(build) / "sim" / "hil" / "trunk-twin"
 
 
+def fault_gateway(build: Path | str | None = None) -> Path:
+    return build_dir(build) / "sim" / "faults" / "trunk-fault-gateway"
+
+
 def lcm_python_dir(build: Path | str | None = None) -> Path:
     """The folder of the lcm-gen'd Python package trunk_lcm."""
     return build_dir(build) / "sim" / "lcm" / "python"

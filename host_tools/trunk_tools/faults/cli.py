@@ -1,4 +1,5 @@
-"""./trunk faults: the fault matrix in SIL, each row judged against the specified reactions."""
+"""./trunk faults: the fault matrix in SIL (or in HIL with --hil), each row judged against the specified
+reactions."""
 from __future__ import annotations
 
 import argparse
@@ -18,7 +19,9 @@ def main(argv: list[str] | None = None) -> int:
                     "START, the swing before Ts, the stiffness ramp, the hold) in SIL, and print, per row: the "
                     "fault, its onset, what the firmware detected (flag, ms from the onset), its reaction, the "
                     "final state, the transition's outcome, the peak hip torque and whether that is as "
-                    "specified. Exit 1 if any row is not.")
+                    "specified. Exit 1 if any row is not. --hil: the same rows as lockstep HIL runs (trunk-fw, the "
+                    "fault gateway, trunk-twin on two SocketCAN buses) in one session - one micro-VM boot where "
+                    "the kernel has no CAN; slow (minutes per row under emulation): an on-demand command.")
     p.add_argument("--build", type=Path, default=None, help="the CMake build directory (default: build/)")
     p.add_argument("--workers", type=int, default=2, help="runs in parallel (default 2)")
     p.add_argument("--json", action="store_true", help='print {"faults": [rows]} and nothing else')
@@ -27,6 +30,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="only this onset (repeatable; default all four)")
     p.add_argument("--reactions", type=Path, default=matrix.REACTIONS, metavar="FILE.json",
                    help="the specified reactions to judge against (default: the project's reactions.json)")
+    p.add_argument("--hil", action="store_true",
+                   help="run the rows in HIL (lockstep, the fault gateway) instead of SIL; each row also says "
+                        "whether SIL gives the same verdict")
+    p.add_argument("--transport", choices=("auto", "native", "vm"), default="auto",
+                   help="--hil: where the SocketCAN bus comes from (as ./trunk hil; default auto)")
     p.add_argument("--readme-table", action="store_true",
                    help="print the README's table of specified reactions (generated from reactions.json) and exit")
     a = p.parse_args(argv)
@@ -44,6 +52,8 @@ def main(argv: list[str] | None = None) -> int:
     if not selected:
         print("trunk faults: error: no fault matches --only/--onset", file=sys.stderr)
         return 2
+    if a.hil:
+        return run_hil(a, doc, selected)
     try:
         rows, wall_s = matrix.run(a.build, doc, selected, a.workers)
     except trunk_sim.TrunkSimError as e:
@@ -56,6 +66,29 @@ def main(argv: list[str] | None = None) -> int:
         print(matrix.table(rows))
         print(f"\n{ok}/{len(rows)} rows as specified ({100.0 * ok / len(rows):.1f} %), {len(rows) + 1} SIL runs in "
               f"{wall_s:.1f} s on {a.workers} workers")
+    return 0 if ok == len(rows) else 1
+
+
+def run_hil(a: argparse.Namespace, doc: dict, selected: list) -> int:
+    from ..hil import cli as hil
+    from . import hil_matrix
+
+    try:
+        rows, wall_s, facts = hil_matrix.run(a.build, doc, selected, a.transport)
+    except hil.NoBus as e:
+        print(f"trunk faults: error: no SocketCAN bus for --hil: {e}", file=sys.stderr)
+        return 2
+    except trunk_sim.TrunkSimError as e:
+        print(f"trunk faults: error: {e}", file=sys.stderr)
+        return 2
+    ok = sum(bool(r["as_specified"]) for r in rows)
+    same = sum(bool(r["same_verdict"]) for r in rows)
+    if a.json:
+        print(json.dumps({"faults": rows, "hil": {**facts, "wall_s": wall_s}}))
+    else:
+        print(hil_matrix.table(rows))
+        print(f"\n{ok}/{len(rows)} HIL rows as specified ({100.0 * ok / len(rows):.1f} %), {same}/{len(rows)} with "
+              f"SIL's verdict; {len(rows)} HIL runs via {facts['transport']} in {wall_s:.0f} s")
     return 0 if ok == len(rows) else 1
 
 

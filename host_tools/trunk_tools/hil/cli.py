@@ -90,6 +90,12 @@ def build_parser() -> argparse.ArgumentParser:
     fw = p.add_argument_group("board (to the firmware)")
     fw.add_argument("--control-hz", help="control rate (firmware and twin; default 1000)")
     fw.add_argument("--hip-torque-limit", help="firmware hip torque saturation [N·m] (default none)")
+    f = p.add_argument_group("faults (the vocabulary of `sim run --fault`; sim/faults/fault_spec.hpp)")
+    f.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                   help="inject a fault KIND:TARGET[:PARAMS]@START[+DURATION] (repeatable): bus faults by the fault "
+                        "gateway between the firmware's bus (vcan0) and the twin's (vcan1), plant faults by the "
+                        "twin's nodes; the JSON then has faults_injected and firmware_fault_events")
+    f.add_argument("--fault-file", type=Path, metavar="FILE.json", help='a scenario {"faults": [SPEC, ...]}')
     s = p.add_argument_group("session")
     s.add_argument("--transport", choices=["auto", "native", "vm"], default="auto",
                    help="native: this kernel's SocketCAN; vm: the micro-VM; auto (default): native where the kernel "
@@ -139,10 +145,22 @@ def scenario_from_args(a: argparse.Namespace, out: Path) -> dict:
     if a.mode == "realtime" and a.time_scale and a.time_scale != 1.0:
         twin_args += ["--time-scale", str(a.time_scale)]
         fw_args += ["--time-scale", str(a.time_scale)]
+    faults = list(getattr(a, "faults", []) or [])
+    sil_args += [x for f in faults for x in ("--fault", f)]
     return {"name": "hil", "out": str(out), "mode": a.mode, "twin_args": twin_args, "fw_args": fw_args,
             "start": {"k_low": k_low, "ts": a.ts, "k_high": a.k_high}, "record": True,
             "sil_args": None if a.mode == "realtime" or a.no_compare_sil else sil_args,
-            "timeout_s": max(60.0, a.timeout - 60.0)}
+            "timeout_s": max(60.0, a.timeout - 60.0), "faults": faults}
+
+
+def fault_texts(fault: list[str], fault_file: Path | None) -> list[str]:
+    """The --fault and --fault-file specs, each checked by the vocabulary (FaultSpecError: one line)."""
+    from ..faults import spec as fault_spec
+
+    specs = [fault_spec.parse(s) for s in fault]
+    if fault_file is not None:
+        specs += fault_spec.read_file(fault_file)
+    return [s.text for s in specs]
 
 
 @dataclass(frozen=True)
@@ -282,6 +300,19 @@ def compose(result: dict, transport: str, why: str, session: dict, plan: BusPlan
         out["firmware_faults"] = fw["fault_flags"]
         out["firmware_rx_rejected"] = fw["rx"]["rejected"]
         out["firmware_loop"] = fw["loop"]
+    gateway = result.get("gateway")
+    if gateway is not None:
+        # As `sim run --fault` says them: bus faults from the gateway, plant faults from the twin's nodes, the
+        # firmware's fault events as it sent them (t in transition time).
+        out["faults_injected"] = gateway["faults_injected"] + out.pop("plant_faults_injected", [])
+        out["firmware_fault_events"] = gateway["firmware_fault_events"]
+        out["fault_gateway"] = gateway["gateway"]
+        if fw:
+            out["firmware_rx_rejected_e2e"] = fw["rx"]["rejected_e2e"]
+            out["firmware_rx_rejected_dlc"] = fw["rx"]["rejected_dlc"]
+            out["firmware_rx_host_cmd_too_fast"] = fw["rx"].get("host_cmd_too_fast", 0)
+            out["firmware_hip_held_cycles"] = fw.get("hip_held_cycles", 0)
+            out["firmware_monitor"] = fw.get("monitor", {})
     bus = result.get("bus") or {}
     out["bus_load_percent"] = bus.get("load_nominal_percent")
     out["bus_load_wall_percent"] = bus.get("load_wall_percent")
@@ -321,6 +352,13 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"folder '{f.parent}' does not exist")
     if a.kp is None and (a.model or "").lower() != "rigid":
         p.error("--kp is required for a trunk with joints (K_low in N.m/rad)")
+    from ..faults.spec import FaultSpecError
+    try:
+        a.faults = fault_texts(a.fault, a.fault_file)
+    except FaultSpecError as e:
+        p.error(str(e))
+    if a.faults and a.iface:
+        p.error("--fault needs the session's own two buses (the gateway joins vcan0 and vcan1): not with --iface")
     try:
         plan = plan_bus(a.transport, a.iface)
     except NoBus as e:
@@ -352,6 +390,9 @@ def main(argv: list[str] | None = None) -> int:
     session_dir = Path(tempfile.mkdtemp(prefix="trunk-hil-session-"))
     reaper.add_dir(session_dir)
     try:
+        if a.faults and not build_tree.fault_gateway(build).is_file():
+            print(f"trunk hil: error: {build_tree.fault_gateway(build)} is missing: run ./trunk setup", file=sys.stderr)
+            return 2
         spec = {"build": str(build), "summary": str(session_dir / "summary.json"),
                 "scenarios": [scenario_from_args(a, out)]}
         print(f"trunk hil: {a.mode} on {plan.iface} via {transport} ({why})", file=sys.stderr)

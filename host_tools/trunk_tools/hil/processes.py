@@ -17,7 +17,8 @@ class SessionError(RuntimeError):
 
 
 def binaries(build: Path) -> dict[str, Path]:
-    out = {"fw": build_tree.trunk_fw(build), "twin": build_tree.trunk_twin(build)}
+    out = {"fw": build_tree.trunk_fw(build), "twin": build_tree.trunk_twin(build),
+           "gateway": build_tree.fault_gateway(build)}
     for p in out.values():
         if not p.is_file():
             raise SessionError(f"{p} is missing: build the project (./trunk setup)")

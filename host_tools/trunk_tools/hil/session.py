@@ -42,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
             raise SessionError("this kernel has no SocketCAN (socket(AF_CAN) fails)")
         if spec.get("own_bus", True):
             summary["bus_setup"] = setup_bus(iface)
+            # Runs with faults: the twin's bus on the other side of the fault gateway.
+            for twin_iface in sorted({sc.get("twin_iface", "vcan1") for sc in spec["scenarios"] if sc.get("faults")}):
+                summary["bus_setup"] += setup_bus(twin_iface)
         else:
             summary["bus_setup"] = check_bus(iface, dbc_bitrate_bps())
         say(f"{iface} up, kernel {os.uname().release}; {len(spec['scenarios'])} scenario(s)")

@@ -6,7 +6,14 @@ bus load), OUT/candump.log and OUT/lcm.log when recorded, and the nodes' stderr.
 
 SCENARIO: {"name": str, "out": DIR, "mode": "lockstep"|"realtime", "twin_args": [...], "fw_args": [...],
            "start": {"k_low": .., "ts": .., "k_high": ..}, "record": bool, "sil_args": [...] | null,
-           "kill": null | {"node": "fw"|"twin", "at_t_s": t, "after_s": s}, "timeout_s": s}
+           "kill": null | {"node": "fw"|"twin", "at_t_s": t, "after_s": s}, "timeout_s": s,
+           "faults": [SPEC, ...] (optional), "twin_iface": "vcan1" (with faults)}
+
+With faults (lockstep or real time): the fault gateway (trunk-fault-gateway) joins the firmware's bus
+(iface) to the twin's (twin_iface), where the twin, the host and the recorders are; candump.log records the
+twin's bus, candump_fw.log the firmware's; the gateway's record (gateway.json: faults_injected, the
+firmware's fault events) goes into result.json. In lockstep the three nodes go by turn frames
+(--lockstep-turns; hal/lockstep_turn.hpp).
 """
 from __future__ import annotations
 
@@ -35,6 +42,9 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
     kill = sc.get("kill")
     timeout_s = float(sc.get("timeout_s", 120.0))
     start = sc["start"]
+    faults = list(sc.get("faults") or [])
+    fw_iface = iface
+    twin_iface = sc.get("twin_iface", "vcan1") if faults else iface
     procs: list[Proc] = []
     host = None
     t_session = time.monotonic()
@@ -43,18 +53,29 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
     notes: list[str] = []
     try:
         if record:
-            procs.append(Proc("candump", ["candump", "-L", *candump_buffer_args(), iface], out,
+            procs.append(Proc("candump", ["candump", "-L", *candump_buffer_args(), twin_iface], out,
                               stdout=out / "candump.log"))
+            if faults:
+                procs.append(Proc("candump-fw", ["candump", "-L", *candump_buffer_args(), fw_iface], out,
+                                  stdout=out / "candump_fw.log"))
             procs.append(Proc("lcm-logger", [str(lcm_tool("lcm-logger")), "-f", "-q", str(out / "lcm.log")], out))
         t_host = time.monotonic()
-        host = HostScript(iface, build, want_t=kill is not None)
+        host = HostScript(twin_iface, build, want_t=kill is not None)
         result["host_init_s"] = time.monotonic() - t_host
-        fw = Proc("trunk-fw", [str(bins["fw"]), "--iface", iface, f"--{mode}", "--status-file",
+        turns = ["--lockstep-turns"] if faults and mode == "lockstep" else []
+        fault_args = [a for f in faults for a in ("--fault", f)]
+        gateway = None
+        if faults:
+            gateway = Proc("trunk-fault-gateway", [str(bins["gateway"]), "--fw-iface", fw_iface, "--twin-iface",
+                                                   twin_iface, "--result", str(out / "gateway.json"),
+                                                   *gateway_args(sc.get("twin_args", [])), *fault_args], out)
+            procs.append(gateway)
+        fw = Proc("trunk-fw", [str(bins["fw"]), "--iface", fw_iface, *(turns or [f"--{mode}"]), "--status-file",
                                str(out / "fw_status.json"), *sc.get("fw_args", [])], out)
         procs.append(fw)
-        time.sleep(0.2)  # recorders and the firmware up before the robot
-        twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", iface, f"--{mode}", "--result",
-                                   str(out / "twin.json"), *sc.get("twin_args", [])], out)
+        time.sleep(0.2)  # recorders, the gateway and the firmware up before the robot
+        twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", twin_iface, f"--{mode}", *turns, "--result",
+                                   str(out / "twin.json"), *fault_args, *sc.get("twin_args", [])], out)
         procs.append(twin)
         started = False
         killed_at = None
@@ -103,9 +124,11 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         if record:
             # Both recorders may lag behind under emulation: let their logs stop growing first.
             wait_drained(out / "candump.log")
+            if faults:
+                wait_drained(out / "candump_fw.log")
             wait_drained(out / "lcm.log")
         for p in reversed(procs):
-            p.stop(signal.SIGINT if p.name in ("candump", "lcm-logger") else signal.SIGTERM)
+            p.stop(signal.SIGINT if p.name in ("candump", "candump-fw", "lcm-logger") else signal.SIGTERM)
         # How each process ended: a recorder killed after its grace time may have lost its buffered tail.
         result["processes"] = {p.name: {"exit": p.p.returncode, "killed": p.killed} for p in procs}
         udp_after = udp_counters()
@@ -116,12 +139,25 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
     result["notes"] = notes
     result["twin"] = read_json(out / "twin.json")
     result["fw"] = read_json(out / "fw_status.json")
+    if faults:
+        result["gateway"] = read_json(out / "gateway.json")
+        if result["gateway"] is None:
+            notes.append("trunk-fault-gateway wrote no record")
     result["fw_status_seen_by_host"] = host.fw_status_log[-20:] if host is not None else []
     result["stderr"] = {p.name: p.stderr_text()[-4000:] for p in procs}
     if record and (out / "candump.log").is_file():
         result["bus"] = bus_figures(out / "candump.log", result["twin"])
     (out / "result.json").write_text(json.dumps(result, indent=1))
     return result
+
+
+def gateway_args(twin_args: list[str]) -> list[str]:
+    """The twin's clock options the gateway needs to know the time of a cycle (control rate, settling)."""
+    out = []
+    for opt in ("--control-hz", "--settle"):
+        if opt in twin_args:
+            out += [opt, twin_args[twin_args.index(opt) + 1]]
+    return out
 
 
 def run_sil(build: Path, args: list[str]) -> dict:
