@@ -63,6 +63,8 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         host = HostScript(twin_iface, build, want_t=kill is not None)
         result["host_init_s"] = time.monotonic() - t_host
         turns = ["--lockstep-turns"] if faults and mode == "lockstep" else []
+        # A turn is never faulted: waiting long for it only rides out a stalled (emulated) machine.
+        twin_turn_args = [*turns, "--wait-ms", "10000"] if turns else []
         fault_args = [a for f in faults for a in ("--fault", f)]
         gateway = None
         if faults:
@@ -74,7 +76,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                                str(out / "fw_status.json"), *sc.get("fw_args", [])], out)
         procs.append(fw)
         time.sleep(0.2)  # recorders, the gateway and the firmware up before the robot
-        twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", twin_iface, f"--{mode}", *turns, "--result",
+        twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", twin_iface, f"--{mode}", *twin_turn_args, "--result",
                                    str(out / "twin.json"), *fault_args, *sc.get("twin_args", [])], out)
         procs.append(twin)
         started = False
