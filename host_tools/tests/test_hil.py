@@ -396,7 +396,7 @@ def test_hil_fault_reacts_as_specified_and_as_in_sil(session, build_dir, i):
     assert (row.reaction, row.detected_flag, row.as_specified) == (sil.reaction, sil.detected_flag, sil.as_specified)
     # What was injected and when: the fault acted from its onset on.
     injected = [f for f in res["faults_injected"] if f["spec"] == case.spec]
-    assert len(injected) == 1 and injected[0]["frames_affected"] > 0
+    assert len(injected) == 1 and injected[0]["count"] > 0
     assert injected[0]["first_applied_t_s"] >= case.onset_s - 1e-9
     # The recordings carry it: both sides of the gateway recorded, the twin's side with the turn frames.
     out = out_dir(session, f"fault_{i}")
