@@ -80,7 +80,7 @@ def test_scenario_files_list_several_and_bad_ones_are_one_line(tmp_path):
 def run_faults(*args: str) -> subprocess.CompletedProcess:
     trunk_sim()
     env_path = f"{ROOT / 'host_tools'}:{ROOT / 'can_protocol' / 'python'}"
-    return subprocess.run([sys.executable, "-m", "trunk_tools.faults", "--build", str(ROOT / "build"), *args],
+    return subprocess.run([sys.executable, "-m", "trunk_tools.fault_campaign", "--build", str(ROOT / "build"), *args],
                           capture_output=True, text=True, env={"PYTHONPATH": env_path, "PATH": "/usr/bin:/bin"})
 
 

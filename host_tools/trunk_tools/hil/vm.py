@@ -118,6 +118,10 @@ def kvm_usable(kernel: Path) -> bool:
 # VM, QEMU included) and removes the folders. Nothing a command starts outlives it.
 _REAPER = r"""
 import os, shutil, signal, sys
+
+# Set in the micro-VM's environment: everything there runs under software emulation (~70x slower, with
+# stalls), which a node's timeouts must allow for.
+EMULATED_ENV = "TRUNK_HIL_EMULATED"
 groups, dirs, done = set(), [], False
 for line in sys.stdin:
     kind, _, arg = line.strip().partition(" ")
