@@ -21,6 +21,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+# Set in the micro-VM's environment: everything there runs under software emulation (~70x slower, with
+# stalls), which a node's timeouts must allow for.
+EMULATED_ENV = "TRUNK_HIL_EMULATED"
+
 from ..build_tree import OUT_DIR, VENV_DIR as VENV
 
 KVM_PROBE_FILE = VENV / ".trunk-kvm-probe"
@@ -119,9 +123,6 @@ def kvm_usable(kernel: Path) -> bool:
 _REAPER = r"""
 import os, shutil, signal, sys
 
-# Set in the micro-VM's environment: everything there runs under software emulation (~70x slower, with
-# stalls), which a node's timeouts must allow for.
-EMULATED_ENV = "TRUNK_HIL_EMULATED"
 groups, dirs, done = set(), [], False
 for line in sys.stdin:
     kind, _, arg = line.strip().partition(" ")
