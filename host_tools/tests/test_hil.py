@@ -1,5 +1,5 @@
 """The HIL suite: trunk-fw and trunk-twin as two processes on a SocketCAN bus (native vcan, or the micro-VM
-booted ONCE for all scenarios here), started by the host's START over CAN, with candump and lcm-logger.
+booted ONCE for all scenarios here), started by the host's START over CAN, with candump and trunk-lcm-record.
 
 Scenarios (one session): lockstep model A K_low 200 Ts 0.15 against SIL on the same machine; trunk-fw
 killed mid-transition; trunk-twin killed mid-transition; a real-time run; the twin under LCM sim control
@@ -188,7 +188,8 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
     for suffix in (".blf", ".asc"):
         assert convert(d / "candump.log", tmp_path / f"bus{suffix}") == n
         assert len(read_log(tmp_path / f"bus{suffix}")) == n
-    # The twin published one state per cycle; lcm-logger's log holds them all, the last at the run's end.
+    # The twin published one state per cycle; the recorder's log holds them all (none lost to a backlog),
+    # the last at the run's end.
     assert r["twin"]["lcm_states_published"] == r["twin"]["cycles"] and r["twin"]["lcm_publish_failures"] == 0
     # Ts comes from the log itself (TRUNK_RUN_PARAMS), as `hil-trace` reads it without --ts.
     _, ts_s, params = load_run(d / "lcm.log", None, build_tree.lcm_python_dir(build_dir))
@@ -205,7 +206,7 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
     # Every process of the scenario ended on its signal, none had to be killed: a recorder that outlives
     # its scenario loses its log's tail and takes the CPU from the next one.
     procs = session["results"]["lockstep"]["processes"]
-    assert set(procs) == {"candump", "lcm-logger", "trunk-fw", "trunk-twin"}
+    assert set(procs) == {"candump", "lcm-record", "trunk-fw", "trunk-twin"}
     assert all(not p["killed"] and p["exit"] == 0 for p in procs.values()), procs
 
 

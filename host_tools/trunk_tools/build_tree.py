@@ -35,6 +35,10 @@ def trunk_twin(build: Path | str | None = None) -> Path:
     return build_dir(build) / "sim" / "hil" / "trunk-twin"
 
 
+def lcm_record(build: Path | str | None = None) -> Path:
+    return build_dir(build) / "sim" / "hil" / "trunk-lcm-record"
+
+
 def fault_gateway(build: Path | str | None = None) -> Path:
     return build_dir(build) / "sim" / "faults" / "trunk-fault-gateway"
 

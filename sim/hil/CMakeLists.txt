@@ -26,6 +26,11 @@ add_executable(trunk-twin trunk_twin_main.cpp)
 target_link_libraries(trunk-twin PRIVATE trunk_hil_twin)
 target_compile_options(trunk-twin PRIVATE ${TRUNK_WARNINGS})
 
+# The HIL session's LCM recorder (lcm-logger's format, an unbounded queue: nothing lost to a slow writer).
+add_executable(trunk-lcm-record lcm_record_main.cpp)
+target_link_libraries(trunk-lcm-record PRIVATE trunk_lcm_types CLI11::CLI11)
+target_compile_options(trunk-lcm-record PRIVATE ${TRUNK_WARNINGS})
+
 add_executable(trunk_hil_twin_test bus_listen_test.cpp bus_observer_test.cpp hil_report_test.cpp lcm_link_test.cpp twin_options_test.cpp)
 target_link_libraries(trunk_hil_twin_test PRIVATE trunk_hil_twin nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_options(trunk_hil_twin_test PRIVATE ${TRUNK_WARNINGS})

@@ -18,7 +18,7 @@ class SessionError(RuntimeError):
 
 def binaries(build: Path) -> dict[str, Path]:
     out = {"fw": build_tree.trunk_fw(build), "twin": build_tree.trunk_twin(build),
-           "gateway": build_tree.fault_gateway(build)}
+           "gateway": build_tree.fault_gateway(build), "lcm_record": build_tree.lcm_record(build)}
     for p in out.values():
         if not p.is_file():
             raise SessionError(f"{p} is missing: build the project (./trunk setup)")
@@ -87,7 +87,7 @@ def udp_counters() -> dict[str, int]:
 
 
 def wait_drained(log: Path, quiet_s: float = 1.5, limit_s: float = 120.0) -> None:
-    """A recorder (candump, lcm-logger) may lag behind (a slow emulated CPU, a deep socket buffer):
+    """A recorder (candump, trunk-lcm-record) may lag behind (a slow emulated CPU, a deep socket buffer):
     stopping it before its backlog is written would lose frames or messages. Wait until its log stops
     growing."""
     end = time.monotonic() + limit_s

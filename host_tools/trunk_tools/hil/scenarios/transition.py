@@ -1,4 +1,4 @@
-"""The HIL transition scenario: the recorders (candump, lcm-logger), trunk-fw, the host script and
+"""The HIL transition scenario: the recorders (candump, trunk-lcm-record), trunk-fw, the host script and
 trunk-twin on the session's bus; the transition started with a HOST_CMD over CAN when the twin waits at
 t = 0; the scenario's fault applied (a node killed mid-transition); everything torn down whatever
 happens. Writes OUT/result.json (the twin's JSON, the firmware's summary, the host's view, the measured
@@ -28,7 +28,6 @@ from trunk_can_protocol import dbc as dbc_mod
 from ...protocol.candump_log import CandumpError, measured_load, read_candump
 from ...sim import trunk_sim
 from ..host_script import HostScript, session_db
-from ..lcm_link import lcm_tool
 from ..processes import Proc, binaries, read_json, udp_counters, wait_drained
 from ..progress import StatusReporter, say
 from ..vcan import candump_buffer_args
@@ -62,7 +61,8 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
             if faults:
                 procs.append(Proc("candump-fw", ["candump", "-L", *candump_buffer_args(), fw_iface], out,
                                   stdout=out / "candump_fw.log"))
-            procs.append(Proc("lcm-logger", [str(lcm_tool("lcm-logger")), "-f", "-q", str(out / "lcm.log")], out))
+            # Not lcm-logger: its 30-message queue drops a backlog silently (tests/test_lcm_record.py).
+            procs.append(Proc("lcm-record", [str(bins["lcm_record"]), str(out / "lcm.log")], out))
         t_host = time.monotonic()
         host = HostScript(twin_iface, build, want_t=kill is not None)
         result["host_init_s"] = time.monotonic() - t_host
@@ -137,9 +137,9 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
             wait_drained(out / "candump.log")
             if faults:
                 wait_drained(out / "candump_fw.log")
-            wait_drained(out / "lcm.log")
+            wait_drained(out / "lcm.log.part")  # the recorder renames it to lcm.log when it ends
         for p in reversed(procs):
-            p.stop(signal.SIGINT if p.name in ("candump", "candump-fw", "lcm-logger") else signal.SIGTERM)
+            p.stop(signal.SIGINT if p.name in ("candump", "candump-fw", "lcm-record") else signal.SIGTERM)
         # How each process ended: a recorder killed after its grace time may have lost its buffered tail.
         result["processes"] = {p.name: {"exit": p.p.returncode, "killed": p.killed} for p in procs}
         udp_after = udp_counters()
