@@ -21,11 +21,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..build_tree import OUT_DIR, VENV_DIR as VENV
+
 # Set in the micro-VM's environment: everything there runs under software emulation (~70x slower, with
 # stalls), which a node's timeouts must allow for.
 EMULATED_ENV = "TRUNK_HIL_EMULATED"
-
-from ..build_tree import OUT_DIR, VENV_DIR as VENV
 
 KVM_PROBE_FILE = VENV / ".trunk-kvm-probe"
 KVM_PROBE_TIMEOUT_S = 45.0
