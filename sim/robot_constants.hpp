@@ -41,6 +41,10 @@ inline constexpr double kUprightHeadFraction = 0.8;   // [choice] upright: head 
 inline constexpr double kUprightToleranceAngle_rad = 5.0 * kPi / 180.0;  // t_upright: within 5 deg of upright
 inline constexpr double kDivergenceEnergy_J = 1.0e5;  // [choice] 'diverged' when the mechanical energy
                                                       // exceeds this (about 80x the largest real one)
+inline constexpr double kRestEnergy_J = 0.01;         // [choice] early success: 'at rest' at or below this
+                                                      // kinetic energy (90 kg moving at 1.5 cm/s)
+inline constexpr double kSweepDecideSuccess_s = 2.0;  // [choice] sweeps end a success once upright and at
+                                                      // rest for this long (TwinConfig::decide_success_s)
 
 // ---- Integration [choices] ------------------------------------------------------------------------
 inline constexpr double kDtSupport_s = 0.5e-3;  // physics step while the support is present (t < Ts) and

@@ -1,6 +1,7 @@
 // The control cycle and its physics steps: forces from the state at the step's start, Bullet's
 // articulated-body step, the implicit contacts (implicit_contact_solver.hpp), the positions.
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "implicit_contact_solver.hpp"
@@ -187,6 +188,7 @@ void Twin::step_cycle(const CycleInputs& in) {
     bool finite = true;
     for (double x : sample_) finite = finite && std::isfinite(x);
     monitor_.observe_cycle(time_s(), finite, mechanical_energy_J(*kin_, stiffness_now_));
+    if (!monitor_.finished() && config_.decide_success_s > 0.0) check_decided_success(*kin_);
     if (!monitor_.finished() && cycle_ >= end_cycle_) {
       const GroundTruth gt = ground_truth();
       monitor_.finish(time_s(), gt.hip_y_m, gt.head_y_m, gt.com_x_m, gt.heel_x_m, gt.toe_x_m);
@@ -194,8 +196,39 @@ void Twin::step_cycle(const CycleInputs& in) {
   }
 }
 
+void Twin::check_decided_success(const Kinematics& k) {
+  const double t = time_s();
+  const double xt = 0.5 * config_.robot.lower_body.foot_length_m;
+  const double heel_x = k.ox[0] - k.cos_a[0] * xt, toe_x = k.ox[0] + k.cos_a[0] * xt;
+  const double L_last = config_.robot.trunk.link_length_m.back();
+  const double head_y = k.oy[n_links_] + k.sin_a[n_links_] * L_last;
+  double mx = 0.0, kinetic = 0.0;
+  for (size_t b = 0; b <= n_links_; ++b) {
+    const BodyInertia& bi = b == 0 ? inertia_.lower_body : inertia_.trunk_links[b - 1];
+    mx += bi.mass_kg * k.cx[b];
+    kinetic += 0.5 * bi.mass_kg * (k.cvx[b] * k.cvx[b] + k.cvy[b] * k.cvy[b]) +
+               0.5 * bi.inertia_zz_kg_m2 * k.omega[b] * k.omega[b];
+  }
+  const double com_x = mx / inertia_.total_mass_kg;
+  // The outcome's own test at t_end (RunMonitor::finish), and at rest, with the support gone and t_upright
+  // recorded (so that neither the support nor the first approach to upright is still to come).
+  const bool holding = !support_active_ && t >= config_.ts_s && monitor_.result().t_upright_s.has_value() &&
+                       head_y - k.oy[1] >= config_.upright_head_fraction * config_.robot.trunk.total_length_m() &&
+                       std::fmin(heel_x, toe_x) <= com_x && com_x <= std::fmax(heel_x, toe_x) && kinetic <= config_.rest_energy_J;
+  if (!holding) {
+    upright_at_rest_since_cycle_ = -1;
+    return;
+  }
+  if (upright_at_rest_since_cycle_ < 0) upright_at_rest_since_cycle_ = cycle_;
+  const double held_s = static_cast<double>(cycle_ - upright_at_rest_since_cycle_) * config_.control_period_s;
+  if (held_s >= config_.decide_success_s - kTimeTolerance_s) {
+    monitor_.finish(t, k.oy[1], head_y, com_x, heel_x, toe_x);
+    decided_ = true;
+  }
+}
+
 bool Twin::finished() const {
-  return cycle_ >= end_cycle_ || (config_.stop_at_failure && monitor_.failed());
+  return cycle_ >= end_cycle_ || (config_.stop_at_failure && monitor_.failed()) || decided_;
 }
 
 RunResult Twin::result() const {

@@ -140,6 +140,8 @@ struct TwinState {
   bool tension_command_saturated = false;
   double hip_torque_Nm = 0.0;
   bool support_active = false;
+  int64_t upright_at_rest_since_cycle = -1;  // TwinConfig::decide_success_s: -1 = not holding
+  bool decided = false;                      // ended early as a success
   RunMonitor monitor;
   TrajectoryHasher hasher;
 };
@@ -209,6 +211,7 @@ class Twin {
   void update_sensors();
   void fill_trajectory_sample(const Kinematics& k, std::vector<double>& out) const;
   double mechanical_energy_J(const Kinematics& k, double stiffness_Nm_rad) const;
+  void check_decided_success(const Kinematics& k);  // TwinConfig::decide_success_s, at a cycle boundary
   void maybe_hash_initial();
   MonitorConfig monitor_config() const;
 
@@ -234,6 +237,8 @@ class Twin {
   bool tension_command_saturated_ = false;
   double hip_torque_Nm_ = 0.0;
   bool support_active_ = false;
+  int64_t upright_at_rest_since_cycle_ = -1;
+  bool decided_ = false;
   double stiffness_now_ = 0.0;
   RunMonitor monitor_;
   TrajectoryHasher hasher_;

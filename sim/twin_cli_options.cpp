@@ -156,6 +156,11 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
   const std::string protocol = "run protocol";
   number("--settle", "S", tw.settle_s, "settling time before t = 0, s")->group(protocol);
   number("--hold", "S", tw.hold_s, "simulated time after 8*Ts, s")->group(protocol);
+  number("--decide-success", "S", tw.decide_success_s,
+         "end a run as a success once, after Ts and t_upright, it has been upright,\n"
+         "over its foot and at rest (kinetic energy <= 0.01 J) for S s (0: run to t_end;\n"
+         "sweeps use 2)")
+      ->group(protocol);
   add_number_option(app, "--pitch-limit-deg", "DEG",
                     [&tw](double deg) {
                       if (!(deg > 0.0 && deg < 90.0)) {

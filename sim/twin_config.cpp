@@ -114,6 +114,8 @@ void TwinConfig::validate() const {
   require_positive(ts_s, "ts_s (transition time Ts)");
   require_nonnegative(settle_s, "settle_s");
   require_nonnegative(hold_s, "hold_s");
+  require_nonnegative(decide_success_s, "decide_success_s");
+  require_positive(rest_energy_J, "rest_energy_J");
   if (!std::isfinite(lower_body_pitch_limit_rad) || lower_body_pitch_limit_rad < 0.0) {
     fail("lower_body_pitch_limit_rad", "must be finite and >= 0 (0 = off)", lower_body_pitch_limit_rad);
   }

@@ -52,6 +52,14 @@ struct TwinConfig {
   double settle_s = kSettle_s;                              // start at t = -settle_s
   double hold_s = kHold_s;                                  // run ends at 8*Ts + hold_s
   bool stop_at_failure = true;  // finished() at the first failure (false: physics may go on, outcome frozen)
+  // [choice] Early success (0 = off: simulate to t_end as model.md's protocol says). When > 0, a run whose
+  // support is gone (t >= Ts), that has come within the upright tolerance (t_upright set) and that stays
+  // upright by the outcome's criterion (head >= upright_head_fraction * trunk length above the hip, whole-body
+  // COM over the foot) and at rest (kinetic energy <= rest_energy_J) at every cycle boundary for
+  // decide_success_s is ended there as a success (t_end_s = that boundary). A test runs a set of points
+  // both ways and finds the same outcome and time fields.
+  double decide_success_s = 0.0;
+  double rest_energy_J = kRestEnergy_J;
   double lower_body_pitch_limit_rad = 0.0;  // [choice] 0 = off; else |pitch| beyond it is a fall
   double upright_head_fraction = kUprightHeadFraction;
   double upright_tolerance_rad = kUprightToleranceAngle_rad;

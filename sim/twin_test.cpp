@@ -326,6 +326,68 @@ TEST(Twin, FallEndsTheRunEarlyAtTheEndOfTheCycle) {
   EXPECT_TRUE(twin.finished());
 }
 
+TEST(Twin, EarlySuccessNeverChangesTheOutcomeOrItsTimes) {
+  // TwinConfig::decide_success_s: over a set of points, ending a success once upright and at rest for 1 s
+  // gives the outcome and every time field and peak of the run simulated to t_end; and it does end some
+  // successes early (after Ts, the hold and t_upright).
+  int decided = 0, successes = 0;
+  for (const char* model : {"A", "B", "C", "rigid"}) {
+    for (double k_low : {200.0, 1000.0, 2000.0}) {
+      if (std::string(model) == "rigid" && k_low != 1000.0) continue;
+      for (double ts : {0.3, 2.0, 3.0}) {
+        TwinConfig full = config(model, ts);
+        TwinConfig early = full;
+        early.decide_success_s = 1.0;
+        testing::ReferenceControllerConfig ctl;
+        ctl.k_low_Nm_rad = k_low;
+        const RunResult a = testing::run_reference_transition(full, ctl);
+        const RunResult b = testing::run_reference_transition(early, ctl);
+        SCOPED_TRACE(std::string(model) + " K_low " + std::to_string(k_low) + " Ts " + std::to_string(ts));
+        EXPECT_EQ(a.outcome, b.outcome);
+        EXPECT_EQ(a.t_failure_s, b.t_failure_s);
+        EXPECT_EQ(a.t_upright_s, b.t_upright_s);
+        EXPECT_EQ(a.peak_hip_torque_Nm, b.peak_hip_torque_Nm);
+        EXPECT_EQ(a.peak_hip_torque_t_s, b.peak_hip_torque_t_s);
+        EXPECT_EQ(a.peak_trunk_torque_Nm, b.peak_trunk_torque_Nm);
+        EXPECT_EQ(a.peak_trunk_torque_t_s, b.peak_trunk_torque_t_s);
+        EXPECT_EQ(a.is_static, b.is_static);
+        EXPECT_LE(b.t_end_s, a.t_end_s);
+        if (a.outcome != RunOutcome::Success) {
+          EXPECT_EQ(a.t_end_s, b.t_end_s);
+          EXPECT_EQ(a.trajectory_sha256, b.trajectory_sha256);
+          continue;
+        }
+        ++successes;
+        if (b.t_end_s < a.t_end_s) {
+          ++decided;
+          EXPECT_GE(b.t_end_s, ts + early.decide_success_s - 1e-9);
+          ASSERT_TRUE(b.t_upright_s.has_value());
+          EXPECT_GE(b.t_end_s, *b.t_upright_s + early.decide_success_s - 1e-9);
+        }
+      }
+    }
+  }
+  EXPECT_GE(successes, 3);
+  EXPECT_GT(decided, successes / 2);
+}
+
+TEST(Twin, EarlySuccessSurvivesASnapshot) {
+  TwinConfig c = config("A", 3.0);
+  c.decide_success_s = 1.0;
+  testing::ReferenceControllerConfig ctl;
+  ctl.k_low_Nm_rad = 1000.0;
+  ctl.ts_s = 3.0;
+  const testing::ReferenceController controller(ctl);
+  Twin twin(c);
+  while (!twin.finished()) twin.step_cycle(controller.step(twin.sensors()));
+  ASSERT_EQ(twin.result().outcome, RunOutcome::Success);
+  ASSERT_LT(twin.result().t_end_s, c.t_end_s());
+  Twin copy(c);
+  copy.restore_state(twin.save_state());
+  EXPECT_TRUE(copy.finished());
+  EXPECT_EQ(copy.result().t_end_s, twin.result().t_end_s);
+}
+
 // ---- determinism, hashing, cloning --------------------------------------------------------------
 
 std::string run_hash(const TwinConfig& c, double k_low) {

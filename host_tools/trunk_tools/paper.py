@@ -70,6 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scheduler", default=None, help="run on the Dask cluster at tcp://HOST:PORT")
     ap.add_argument("--dry-run", action="store_true", help="print the plan and its expected duration only; creates no file")
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
+    ap.add_argument("--decide-success", default=None, metavar="S",
+                    help="end a success once upright and at rest for S s (default 2; 0 = every run to 8·Ts + hold)")
     ap.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
     args = ap.parse_args(argv)
     if args.workers is not None and args.workers < 1:
@@ -81,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     studies = STUDIES + (BEYOND if args.beyond else [])
+    if args.decide_success is not None:
+        studies = [(name, a + ["--decide-success", args.decide_success]) for name, a in studies]
     workers = args.workers or os.cpu_count() or 1
     if args.scheduler:
         from distributed import Client

@@ -33,6 +33,7 @@ SweepPoint default_sweep_point() {
   p.friction = tw.contact.friction_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised";
   p.settle = tw.settle_s;
   p.hold = tw.hold_s;
+  p.decide_success = kSweepDecideSuccess_s;
   p.pitch_limit_deg = tw.lower_body_pitch_limit_rad * 180.0 / kPi;
   p.upright_fraction = tw.upright_head_fraction;
   p.dt = tw.dt_s;
@@ -72,6 +73,9 @@ SilConfig make_sil_config(const SweepPoint& p) {
   tw.settle_s = p.settle;
   require_finite("hold", p.hold);
   tw.hold_s = p.hold;
+  require_finite("decide_success", p.decide_success);
+  if (p.decide_success < 0.0) throw std::invalid_argument("decide_success must be >= 0 s (0 = off)");
+  tw.decide_success_s = p.decide_success;
   require_finite("pitch_limit_deg", p.pitch_limit_deg);
   if (p.pitch_limit_deg != 0.0) {
     if (!(p.pitch_limit_deg > 0.0 && p.pitch_limit_deg < 90.0)) {

@@ -7,6 +7,8 @@
 //   ts               Ts [s], required                                   (--ts)
 //   k_high, kd, tension_tau, support, friction, settle, hold, upright_fraction, dt, dt_support
 //                    as the options of the same names
+//   decide_success   [s] end a success early once upright at rest this long, 0 = off (--decide-success);
+//                    sweeps default to kSweepDecideSuccess_s, single runs to 0
 //   hip_torque_limit [N.m], 0 = none                                   (--hip-torque-limit)
 //   pitch_limit_deg  [deg], 0 = off                                     (--pitch-limit-deg)
 //   control_period_us  the controller period (--control-hz 1e6/period)
@@ -31,6 +33,7 @@ struct SweepPoint {
   std::string friction;
   double settle = 0.0;
   double hold = 0.0;
+  double decide_success = 0.0;  // TwinConfig::decide_success_s; sweeps: kSweepDecideSuccess_s
   double pitch_limit_deg = 0.0;
   double upright_fraction = 0.0;
   double dt = 0.0;

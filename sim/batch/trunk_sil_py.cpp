@@ -61,6 +61,7 @@ SweepPoint point_from_dict(const py::dict& d) {
     else if (key == "friction") p.friction = text();
     else if (key == "settle") p.settle = number();
     else if (key == "hold") p.hold = number();
+    else if (key == "decide_success") p.decide_success = number();
     else if (key == "pitch_limit_deg") p.pitch_limit_deg = number();
     else if (key == "upright_fraction") p.upright_fraction = number();
     else if (key == "dt") p.dt = number();
@@ -90,6 +91,7 @@ py::dict point_to_dict(const SweepPoint& p) {
   d["friction"] = p.friction;
   d["settle"] = p.settle;
   d["hold"] = p.hold;
+  d["decide_success"] = p.decide_success;
   d["pitch_limit_deg"] = p.pitch_limit_deg;
   d["upright_fraction"] = p.upright_fraction;
   d["dt"] = p.dt;

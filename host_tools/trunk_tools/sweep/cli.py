@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--friction", default=None, help="friction law: two-branch or regularised (default two-branch)")
     f.add_argument("--settle", default=None, help="settling time before t = 0 [s] (default 1)")
     f.add_argument("--hold", default=None, help="simulated time after 8·Ts [s] (default 2)")
+    f.add_argument("--decide-success", default=None,
+                   help="end a success early once, after Ts, it has been upright, over its foot and at rest for "
+                        "this long [s]; 0 = simulate to 8·Ts + hold as trunk-sim run does (default 2)")
     f.add_argument("--pitch-limit-deg", default=None, help="lower-body pitch beyond which the run is a fall [deg] "
                    "(default: off)")
     f.add_argument("--upright-fraction", default=None,
@@ -128,7 +131,8 @@ def build_spec(args, defaults: dict) -> SweepSpec:
         v = getattr(args, opt)
         if v is not None:
             fixed[name] = v
-    for opt, name in (("settle", "settle"), ("hold", "hold"), ("pitch_limit_deg", "pitch_limit_deg"),
+    for opt, name in (("settle", "settle"), ("hold", "hold"), ("decide_success", "decide_success"),
+                      ("pitch_limit_deg", "pitch_limit_deg"),
                       ("upright_fraction", "upright_fraction"), ("dt", "dt"), ("dt_support", "dt_support")):
         v = getattr(args, opt)
         if v is not None:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from .grid import KEY_COLUMNS, KEY_NAMES
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the key column decide_success
 BUSY_TIMEOUT_MS = 60_000
 
 # Result fields of `trunk-sim run --json` (besides `params`), with their SQL types.

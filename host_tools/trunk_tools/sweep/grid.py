@@ -28,7 +28,7 @@ HOST_CMD_SIGNAL = {"ts": "Ts", "k_low": "KLow", "k_high": "KHigh"}
 KEY_COLUMNS = (
     ("model", "TEXT"), ("k_low", "REAL"), ("ts", "REAL"), ("kd", "REAL"), ("k_high", "REAL"),
     ("tension_tau", "REAL"), ("hip_torque_limit", "REAL"), ("support", "TEXT"), ("friction", "TEXT"),
-    ("settle", "REAL"), ("hold", "REAL"), ("pitch_limit_deg", "REAL"), ("upright_fraction", "REAL"),
+    ("settle", "REAL"), ("hold", "REAL"), ("decide_success", "REAL"), ("pitch_limit_deg", "REAL"), ("upright_fraction", "REAL"),
     ("dt", "REAL"), ("dt_support", "REAL"), ("control_period_us", "INTEGER"),
 )
 KEY_NAMES = tuple(name for name, _ in KEY_COLUMNS)
