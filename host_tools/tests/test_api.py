@@ -65,18 +65,31 @@ def test_trace_is_numpy_one_row_per_control_cycle(run_a):
     assert tr.trunk_length_m() == pytest.approx(1.0, abs=1e-6)  # model A: 4 x 0.25 m
 
 
+def test_trace_as_a_dataframe_is_the_numpy_trace_and_shows_the_phases(run_a):
+    import pandas as pd  # pinned in requirements.txt; the API itself imports it only here
+
+    tr = run_a.trace
+    df = tr.to_dataframe()
+    assert isinstance(df, pd.DataFrame) and len(df) == len(tr) == run_a.cycles
+    assert list(df.columns) == ["t_s", "phase", *[c for c in tr.columns if c != "t_s"]]
+    for name, col in tr.columns.items():  # every column bit for bit the numpy array's (NaN where it is NaN)
+        assert df[name].dtype == col.dtype and np.array_equal(df[name].to_numpy(), col, equal_nan=True), name
+    assert df["phase"].tolist() == tr.phase
+    # The firmware's phases, from the frame as a script reads it: Idle before t = 0, Running for 8·Ts, then Hold.
+    span = df.groupby("phase", sort=False)["t_s"].agg(["min", "max", "count"])
+    assert list(span.index) == ["Idle", "Running", "Hold"]
+    assert span.loc["Running", "count"] == round(8 * 0.15 / 0.001)
+    assert span.loc["Running", "min"] == pytest.approx(0.0, abs=1.5e-3)
+    assert span.loc["Hold", "min"] == pytest.approx(8 * 0.15, abs=1.5e-3)
+    after = df[df["t_s"] >= 0]
+    assert after["hip_torque_Nm"].abs().max() == pytest.approx(run_a.peak_hip_torque_Nm, rel=1e-6)
+
+
 def test_trace_dataframe_needs_pandas_only_when_asked(run_a, monkeypatch):
-    try:
-        import pandas  # noqa: F401
-        have = True
-    except ImportError:
-        have = False
-    if have:
-        df = run_a.trace.to_dataframe()
-        assert len(df) == len(run_a.trace) and list(df.columns)[:2] == ["t_s", "phase"]
     monkeypatch.setitem(sys.modules, "pandas", None)  # as on a machine without pandas
     with pytest.raises(ImportError, match="needs pandas"):
         run_a.trace.to_dataframe()
+    assert len(run_a.trace.hip_torque_Nm) == run_a.cycles  # the numpy trace does not need it
 
 
 @pytest.mark.parametrize("kwargs", [
@@ -201,7 +214,7 @@ def test_cli_and_api_give_the_same_json(build_dir, run_a, tmp_path):
 def test_example_script_runs(build_dir, tmp_path):
     png = tmp_path / "tuned.png"
     p = subprocess.run([sys.executable, str(HOST_TOOLS_DIR / "examples" / "tune_ts.py"), "--model", "A", "--kp", "200",
-                        "--ts", "0.1,0.15", "--hold", "0.5", "--plot", str(png)],
+                        "--ts", "0.1,0.15", "--hold", "0.5", "--plot", str(png), "--phases"],
                        capture_output=True, text=True, timeout=600, env=dict(child_env(), TRUNK_BUILD_DIR=str(build_dir)))
     assert p.returncode == 0, p.stderr
     assert "quickest successful Ts" in p.stdout
@@ -210,3 +223,12 @@ def test_example_script_runs(build_dir, tmp_path):
     # one millisecond less fails: the quickest is the quickest
     assert not trunk_tools.run(model="A", kp=200, ts=round(ts - 0.001, 3), hold=0.5, trace=False, build=build_dir).success
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # --phases: the trace per firmware phase (pandas); Running lasts 8·Ts, one row per 1 ms cycle
+    table = {line.split()[0]: line.split()[1:] for line in p.stdout.splitlines()
+             if line.split()[:1] in (["Idle"], ["Running"], ["Hold"])}
+    assert list(table) == ["Idle", "Running", "Hold"]
+    assert int(table["Running"][2]) == round(8 * ts / 0.001)
+    assert float(table["Hold"][0]) == pytest.approx(8 * ts, abs=1.5e-3)
+    peak = max(float(table["Running"][3]), float(table["Hold"][3]))
+    r = trunk_tools.run(model="A", kp=200, ts=ts, hold=0.5, trace=False, build=build_dir)
+    assert peak == pytest.approx(r.peak_hip_torque_Nm, abs=1e-3)

@@ -1,6 +1,7 @@
 """The time series of a run: the CSV that `trunk-sim run --trace` writes (one row per control cycle), as
 numpy arrays by column name (`trace["hip_torque_Nm"]`, `trace.hip_torque_Nm`, `trace.t`), and as a pandas
-DataFrame where pandas is installed (`trace.to_dataframe()`; pandas is not a dependency)."""
+DataFrame (`trace.to_dataframe()`; pandas is pinned in requirements.txt and imported only there, so the
+rest works without it)."""
 from __future__ import annotations
 
 import csv
@@ -46,8 +47,8 @@ class Trace:
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("Trace.to_dataframe() needs pandas, which the host tools do not install "
-                              "(.venv/bin/pip install pandas); the columns are numpy arrays in trace.columns") from None
+            raise ImportError("Trace.to_dataframe() needs pandas (./trunk setup installs the pinned version of "
+                              "host_tools/requirements.txt); the columns are numpy arrays in trace.columns") from None
         data = {"t_s": self.t, "phase": list(self.phase)}
         data.update({k: v for k, v in self.columns.items() if k != "t_s"})
         return pd.DataFrame(data)
