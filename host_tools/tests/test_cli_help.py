@@ -16,7 +16,9 @@ sys.path.insert(0, str(ROOT / "tests" / "mutation"))
 COMMANDS = ["trunk_tools.hil.cli", "trunk_tools.hil.trace", "trunk_tools.hil.sim_control", "trunk_tools.sweep.cli",
             "trunk_tools.sweep.bench", "trunk_tools.report.cli", "trunk_tools.paper", "trunk_tools.bench",
             "trunk_tools.demo", "trunk_tools.firmware_size", "trunk_tools.protocol.bus_load",
-            "trunk_tools.bus.monitor", "trunk_tools.bus.command", "trunk_tools.bus.log", "mutate"]
+            "trunk_tools.bus.monitor", "trunk_tools.bus.command", "trunk_tools.bus.log", "mutate",
+            "trunk_tools.export.__main__", "trunk_tools.faults.cli", "trunk_tools.hil.lcm_spy",
+            "trunk_tools.hil.link", "trunk_tools.bench_table", "trunk_tools.report.adaptive_check"]
 
 
 class Captured(Exception):

@@ -28,7 +28,7 @@ def has_display() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="lcm-spy", description=__doc__.split("\n")[0],
+    p = argparse.ArgumentParser(prog="lcm-spy", description=__doc__.split("\n\n")[0],
                                 epilog="Other options go to lcm-spy itself (lcm-spy --help).")
     p.add_argument("--build", help="build folder (default: the checkout's build/)")
     p.add_argument("--classpath", action="store_true",

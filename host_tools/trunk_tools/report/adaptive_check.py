@@ -51,11 +51,15 @@ def compare_databases(full_db, adaptive_db) -> int:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m trunk_tools.report.adaptive_check",
                                  description="Replay --adaptive against a database holding full grids.")
-    ap.add_argument("--db", required=True)
-    ap.add_argument("--coarse", type=int, default=AdaptiveParams.coarse)
-    ap.add_argument("--zoom-stride", type=int, default=AdaptiveParams.zoom_stride)
-    ap.add_argument("--zoom-ts", type=float, default=AdaptiveParams.zoom_ts)
-    ap.add_argument("--no-neighbours", action="store_true")
+    ap.add_argument("--db", required=True, help="the sweep database holding the full grids to replay against")
+    ap.add_argument("--coarse", type=int, default=AdaptiveParams.coarse,
+                    help=f"first-pass Ts stride, in grid steps (default {AdaptiveParams.coarse})")
+    ap.add_argument("--zoom-stride", type=int, default=AdaptiveParams.zoom_stride,
+                    help=f"first-pass Ts stride for Ts <= --zoom-ts (default {AdaptiveParams.zoom_stride})")
+    ap.add_argument("--zoom-ts", type=float, default=AdaptiveParams.zoom_ts,
+                    help=f"Ts below which --zoom-stride applies [s] (default {AdaptiveParams.zoom_ts:g})")
+    ap.add_argument("--no-neighbours", action="store_true",
+                    help="do not refine where the next row has a boundary")
     ap.add_argument("--adaptive-db", default=None,
                     help="instead of replaying: compare the maps of a real --adaptive sweep in this database "
                          "(inferred points included) with the full grids in --db")
