@@ -8,7 +8,8 @@ from pathlib import Path
 
 import can
 
-ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
 VENV_BIN = ROOT / ".venv" / "bin"
 DBC = ROOT / "can_protocol" / "trunk.dbc"
 

@@ -32,6 +32,7 @@ from trunk_tools.export.mcap_export import export_mcap
 from trunk_tools.sim import trunk_sim
 
 import ecosystem
+import ecosystem_live
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
@@ -85,6 +86,11 @@ def session(build_dir):
         {"name": "sim_control", "kind": "sim_control", "twin_args": ["--model", "A", "--ts", "0.3"],
          "fw_args": fw_args, "bad_reset": {"ts_s": 0.1234}, "reset": SIM_RESET, "stop_at_t_s": 0.05,
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
+        # The README's live-bus tools (candump, canbusload, can_logger, cantools monitor, can_player, canplayer)
+        # on a short lockstep run on the session's vcan0, then its replays.
+        {"name": "ecosystem_live", "kind": "command", "timeout_s": 900,
+         "cmd": [sys.executable, str(ecosystem.HERE / "ecosystem_live.py"), "{out}", "--build", str(build_dir),
+                 "--iface", "vcan0", *(["--rmem-default", str(8 << 20)] if transport == "vm" else [])]},
     ]
     for sc in scenarios:
         sc.setdefault("timeout_s", 240)
@@ -331,6 +337,97 @@ def test_can_logconvert_and_lcm_logplayer_on_the_recording(session, tmp_path):
     events = lambda p: [(e.channel, e.data) for e in lcm.EventLog(str(p), "r")]
     original = events(src)
     assert original and events(played) == original
+
+
+# ---- the ecosystem's tools on the live bus (README "With the ecosystem's tools", the session's vcan0) --------
+
+def live(session) -> tuple[dict, Path]:
+    r = session["results"]["ecosystem_live"]
+    d = session["root"] / "ecosystem_live"
+    assert r["exit"] == 0, (r.get("stdout", "") + r.get("stderr", "") + r.get("error", ""))[-3000:]
+    facts = json.loads((d / "ecosystem.json").read_text())
+    assert facts["run"]["hil_ok"], facts["run"]
+    for tool in ("can_logger", "canbusload", "cantools_monitor", "candump_replay", "candump_canplayer"):
+        assert facts[tool]["exit"] == 0 and not facts[tool]["killed"], (tool, facts[tool])
+    return facts, d
+
+
+def per_id(frames: list[tuple[int, bytes]]) -> dict[int, list[bytes]]:
+    out: dict[int, list[bytes]] = {}
+    for can_id, data in frames:
+        out.setdefault(can_id, []).append(data)
+    return out
+
+
+def test_candump_and_can_logger_record_every_frame_of_the_live_run(session):
+    facts, d = live(session)
+    cycles = facts["run"]["cycles"]
+    dumped = ecosystem.frames(d / "bus_run" / "candump.log")
+    # The same frames, each node's in its order (two nodes' frames sent at once on the two CPUs may reach two
+    # sockets interleaved differently, so the whole sequence is compared per identifier).
+    assert facts["can_logger_connected"] and per_id(ecosystem.frames(d / "can_logger.log")) == per_id(dumped)
+    # One SYNC and one HIP_FB per cycle of the twin, both commands answering each (frame counts = cycles).
+    dec = FrameDecoder()
+    names = [dec.decode(i, data).name for i, data in dumped]
+    assert names.count("SYNC") == names.count("HIP_FB") == names.count("WINCH_FB") == cycles == 550
+    assert names.count("HIP_CMD") >= cycles and names.count("WINCH_CMD") >= cycles
+    assert names.count("HOST_CMD") == 1
+
+
+def test_canbusload_counts_the_run_and_its_load_is_within_the_dbcs(session):
+    from trunk_can_protocol import dbc as dbc_mod
+    from trunk_tools.hil.host_script import session_db
+    from trunk_tools.protocol import bus_load
+    from trunk_tools.protocol.frame_bits import frame_bits
+
+    facts, d = live(session)
+    db = session_db()
+    bitrate = dbc_mod.bitrate_bps(db)
+    assert facts["bitrate_bps"] == bitrate
+    rows = [line.split() for line in (d / "canbusload.txt").read_text().splitlines() if line.strip()]
+    assert rows and all(r[0] == f"vcan0@{bitrate}" and r[4].endswith("%") for r in rows), rows[:3]
+    frames = sum(int(r[1]) for r in rows)
+    bits = sum(int(r[2]) for r in rows)
+    dumped = ecosystem.frames(d / "bus_run" / "candump.log")
+    assert frames == len(dumped)
+    # canbusload -e counts each frame's exact stuffed length, as frame_bits does from the same bytes.
+    assert bits == sum(frame_bits(i, data) for i, data in dumped)
+    # The run's bits per 1 ms control cycle, as a load at the nominal rate: at most the DBC's worst case
+    # (58.7 %), at least the frames every cycle carries, unstuffed.
+    every_cycle = [m for m in db.messages if dbc_mod.timing(db, m).send_type == "Cyclic"
+                   and dbc_mod.timing(db, m).worst_case_period_ms == 1]
+    floor_bits = sum(bus_load.STANDARD_FRAME_FIXED_BITS + 8 * m.length for m in every_cycle)
+    nominal = 100.0 * bits / (facts["run"]["cycles"] * PERIOD_S * bitrate)
+    assert 100.0 * floor_bits / (PERIOD_S * bitrate) <= nominal <= bus_load.compute(db).total_percent
+    # Each second's figure is that second's bits at the bit rate (whole percent).
+    assert all(abs(int(r[4].rstrip("%")) - 100.0 * int(r[2]) / bitrate) <= 1.0 for r in rows)
+
+
+def test_cantools_monitor_shows_the_live_run_decoded(session):
+    facts, d = live(session)
+    assert facts["monitor_up"]
+    screen = ecosystem_live.screen((d / "monitor.tty").read_bytes(), *facts["monitor_size"])
+    dumped = ecosystem.frames(d / "bus_run" / "candump.log")
+    assert screen[0] == f"Received: {len(dumped)}, Discarded: 0, Errors: 0", screen[:3]
+    # Each message's block shows its last frame's signals, decoded as cantools decodes the recording.
+    import cantools
+    db = cantools.database.load_file(str(ecosystem.DBC))
+    lines = [line.strip() for line in screen]
+    for name, signal, unit in (("SYNC", "SyncCounter", ""), ("HIP_FB", "Angle", " rad"), ("FW_STATUS", "State", "")):
+        msg = db.get_message_by_name(name)
+        last = db.decode_message(msg.frame_id, [data for i, data in dumped if i == msg.frame_id][-1])
+        block = lines[next(k for k, line in enumerate(lines) if line.endswith(f"{name}(")):]
+        shown = next(line for line in block if line.startswith(f"{signal}:"))
+        assert shown.rstrip(",") == f"{signal}: {last[signal]}{unit}", (name, shown)
+
+
+def test_can_player_and_canplayer_replay_the_recording_onto_the_bus(session):
+    facts, d = live(session)
+    assert facts["can_player"]["exit"] == 0 and facts["canplayer"]["exit"] == 0, facts
+    recorded = ecosystem.frames(d / "can_logger.log")[:ecosystem_live.REPLAY_FRAMES]
+    assert len(recorded) == ecosystem_live.REPLAY_FRAMES
+    assert ecosystem.frames(d / "replay.log") == recorded  # python-can's replay of its head, frame for frame
+    assert ecosystem.frames(d / "canplayer.log") == ecosystem.frames(d / "bus_run" / "candump.log")  # can-utils'
 
 
 # ---- ./trunk hil natively on a kernel with SocketCAN ---------------------------------------------------
