@@ -361,6 +361,8 @@ def per_id(frames: list[tuple[int, bytes]]) -> dict[int, list[bytes]]:
 
 def test_candump_and_can_logger_record_every_frame_of_the_live_run(session):
     facts, d = live(session)
+    print(f"\necosystem_live: {session['results']['ecosystem_live']['session_wall_s']:.1f} s in the session "
+          f"(tools up {facts['wall_s']['tools_up']:.1f} s, run done {facts['wall_s']['run']:.1f} s)")
     cycles = facts["run"]["cycles"]
     dumped = ecosystem.frames(d / "bus_run" / "candump.log")
     # The same frames, each node's in its order (two nodes' frames sent at once on the two CPUs may reach two
