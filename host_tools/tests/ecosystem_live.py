@@ -9,8 +9,9 @@ scenario of kind "command" in test_hil.py: inside the micro-VM where the machine
    `cantools monitor` shows the decoded frames under a pseudo-terminal (its bytes in OUT/monitor.tty;
    screen() below reads its last screen from them).
 2. With the nodes gone, python-can's `can_player --ignore-timestamps` replays can_logger's recording (its
-   first REPLAY_FRAMES frames: python sends slowly in the VM) onto the bus while candump records what arrives (OUT/replay.log); then can-utils' `canplayer -t -I` replays
-   candump's recording (OUT/canplayer.log).
+   first REPLAY_FRAMES frames: python sends slowly in the VM) onto the bus while candump records what
+   arrives (OUT/replay.log); then can-utils' `canplayer -t -I` replays candump's whole recording
+   (OUT/canplayer.log).
 OUT/ecosystem.json says how each tool ended; the frames are compared by the tests (test_hil.py).
 """
 from __future__ import annotations
