@@ -8,6 +8,7 @@ add_library(trunk_sim STATIC
   chain_mass_matrix.cpp
   contact_model.cpp
   implicit_contact_solver.cpp
+  robot_multibody.cpp
   robot_spec.cpp
   run_monitor.cpp
   sha256.cpp

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "implicit_contact_solver.hpp"
+#include "robot_multibody.hpp"
 #include "twin_internal.hpp"
 
 namespace trunk::sim {
@@ -90,43 +91,7 @@ Twin::Twin(Twin&&) noexcept = default;
 Twin& Twin::operator=(Twin&&) noexcept = default;
 Twin::~Twin() = default;
 
-void Twin::build_multibody() {
-  const auto& lb = inertia_.lower_body;
-  const auto& trunk = config_.robot.trunk;
-  const int n_bullet_links = static_cast<int>(n_links_) + 1;
-  // The base is the fixed world; its mass and inertia never enter the dynamics of a fixed base.
-  mb_ = std::make_unique<btMultiBody>(n_bullet_links, btScalar(1), btVector3(1, 1, 1), true, false);
-  mb_->setBasePos(btVector3(0, 0, 0));
-  mb_->setWorldToBaseRot(btQuaternion(0, 0, 0, 1));
-  const btVector3 z(0, 0, 1);
-  const btQuaternion identity(0, 0, 0, 1);
-
-  // Lower body: planar joint; its position variables are then (pitch, y_com, x_com) in world terms.
-  mb_->setupPlanar(0, lb.mass_kg, btVector3(lb.inertia_xx_kg_m2, lb.inertia_yy_kg_m2, lb.inertia_zz_kg_m2), -1,
-                   identity, z, btVector3(0, 0, 0), true);
-  for (size_t k = 0; k < n_links_; ++k) {
-    const BodyInertia& b = inertia_.trunk_links[k];
-    btVector3 parent_com_to_pivot;
-    if (k == 0) {
-      // hip: the leg's top, 'leg length' above the ankle, in the lower body's COM frame
-      parent_com_to_pivot = btVector3(-lb.com_x_m, config_.robot.lower_body.leg_length_m - lb.com_y_m, 0);
-    } else {
-      const BodyInertia& p = inertia_.trunk_links[k - 1];
-      parent_com_to_pivot = btVector3(trunk.link_length_m[k - 1] - p.com_x_m, -p.com_y_m, 0);
-    }
-    mb_->setupRevolute(static_cast<int>(k) + 1, b.mass_kg,
-                       btVector3(b.inertia_xx_kg_m2, b.inertia_yy_kg_m2, b.inertia_zz_kg_m2), static_cast<int>(k),
-                       identity, z, parent_com_to_pivot, btVector3(b.com_x_m, b.com_y_m, 0), true);
-  }
-  mb_->finalizeMultiDof();
-  // No Bullet-side damping, clamping or sleeping: every force is the model's.
-  mb_->setLinearDamping(0);
-  mb_->setAngularDamping(0);
-  mb_->setUseGyroTerm(false);  // exactly zero for planar motion anyway (omega parallel to a principal axis)
-  mb_->setMaxCoordinateVelocity(std::numeric_limits<btScalar>::infinity());
-  mb_->setCanSleep(false);
-  mb_->setHasSelfCollision(false);
-}
+void Twin::build_multibody() { mb_ = build_robot_multibody(config_.robot, inertia_); }
 
 void Twin::place_initial_posture() {
   JointState js;

@@ -11,6 +11,8 @@
 #include <cmath>
 #include <limits>
 
+#include "robot_multibody.hpp"
+
 namespace trunk::sim::compare {
 
 BulletWorldRobot::BulletWorldRobot(const TwinConfig& config, double dt_s)
@@ -25,34 +27,7 @@ BulletWorldRobot::BulletWorldRobot(const TwinConfig& config, double dt_s)
       q_(loads_.coordinates()),
       qd_(loads_.coordinates()) {
   world_->setGravity(btVector3(0, 0, 0));
-  const RobotInertia& in = loads_.inertia();
-  const BodyInertia& lb = in.lower_body;
-  const auto& trunk = config.robot.trunk;
-  const size_t n = in.trunk_links.size();
-  // As the twin's (twin_build.cpp): a fixed world base, the lower body on a planar joint, revolute links.
-  mb_ = std::make_unique<btMultiBody>(static_cast<int>(n) + 1, btScalar(1), btVector3(1, 1, 1), true, false);
-  mb_->setBasePos(btVector3(0, 0, 0));
-  mb_->setWorldToBaseRot(btQuaternion(0, 0, 0, 1));
-  const btVector3 z(0, 0, 1);
-  const btQuaternion identity(0, 0, 0, 1);
-  mb_->setupPlanar(0, lb.mass_kg, btVector3(lb.inertia_xx_kg_m2, lb.inertia_yy_kg_m2, lb.inertia_zz_kg_m2), -1,
-                   identity, z, btVector3(0, 0, 0), true);
-  for (size_t k = 0; k < n; ++k) {
-    const BodyInertia& b = in.trunk_links[k];
-    const btVector3 parent_com_to_pivot =
-        k == 0 ? btVector3(-lb.com_x_m, config.robot.lower_body.leg_length_m - lb.com_y_m, 0)
-               : btVector3(trunk.link_length_m[k - 1] - in.trunk_links[k - 1].com_x_m, -in.trunk_links[k - 1].com_y_m, 0);
-    mb_->setupRevolute(static_cast<int>(k) + 1, b.mass_kg,
-                       btVector3(b.inertia_xx_kg_m2, b.inertia_yy_kg_m2, b.inertia_zz_kg_m2), static_cast<int>(k),
-                       identity, z, parent_com_to_pivot, btVector3(b.com_x_m, b.com_y_m, 0), true);
-  }
-  mb_->finalizeMultiDof();
-  mb_->setLinearDamping(0);
-  mb_->setAngularDamping(0);
-  mb_->setUseGyroTerm(false);
-  mb_->setMaxCoordinateVelocity(std::numeric_limits<btScalar>::infinity());
-  mb_->setCanSleep(false);
-  mb_->setHasSelfCollision(false);
+  mb_ = build_robot_multibody(config.robot, loads_.inertia());  // the twin's own multibody
   world_->addMultiBody(mb_.get());
 }
 
