@@ -119,3 +119,20 @@ def test_a_row_against_a_wrong_specification_fails_the_command(tmp_path):
 def test_the_readme_shows_the_table_of_the_specified_reactions():
     readme = (ROOT / "README.md").read_text()
     assert matrix.readme_table(matrix.load()) in readme
+
+
+def test_the_hil_table_prints_rows_without_a_result_or_a_detection_time():
+    from trunk_tools.hil import fault_matrix
+
+    base = {"fault": "corrupt:HIP_FB:bits=1", "onset": "swing", "onset_s": 0.05, "reaction": "safe_state",
+            "final_state": "Fault", "outcome": "fell_forward", "peak_hip_torque_Nm": 325.0, "as_specified": True,
+            "specified": "safe_state", "why": "", "same_verdict": True}
+    rows = [{**base, "detected_flag": "hip_drive", "detected_ms": 2.0},
+            {**base, "detected_flag": "hip_drive", "detected_ms": None},  # detected, time unknown
+            {**base, "detected_flag": None, "detected_ms": None, "reaction": None, "final_state": None,
+             "outcome": None, "as_specified": False, "same_verdict": False}]  # the HIL run left no result
+    lines = fault_matrix.table(rows).splitlines()
+    assert len(lines) == 5
+    assert "hip_drive, 2" in lines[2] and lines[2].endswith("yes")
+    assert "hip_drive, ?" in lines[3]
+    assert lines[4].endswith("NO") and " - " in lines[4]

@@ -136,7 +136,12 @@ def table(rows: list[Row]) -> str:
     head = ("fault", "onset", "detected (flag, ms)", "reaction", "final state", "outcome", "peak hip N.m", "as_specified")
     body = []
     for r in rows:
-        det = f"{r.detected_flag}, {r.detected_ms:g}" if r.detected_flag else "-"
+        if not r.detected_flag:
+            det = "-"
+        elif isinstance(r.detected_ms, (int, float)):
+            det = f"{r.detected_flag}, {r.detected_ms:g}"
+        else:  # detected, but when is not known (a HIL event without its cycle time)
+            det = f"{r.detected_flag}, ?"
         spec = "yes" if r.as_specified else f"NO ({r.specified}: {r.why})"
         body.append((r.fault, f"{r.onset} ({r.onset_s:g} s)", det, r.reaction, r.final_state, r.outcome,
                      f"{r.peak_hip_torque_Nm:.1f}", spec))

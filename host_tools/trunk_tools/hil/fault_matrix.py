@@ -73,8 +73,12 @@ def run(build: Path | str | None, doc: dict, selected: list[matrix.Case], transp
 
 def table(rows: list[dict]) -> str:
     """The SIL table's columns, plus whether SIL gives the same verdict."""
-    objs = [matrix.Row(**{k: r[k] if r[k] is not None else ("-" if k not in ("peak_hip_torque_Nm",) else float("nan"))
-                          for k in matrix.Row.__dataclass_fields__}) for r in rows]
+    def cell(r: dict, k: str):
+        if r.get(k) is not None or k in ("detected_flag", "detected_ms"):  # None there: not detected / unknown
+            return r.get(k)
+        return float("nan") if k in ("onset_s", "peak_hip_torque_Nm") else "-"
+
+    objs = [matrix.Row(**{k: cell(r, k) for k in matrix.Row.__dataclass_fields__}) for r in rows]
     lines = matrix.table(objs).splitlines()
     width = max(len(x) for x in lines)
     out = [lines[0].ljust(width) + "  same as SIL", lines[1].ljust(width) + "  -----------"]
