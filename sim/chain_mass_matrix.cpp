@@ -50,6 +50,25 @@ void forward_reversed(const double* L, const double* j, size_t first, double* w,
   }
 }
 
+// forward_reversed() on a point's two Jacobian rows at once: the two substitutions interleaved (their
+// latencies overlap), each with forward_reversed()'s arithmetic, so the results are the same bits.
+template <size_t N>
+void forward_pair_reversed(const double* L, const double* jx, const double* jy, size_t first, double* wx, double* wy,
+                           size_t n_runtime) {
+  const size_t n = N != 0 ? N : n_runtime;
+  for (size_t i = 0; i < first; ++i) wx[i] = wy[i] = 0.0;
+  for (size_t i = first; i < n; ++i) {
+    const double* li = L + i * n;
+    double sx = jx[n - 1 - i], sy = jy[n - 1 - i];
+    for (size_t k = first; k < i; ++k) {
+      sx -= li[k] * wx[k];
+      sy -= li[k] * wy[k];
+    }
+    wx[i] = sx;
+    wy[i] = sy;
+  }
+}
+
 template <size_t N>
 void back_reversed(const double* L, const double* z, double* out, size_t n_runtime) {
   const size_t n = N != 0 ? N : n_runtime;
@@ -82,42 +101,64 @@ ChainMassMatrix::ChainMassMatrix(const std::vector<double>& mass_kg, const std::
   w_.assign(n_, 0.0);
 }
 
-bool ChainMassMatrix::set_posture(const double* com_x, const double* com_y, const double* pivot_x,
-                                  const double* pivot_y) {
-  const size_t nb = bodies_, n = n_;
-  double* M = m_.data();
+namespace {
+
+// set_posture()'s M for NB bodies known at compile time (the presets: 2 and 5; loops unrolled) or NB = 0
+// and nb at run time: the same arithmetic either way.
+template <size_t NB>
+void build_mass_matrix(const double* mass, const double* izz, const double* com_x, const double* com_y,
+                       const double* pivot_x, const double* pivot_y, double* ref_x, double* ref_y, double* seg_x,
+                       double* seg_y, double* M, size_t nb_runtime) {
+  const size_t nb = NB != 0 ? NB : nb_runtime, n = nb + 2;
   double total = 0.0;
-  for (size_t b = 0; b < nb; ++b) total += mass_[b];
+  for (size_t b = 0; b < nb; ++b) total += mass[b];
   for (size_t b = 0; b < nb; ++b) {
-    ref_x_[b] = b == 0 ? com_x[0] : pivot_x[b];
-    ref_y_[b] = b == 0 ? com_y[0] : pivot_y[b];
+    ref_x[b] = b == 0 ? com_x[0] : pivot_x[b];
+    ref_y[b] = b == 0 ? com_y[0] : pivot_y[b];
   }
   for (size_t b = 0; b < nb; ++b) {
-    seg_x_[b] = b + 1 < nb ? pivot_x[b + 1] - ref_x_[b] : 0.0;
-    seg_y_[b] = b + 1 < nb ? pivot_y[b + 1] - ref_y_[b] : 0.0;
+    seg_x[b] = b + 1 < nb ? pivot_x[b + 1] - ref_x[b] : 0.0;
+    seg_y[b] = b + 1 < nb ? pivot_y[b + 1] - ref_y[b] : 0.0;
   }
   M[0 * n + 0] = total;
   M[1 * n + 1] = total;
   M[0 * n + 1] = M[1 * n + 0] = 0.0;
   double beyond = total;  // sum of the masses of bodies > j
   for (size_t j = 0; j < nb; ++j) {
-    beyond -= mass_[j];
-    const double cx = com_x[j] - ref_x_[j], cy = com_y[j] - ref_y_[j];  // 0 for body 0
-    const double gx = mass_[j] * cx + seg_x_[j] * beyond, gy = mass_[j] * cy + seg_y_[j] * beyond;
+    beyond -= mass[j];
+    const double cx = com_x[j] - ref_x[j], cy = com_y[j] - ref_y[j];  // 0 for body 0
+    const double gx = mass[j] * cx + seg_x[j] * beyond, gy = mass[j] * cy + seg_y[j] * beyond;
     const size_t pj = 2 + j;
     M[0 * n + pj] = M[pj * n + 0] = -gy;
     M[1 * n + pj] = M[pj * n + 1] = gx;
-    M[pj * n + pj] = izz_[j] + mass_[j] * (cx * cx + cy * cy) + (seg_x_[j] * seg_x_[j] + seg_y_[j] * seg_y_[j]) * beyond;
+    M[pj * n + pj] = izz[j] + mass[j] * (cx * cx + cy * cy) + (seg_x[j] * seg_x[j] + seg_y[j] * seg_y[j]) * beyond;
     for (size_t i = 0; i < j; ++i) {
       const size_t pi = 2 + i;
-      M[pi * n + pj] = M[pj * n + pi] = seg_x_[i] * gx + seg_y_[i] * gy;
+      M[pi * n + pj] = M[pj * n + pi] = seg_x[i] * gx + seg_y[i] * gy;
     }
   }
+}
+
+}  // namespace
+
+bool ChainMassMatrix::set_posture(const double* com_x, const double* com_y, const double* pivot_x,
+                                  const double* pivot_y) {
+  const size_t n = n_;
+  double* M = m_.data();
   // LDL^T of M in reversed coordinates: R M R = L D L^T (R reverses the order; unit lower triangle of l_).
   switch (n) {
-    case 4: return ldlt_reversed<4>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
-    case 7: return ldlt_reversed<7>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
-    default: return ldlt_reversed<0>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+    case 4:
+      build_mass_matrix<2>(mass_.data(), izz_.data(), com_x, com_y, pivot_x, pivot_y, ref_x_.data(), ref_y_.data(),
+                           seg_x_.data(), seg_y_.data(), M, bodies_);
+      return ldlt_reversed<4>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+    case 7:
+      build_mass_matrix<5>(mass_.data(), izz_.data(), com_x, com_y, pivot_x, pivot_y, ref_x_.data(), ref_y_.data(),
+                           seg_x_.data(), seg_y_.data(), M, bodies_);
+      return ldlt_reversed<7>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+    default:
+      build_mass_matrix<0>(mass_.data(), izz_.data(), com_x, com_y, pivot_x, pivot_y, ref_x_.data(), ref_y_.data(),
+                           seg_x_.data(), seg_y_.data(), M, bodies_);
+      return ldlt_reversed<0>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
   }
 }
 
@@ -146,6 +187,15 @@ void ChainMassMatrix::forward(const double* j, size_t body, double* w) const {
     case 4: return forward_reversed<4>(l_.data(), j, first, w, n_);
     case 7: return forward_reversed<7>(l_.data(), j, first, w, n_);
     default: return forward_reversed<0>(l_.data(), j, first, w, n_);
+  }
+}
+
+void ChainMassMatrix::forward_pair(const double* jx, const double* jy, size_t body, double* wx, double* wy) const {
+  const size_t first = first_nonzero(body);
+  switch (n_) {
+    case 4: return forward_pair_reversed<4>(l_.data(), jx, jy, first, wx, wy, n_);
+    case 7: return forward_pair_reversed<7>(l_.data(), jx, jy, first, wx, wy, n_);
+    default: return forward_pair_reversed<0>(l_.data(), jx, jy, first, wx, wy, n_);
   }
 }
 

@@ -49,6 +49,8 @@ class ChainMassMatrix {
   // of a point on `body` (X, Y, phi_0 .. phi_body); w (size() values) is zero below first_nonzero(body).
   size_t first_nonzero(size_t body) const { return bodies_ - 1 - body; }
   void forward(const double* j, size_t body, double* w) const;
+  // forward() on both Jacobian rows of a point (point_jacobian()'s jx, jy) at once: the same values.
+  void forward_pair(const double* jx, const double* jy, size_t body, double* wx, double* wy) const;
   const double* inverse_pivots() const { return inv_d_.data(); }  // 1 / D_i
   // back(): out = L^-T z, in chain coordinates (out = M^-1 j^T F for z = D^-1 forward(j) F).
   void back(const double* z, double* out) const;

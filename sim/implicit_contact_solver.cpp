@@ -54,28 +54,42 @@ void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegratio
   if (!chain_.set_posture(com_x_m, com_y_m, origin_x_m, origin_y_m)) {
     throw std::runtime_error("twin: the chain's mass matrix is not positive definite at this posture");
   }
-  const size_t nq = chain_.size();
-  const size_t n_links = chain_.bodies() - 1;
-  const double* inv_d = chain_.inverse_pivots();
-  xi_free_[0] = c0 * v[2] - s0 * v[1];  // COM velocity in the lower body's frame (y, then x) -> world
-  xi_free_[1] = s0 * v[2] + c0 * v[1];
+  // The presets' sizes (4 and 7 coordinates: loops of known length), else the size at run time; the same
+  // arithmetic in the same order either way.
+  switch (chain_.size()) {
+    case 4: return solve_sized<4>(params, mode, dt_s, c0, s0, v);
+    case 7: return solve_sized<7>(params, mode, dt_s, c0, s0, v);
+    default: return solve_sized<0>(params, mode, dt_s, c0, s0, v);
+  }
+}
+
+template <size_t N>
+void ImplicitContactSolver::solve_sized(const ContactParams& params, ContactIntegration mode, double dt_s, double c0,
+                                        double s0, const double* v) {
+  const size_t nq = N != 0 ? N : chain_.size();
+  const size_t n_links = nq - 3;
+  const double* __restrict inv_d = chain_.inverse_pivots();
+  double* __restrict xi_free = xi_free_.data();
+  double* __restrict z = z_.data();
+  xi_free[0] = c0 * v[2] - s0 * v[1];  // COM velocity in the lower body's frame (y, then x) -> world
+  xi_free[1] = s0 * v[2] + c0 * v[1];
   double phi_dot = v[0];
-  xi_free_[2] = phi_dot;
+  xi_free[2] = phi_dot;
   for (size_t b = 1; b <= n_links; ++b) {
     phi_dot += v[2 + b];
-    xi_free_[2 + b] = phi_dot;
+    xi_free[2 + b] = phi_dot;
   }
-  std::fill(z_.begin(), z_.end(), 0.0);
+  for (size_t i = 0; i < nq; ++i) z[i] = 0.0;
   for (size_t j = 0; j < count_; ++j) {
     Point& ip = points_[j];
     const size_t body = static_cast<size_t>(ip.body);
     chain_.point_jacobian(body, ip.x, ip.y, ip.jx, ip.jy);
-    chain_.forward(ip.jx, body, ip.wx);
-    chain_.forward(ip.jy, body, ip.wy);
+    chain_.forward_pair(ip.jx, ip.jy, body, ip.wx, ip.wy);
     ip.first = chain_.first_nonzero(body);
     const double* __restrict wx = ip.wx;
     const double* __restrict wy = ip.wy;
-    double* __restrict z = z_.data();
+    const double* __restrict jx = ip.jx;
+    const double* __restrict jy = ip.jy;
     double kxx = 0.0, kxy = 0.0, kyy = 0.0;
     for (size_t i = ip.first; i < nq; ++i) {
       kxx += wx[i] * wx[i] * inv_d[i];
@@ -85,8 +99,8 @@ void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegratio
     ip.k = {dt_s * kxx, dt_s * kxy, dt_s * kyy};
     double vx = 0.0, vy = 0.0;  // J xi_free over the point's non-zeros (X, Y, phi_0 .. phi_body)
     for (size_t i = 0; i < 3 + body; ++i) {
-      vx += ip.jx[i] * xi_free_[i];
-      vy += ip.jy[i] * xi_free_[i];
+      vx += jx[i] * xi_free[i];
+      vy += jy[i] * xi_free[i];
     }
     ip.vx_free = vx;
     ip.vy_free = vy;
@@ -110,7 +124,6 @@ void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegratio
       Point& ip = points_[order_[o]];
       const double* __restrict wx = ip.wx;
       const double* __restrict wy = ip.wy;
-      double* __restrict z = z_.data();
       // The point's end-of-step velocity with the other points' current forces but without its own.
       double wzx = 0.0, wzy = 0.0;
       for (size_t i = ip.first; i < nq; ++i) {
@@ -126,13 +139,14 @@ void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegratio
       ip.fy = f.fy_N;
     }
   }
-  chain_.back(z_.data(), dxi_.data());
+  double* __restrict dxi = dxi_.data();
+  chain_.back(z, dxi);
   // Chain coordinates -> the multibody's velocity dofs (the inverse of the map above).
   double* d = delta_qd_.data() + 6;
-  d[0] = dxi_[2];
-  d[1] = -s0 * dxi_[0] + c0 * dxi_[1];
-  d[2] = c0 * dxi_[0] + s0 * dxi_[1];
-  for (size_t b = 1; b <= n_links; ++b) d[2 + b] = dxi_[2 + b] - dxi_[1 + b];
+  d[0] = dxi[2];
+  d[1] = -s0 * dxi[0] + c0 * dxi[1];
+  d[2] = c0 * dxi[0] + s0 * dxi[1];
+  for (size_t b = 1; b <= n_links; ++b) d[2 + b] = dxi[2 + b] - dxi[1 + b];
 }
 
 }  // namespace trunk::sim

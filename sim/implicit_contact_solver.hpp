@@ -59,6 +59,11 @@ class ImplicitContactSolver {
   const std::vector<double>& velocity_change() const { return delta_qd_; }
 
  private:
+  // solve() after the factorisation, for N coordinates (0: chain_.size() at run time).
+  template <size_t N>
+  void solve_sized(const ContactParams& params, ContactIntegration mode, double dt_s, double cos_pitch,
+                   double sin_pitch, const double* free_velocity);
+
   ChainMassMatrix chain_;
   std::vector<Point> points_;  // one slot per possible point
   std::vector<double> buffer_;  // their vectors
