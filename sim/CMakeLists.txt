@@ -28,6 +28,12 @@ target_link_libraries(trunk_sim PUBLIC PkgConfig::BULLET_F64)
 target_link_libraries(trunk_sim PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
 target_compile_options(trunk_sim PRIVATE ${TRUNK_WARNINGS})
 target_compile_features(trunk_sim PUBLIC cxx_std_17)
+# The physics step's files without auto-vectorisation: its loops are a few values long and latency-bound,
+# and GCC's paired loads of values stored one at a time just before stall on store forwarding (perf: the
+# step's own code fell from ~30 % to ~20 % of its time). Vectorising or not never changes a result (no
+# reassociation without -ffast-math): the trajectories are the same bits.
+set_source_files_properties(chain_mass_matrix.cpp implicit_contact_solver.cpp contact_model.cpp twin.cpp
+  twin_observe.cpp PROPERTIES COMPILE_OPTIONS -fno-tree-vectorize)
 
 # Test-side reference controller (hip PD + schedules in double) for the physics tests and the benchmark.
 # Not part of the library: in the SIL the commands come from the firmware.
