@@ -29,6 +29,7 @@
 // Units: m, m/s, N; Ktp N/m, Ktd and K^td N.s/m; K m/(N.s).
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include "robot_constants.hpp"
@@ -64,12 +65,33 @@ struct ContactForce {
   bool in_contact = false;
 };
 
-// Normal force alone (0 when y >= 0).
-double contact_normal_force(const ContactParams& p, double y_m, double ydot_m_s);
+// Normal force alone (0 when y >= 0). Inline, as the two below: the physics step calls them per point.
+inline double contact_normal_force(const ContactParams& p, double y_m, double ydot_m_s) {
+  if (!(y_m < 0.0)) return 0.0;
+  const double fy = -p.stiffness_N_m * y_m - p.damping_Ns_m * ydot_m_s;
+  return (p.clamp_normal_nonnegative && fy < 0.0) ? 0.0 : fy;
+}
+
 // Friction force for a given normal force fy (the point is in contact).
-double contact_friction_force(const ContactParams& p, double fy_N, double xdot_m_s);
+inline double contact_friction_force(const ContactParams& p, double fy_N, double xdot_m_s) {
+  const double coulomb = p.friction_coefficient * fy_N;
+  const double viscous = -p.friction_viscous_Ns_m * xdot_m_s;
+  if (p.friction_law == FrictionLaw::Regularised) {
+    const double cap = std::fabs(coulomb);
+    return viscous > cap ? cap : (viscous < -cap ? -cap : viscous);
+  }
+  return xdot_m_s >= 0.0 ? -coulomb + viscous : coulomb + viscous;
+}
+
 // Both, as applied at the point.
-ContactForce contact_force(const ContactParams& p, double y_m, double xdot_m_s, double ydot_m_s);
+inline ContactForce contact_force(const ContactParams& p, double y_m, double xdot_m_s, double ydot_m_s) {
+  ContactForce f;
+  if (!(y_m < 0.0)) return f;
+  f.in_contact = true;
+  f.fy_N = contact_normal_force(p, y_m, ydot_m_s);
+  f.fx_N = contact_friction_force(p, f.fy_N, xdot_m_s);
+  return f;
+}
 
 // A point's own response over one step, v+ = v_free + K*F: K = dt * J M^-1 J^T in world x, y (symmetric,
 // positive semi-definite), m/(N.s).
