@@ -48,37 +48,41 @@ void ImplicitContactSolver::add_point(size_t index, int body, double x_m, double
   p.vy_start = vy_m_s;
 }
 
-void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegration mode, double dt_s,
-                                  const double* com_x_m, const double* com_y_m, const double* origin_x_m,
-                                  const double* origin_y_m, double c0, double s0, const double* v) {
+void ImplicitContactSolver::prepare(const ContactParams& params, double dt_s, const double* com_x_m,
+                                    const double* com_y_m, const double* origin_x_m, const double* origin_y_m) {
   if (!chain_.set_posture(com_x_m, com_y_m, origin_x_m, origin_y_m)) {
     throw std::runtime_error("twin: the chain's mass matrix is not positive definite at this posture");
   }
   // The presets' sizes (4 and 7 coordinates: loops of known length), else the size at run time; the same
   // arithmetic in the same order either way.
   switch (chain_.size()) {
-    case 4: return solve_sized<4>(params, mode, dt_s, c0, s0, v);
-    case 7: return solve_sized<7>(params, mode, dt_s, c0, s0, v);
-    default: return solve_sized<0>(params, mode, dt_s, c0, s0, v);
+    case 4: return prepare_sized<4>(params, dt_s);
+    case 7: return prepare_sized<7>(params, dt_s);
+    default: return prepare_sized<0>(params, dt_s);
   }
 }
 
-template <size_t N>
-void ImplicitContactSolver::solve_sized(const ContactParams& params, ContactIntegration mode, double dt_s, double c0,
-                                        double s0, const double* v) {
-  const size_t nq = N != 0 ? N : chain_.size();
-  const size_t n_links = nq - 3;
-  const double* __restrict inv_d = chain_.inverse_pivots();
-  double* __restrict xi_free = xi_free_.data();
-  double* __restrict z = z_.data();
-  xi_free[0] = c0 * v[2] - s0 * v[1];  // COM velocity in the lower body's frame (y, then x) -> world
-  xi_free[1] = s0 * v[2] + c0 * v[1];
-  double phi_dot = v[0];
-  xi_free[2] = phi_dot;
-  for (size_t b = 1; b <= n_links; ++b) {
-    phi_dot += v[2 + b];
-    xi_free[2 + b] = phi_dot;
+void ImplicitContactSolver::finish(const ContactParams& params, ContactIntegration mode, double dt_s, double c0,
+                                   double s0, const double* v) {
+  switch (chain_.size()) {
+    case 4: return finish_sized<4>(params, mode, dt_s, c0, s0, v);
+    case 7: return finish_sized<7>(params, mode, dt_s, c0, s0, v);
+    default: return finish_sized<0>(params, mode, dt_s, c0, s0, v);
   }
+}
+
+void ImplicitContactSolver::solve(const ContactParams& params, ContactIntegration mode, double dt_s,
+                                  const double* com_x_m, const double* com_y_m, const double* origin_x_m,
+                                  const double* origin_y_m, double c0, double s0, const double* v) {
+  prepare(params, dt_s, com_x_m, com_y_m, origin_x_m, origin_y_m);
+  finish(params, mode, dt_s, c0, s0, v);
+}
+
+template <size_t N>
+void ImplicitContactSolver::prepare_sized(const ContactParams& params, double dt_s) {
+  const size_t nq = N != 0 ? N : chain_.size();
+  const double* __restrict inv_d = chain_.inverse_pivots();
+  double* __restrict z = z_.data();
   for (size_t i = 0; i < nq; ++i) z[i] = 0.0;
   for (size_t j = 0; j < count_; ++j) {
     Point& ip = points_[j];
@@ -88,8 +92,6 @@ void ImplicitContactSolver::solve_sized(const ContactParams& params, ContactInte
     ip.first = chain_.first_nonzero(body);
     const double* __restrict wx = ip.wx;
     const double* __restrict wy = ip.wy;
-    const double* __restrict jx = ip.jx;
-    const double* __restrict jy = ip.jy;
     double kxx = 0.0, kxy = 0.0, kyy = 0.0;
     for (size_t i = ip.first; i < nq; ++i) {
       kxx += wx[i] * wx[i] * inv_d[i];
@@ -97,13 +99,6 @@ void ImplicitContactSolver::solve_sized(const ContactParams& params, ContactInte
       kyy += wy[i] * wy[i] * inv_d[i];
     }
     ip.k = {dt_s * kxx, dt_s * kxy, dt_s * kyy};
-    double vx = 0.0, vy = 0.0;  // J xi_free over the point's non-zeros (X, Y, phi_0 .. phi_body)
-    for (size_t i = 0; i < 3 + body; ++i) {
-      vx += jx[i] * xi_free[i];
-      vy += jy[i] * xi_free[i];
-    }
-    ip.vx_free = vx;
-    ip.vy_free = vy;
     // Initial guess: the explicit force (the normal forces carry the weight and couple the points most).
     const ContactForce f0 = contact_force(params, ip.h, ip.vx_start, ip.vy_start);
     ip.fx = f0.fx_N;
@@ -117,6 +112,36 @@ void ImplicitContactSolver::solve_sized(const ContactParams& params, ContactInte
     size_t i = j;
     for (; i > 0 && points_[order_[i - 1]].body > points_[j].body; --i) order_[i] = order_[i - 1];
     order_[i] = j;
+  }
+}
+
+template <size_t N>
+void ImplicitContactSolver::finish_sized(const ContactParams& params, ContactIntegration mode, double dt_s, double c0,
+                                         double s0, const double* v) {
+  const size_t nq = N != 0 ? N : chain_.size();
+  const size_t n_links = nq - 3;
+  const double* __restrict inv_d = chain_.inverse_pivots();
+  double* __restrict xi_free = xi_free_.data();
+  double* __restrict z = z_.data();
+  xi_free[0] = c0 * v[2] - s0 * v[1];  // COM velocity in the lower body's frame (y, then x) -> world
+  xi_free[1] = s0 * v[2] + c0 * v[1];
+  double phi_dot = v[0];
+  xi_free[2] = phi_dot;
+  for (size_t b = 1; b <= n_links; ++b) {
+    phi_dot += v[2 + b];
+    xi_free[2 + b] = phi_dot;
+  }
+  for (size_t j = 0; j < count_; ++j) {
+    Point& ip = points_[j];
+    const double* __restrict jx = ip.jx;
+    const double* __restrict jy = ip.jy;
+    double vx = 0.0, vy = 0.0;  // J xi_free over the point's non-zeros (X, Y, phi_0 .. phi_body)
+    for (size_t i = 0; i < 3 + static_cast<size_t>(ip.body); ++i) {
+      vx += jx[i] * xi_free[i];
+      vy += jy[i] * xi_free[i];
+    }
+    ip.vx_free = vx;
+    ip.vy_free = vy;
   }
   const int sweeps = count_ > 1 ? kSweeps : 1;
   for (int sweep = 0; sweep < sweeps; ++sweep) {

@@ -49,6 +49,13 @@ class ImplicitContactSolver {
   size_t count() const { return count_; }
   const Point& point(size_t j) const { return points_[j]; }
 
+  // solve() in two halves, so that the first can run before the articulated-body step: prepare() needs
+  // only the step's start (the factorisation, each point's response and the explicit initial guess),
+  // finish() the free velocities (the sweeps, the velocity change). prepare() throws as solve().
+  void prepare(const ContactParams& params, double dt_s, const double* com_x_m, const double* com_y_m,
+               const double* origin_x_m, const double* origin_y_m);
+  void finish(const ContactParams& params, ContactIntegration mode, double dt_s, double cos_pitch, double sin_pitch,
+              const double* free_velocity);
   // Solves the step's points. Posture: every body's COM and frame origin (world, m; ChainMassMatrix's
   // pivots), cos/sin of the lower body's pitch. free_velocity: the multibody's velocities after the ABA
   // (layout above). Throws std::runtime_error if the mass matrix is not positive definite there.
@@ -59,10 +66,12 @@ class ImplicitContactSolver {
   const std::vector<double>& velocity_change() const { return delta_qd_; }
 
  private:
-  // solve() after the factorisation, for N coordinates (0: chain_.size() at run time).
+  // prepare() after the factorisation and finish(), for N coordinates (0: chain_.size() at run time).
   template <size_t N>
-  void solve_sized(const ContactParams& params, ContactIntegration mode, double dt_s, double cos_pitch,
-                   double sin_pitch, const double* free_velocity);
+  void prepare_sized(const ContactParams& params, double dt_s);
+  template <size_t N>
+  void finish_sized(const ContactParams& params, ContactIntegration mode, double dt_s, double cos_pitch,
+                    double sin_pitch, const double* free_velocity);
 
   ChainMassMatrix chain_;
   std::vector<Point> points_;  // one slot per possible point

@@ -97,12 +97,17 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
   mb_->getLink(1).m_jointTorque[0] = hip_torque_Nm_;
   for (size_t i = 0; i + 1 < n_links_; ++i) mb_->getLink(static_cast<int>(i) + 2).m_jointTorque[0] = joint_torque_[i];
 
+  // The implicit solve's first half needs only the step's start: before the ABA, whose long independent
+  // work then overlaps the factorisation's latency chains.
+  if (solver.count() > 0) {
+    solver.prepare(config_.contact, dt_s, k.cx.data(), k.cy.data(), k.ox.data(), k.oy.data());
+  }
   mb_->computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt_s, aba_->r, aba_->v, aba_->m, false, false, false);
   if (solver.count() > 0) {
     // Bullet's velocities are now the free end-of-step ones; the solver's forces change them as the ABA
     // would have.
-    solver.solve(config_.contact, config_.contact_integration, dt_s, k.cx.data(), k.cy.data(), k.ox.data(),
-                 k.oy.data(), k.cos_a[0], k.sin_a[0], mb_->getVelocityVector() + 6);
+    solver.finish(config_.contact, config_.contact_integration, dt_s, k.cos_a[0], k.sin_a[0],
+                  mb_->getVelocityVector() + 6);
     mb_->applyDeltaVeeMultiDof(solver.velocity_change().data(), 1.0);
     for (size_t j = 0; j < solver.count(); ++j) {
       const ImplicitContactSolver::Point& ip = solver.point(j);
