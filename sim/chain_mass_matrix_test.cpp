@@ -164,5 +164,55 @@ TEST(ChainMassMatrix, RejectsBadBodiesAndReportsADegenerateChain) {
   EXPECT_FALSE(c.set_posture(cx, cy, px, py));
 }
 
+// A bent chain of nb bodies (a lower body and nb - 1 links of 0.3 m, each 0.2 rad more than the last).
+Posture bent_chain(size_t nb) {
+  Posture p{{0.03}, {0.44}, {0.0}, {0.0}};
+  double x = 0.0, y = 0.98, a = 1.2;
+  for (size_t b = 1; b < nb; ++b, a -= 0.2) {
+    p.pivot_x.push_back(x);
+    p.pivot_y.push_back(y);
+    p.com_x.push_back(x + 0.15 * std::cos(a) - 0.01 * std::sin(a));
+    p.com_y.push_back(y + 0.15 * std::sin(a) + 0.01 * std::cos(a));
+    x += 0.3 * std::cos(a);
+    y += 0.3 * std::sin(a);
+  }
+  return p;
+}
+
+TEST(ChainMassMatrix, EverySizeSolvesAndForwardPairEqualsForwardBitForBit) {
+  // 2 and 5 bodies take the loops of fixed length (the presets), 3 and 6 the run-time ones: each solves
+  // M x = rhs, and forward_pair() gives exactly forward()'s values for points on every body.
+  for (size_t nb : {2u, 3u, 5u, 6u}) {
+    std::vector<double> mass{45.0}, izz{4.5};
+    for (size_t b = 1; b < nb; ++b) {
+      mass.push_back(3.0 + static_cast<double>(b));
+      izz.push_back(0.02 * static_cast<double>(b));
+    }
+    ChainMassMatrix c(mass, izz);
+    const Posture p = bent_chain(nb);
+    ASSERT_TRUE(c.set_posture(p.com_x.data(), p.com_y.data(), p.pivot_x.data(), p.pivot_y.data())) << nb;
+    const size_t n = c.size();
+    std::vector<double> rhs(n), x(n);
+    for (size_t i = 0; i < n; ++i) rhs[i] = 1.0 - 0.37 * static_cast<double>(i);
+    c.solve(rhs.data(), x.data());
+    for (size_t i = 0; i < n; ++i) {
+      double mx = 0.0;
+      for (size_t j = 0; j < n; ++j) mx += c.entry(i, j) * x[j];
+      EXPECT_NEAR(mx, rhs[i], 1e-12) << nb << " bodies, row " << i;
+    }
+    for (size_t body = 0; body < nb; ++body) {
+      std::vector<double> jx(n), jy(n), wx(n), wy(n), px(n, -1.0), py(n, -1.0);
+      c.point_jacobian(body, p.com_x[body] + 0.05, p.com_y[body] - 0.02, jx.data(), jy.data());
+      c.forward(jx.data(), body, wx.data());
+      c.forward(jy.data(), body, wy.data());
+      c.forward_pair(jx.data(), jy.data(), body, px.data(), py.data());
+      for (size_t i = 0; i < n; ++i) {
+        EXPECT_EQ(px[i], wx[i]) << nb << " bodies, body " << body << ", " << i;
+        EXPECT_EQ(py[i], wy[i]) << nb << " bodies, body " << body << ", " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace trunk::sim
