@@ -82,3 +82,12 @@ def test_the_readme_table_is_written_between_the_markers_only(tmp_path: Path):
     readme.write_text("no markers\n")
     assert bench_table.main([str(doc), "--readme", str(readme)]) == 2
     assert readme.read_text() == "no markers\n"  # untouched
+
+
+def test_pil_figures_read_trunk_pil_json_as_the_command_prints_it():
+    from trunk_tools.bench import pil_figures
+
+    run = {"outcome": "success", "pil": {"instructions_per_step": {"min": 1520, "median": 1680, "max": 2000}}}
+    assert pil_figures(run) == {"pil/instructions_per_step_median": 1680}
+    assert pil_figures(run["pil"]) == {"pil/instructions_per_step_median": 1680}  # trunk-pil's own result
+    assert pil_figures(None) == pil_figures({"pil": {}}) == {"pil/instructions_per_step_median": None}

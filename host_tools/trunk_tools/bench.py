@@ -150,6 +150,15 @@ def bus_figures(hil: dict | None) -> dict[str, Any]:
     return out
 
 
+def pil_figures(pil: dict | None) -> dict[str, Any]:
+    """The target's instructions per control step from `./trunk pil --json` (under "pil") or trunk-pil's own
+    result (at the top)."""
+    src = pil.get("pil", pil) if isinstance(pil, dict) else None
+    ips = src.get("instructions_per_step") if isinstance(src, dict) else None
+    median = ips.get("median") if isinstance(ips, dict) else None
+    return {"pil/instructions_per_step_median": median if isinstance(median, (int, float)) else None}
+
+
 def hil_figures(hil: dict | None) -> dict[str, Any]:
     out: dict[str, Any] = {"hil/transport": None, "hil/jitter_p50_ms": None, "hil/jitter_p99_ms": None,
                            "hil/jitter_max_ms": None}
@@ -236,9 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
     figures.update(bus_figures(hil))
     figures.update(hil_figures(hil))
-    figures["pil/instructions_per_step_median"] = (
-        pil.get("instructions_per_step", {}).get("median") if isinstance(pil, dict)
-        and isinstance(pil.get("instructions_per_step"), dict) else None)
+    figures.update(pil_figures(pil))
     figures.update(compare_figures(figures))
     if args.json:
         print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
