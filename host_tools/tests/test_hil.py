@@ -7,7 +7,7 @@ killed mid-transition; trunk-twin killed mid-transition; a real-time run; the tw
 real-time runs are `./trunk hil` itself, run natively on the session's kernel bus as a user would: lockstep
 where vcan0 already exists and is up (the session made it: `./trunk hil` makes its own in a private
 namespace, whose /sys/class/net still lists this one), real time in a fresh network namespace without
-vcan0; plus the one-line refusal of an ordinary user without the interface asked for; the README's
+vcan0; plus the one-line refusal where the interface asked for is missing; the README's
 ecosystem tools (cantools, can_logconvert, lcm-logplayer) on the recording. The checks are independent of
 the numbers the code gives today: bit equality with SIL, frame counts against cycle counts, the drive's
 timeout against its configured cycles, the firmware's documented fault bits.
@@ -44,7 +44,6 @@ PERIOD_S = 0.001
 SILENCE_MS = 3000
 SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "hold_s": 1.0}  # = SHORT
 RUN_SUBDIR = "run"  # `./trunk hil --record` of a scenario that runs the command itself
-NOBODY = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
 # The HIL fault slice: rows of reactions.json's matrix (the shorter run of SHORT) through the fault gateway.
 FAULT_DOC = {**fault_matrix.load(), "transition": [*fault_matrix.load()["transition"], *SHORT]}
 FAULT_SLICE = [("corrupt:HIP_FB:bits=1", "swing"),  # HIP_FB has no CRC: the alive counter and plausibility
@@ -84,10 +83,12 @@ def session(build_dir):
          "cmd": ["unshare", "-n", *trunk_hil(build_dir, "--realtime", "--time-scale", str(scale), "--record",
                                             f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200", "--ts",
                                             "0.15", *RT_SHORT)]},
-        # A user in a namespace without the interface asked for: one line, exit 2, before anything starts.
+        # A namespace without the interface asked for: one line, exit 2, before anything starts. As root: the
+        # refusal is the same for every user, and an ordinary user cannot read a checkout made with mode 0700
+        # (mktemp -d); the refusals that depend on the user are tested on the bus plan (test_hil_link.py).
         {"name": "no_bus", "kind": "command", "timeout_s": 120,
-         "cmd": ["unshare", "-n", *NOBODY, *trunk_hil(build_dir, "--iface", "vcan7", "--model", "A", "--kp", "200",
-                                                      "--ts", "0.15")]},
+         "cmd": ["unshare", "-n", *trunk_hil(build_dir, "--iface", "vcan7", "--model", "A", "--kp", "200",
+                                             "--ts", "0.15")]},
         {"name": "socketcan_tests", "kind": "command",
          "cmd": [str(build_dir / "firmware/hal/trunk_fw_hal_test"), "--gtest_filter=*Vcan0*",
                  "--gtest_output=json:{out}/gtest.json"]},
