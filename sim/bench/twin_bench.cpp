@@ -29,6 +29,20 @@ TwinConfig config(const char* model, double ts_s, ContactIntegration integration
   return c;
 }
 
+// Times physics steps from `start`, restored every `restore_every` steps (untimed).
+void time_steps_from(benchmark::State& state, Twin& twin, const TwinState& start, int64_t restore_every) {
+  int64_t n = 0;
+  for (auto _ : state) {
+    twin.physics_step_for_benchmark();
+    if (++n % restore_every == 0) {
+      state.PauseTiming();
+      twin.restore_state(start);
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 // The settled four-legged posture (contacts active: heel, toe, hand, ground support), stepped at
 // dt_support_s, with the given contact integration.
 void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegration integration) {
@@ -37,23 +51,40 @@ void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegrati
   ctl.ts_s = 1.0;
   const testing::ReferenceController controller(ctl);
   while (twin.time_s() < 0.0) twin.step_cycle(controller.step(twin.sensors()));
-  const TwinState settled = twin.save_state();
-  int64_t n = 0;
-  for (auto _ : state) {
-    twin.physics_step_for_benchmark();
-    if (++n % 20000 == 0) {  // keep the robot near the settled state
-      state.PauseTiming();
-      twin.restore_state(settled);
-      state.ResumeTiming();
-    }
-  }
-  state.SetItemsProcessed(state.iterations());
+  time_steps_from(state, twin, twin.save_state(), 20000);  // 10 s: the robot stays near the settled state
 }
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_explicit, "A", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit, "A", ContactIntegration::Implicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit_light, "A", ContactIntegration::ImplicitLight);
 BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_explicit, "rigid", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_implicit, "rigid", ContactIntegration::Implicit);
+
+// Upright on the foot alone (heel and toe; the support removed), after a successful transition (model A,
+// K_low 1000, Ts 3, stepped to t = 8 Ts + 1 s): the phase where most of a sweep's steps are.
+void BM_PhysicsStepUpright(benchmark::State& state, const char* model, ContactIntegration integration) {
+  constexpr double kTs_s = 3.0;
+  TwinConfig c = config(model, kTs_s, integration);
+  c.hold_s = 3.0;
+  Twin twin(c);
+  testing::ReferenceControllerConfig ctl;
+  ctl.ts_s = kTs_s;
+  ctl.k_low_Nm_rad = 1000.0;
+  const testing::ReferenceController controller(ctl);
+  while (twin.time_s() < 8.0 * kTs_s + 1.0) twin.step_cycle(controller.step(twin.sensors()));
+  int touching = 0;
+  for (const trunk::sim::ContactPointState& p : twin.ground_truth().contacts) {
+    if (p.active && p.in_contact) touching += p.name == "heel" || p.name == "toe" ? 1 : 100;
+  }
+  if ((twin.finished() && !twin.result().success) || touching != 2) {
+    state.SkipWithError("the transition did not end upright on heel and toe");
+    return;
+  }
+  // 0.2 s: the hip torque stays the last command, so the robot must not drift away from upright.
+  time_steps_from(state, twin, twin.save_state(), 400);
+}
+BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_explicit, "A", ContactIntegration::Explicit);
+BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit, "A", ContactIntegration::Implicit);
+BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit_light, "A", ContactIntegration::ImplicitLight);
 
 // A whole run: settle 1 s, transition, hold 2 s (or the first failure), controller in the loop; the
 // default config, or the given contact integration and dt_support_s.
