@@ -34,16 +34,18 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))  # this worktree's trunk_tools, whatever the venv points at
 
 from trunk_tools.hil.processes import Proc, wait_drained  # noqa: E402
-from trunk_tools.hil.scenarios.transition import run_transition_scenario  # noqa: E402
+from trunk_tools.hil.scenarios.transition import EMULATED_LOCKSTEP_WAIT_MS, run_transition_scenario  # noqa: E402
 from trunk_tools.hil.vcan import candump_buffer_args  # noqa: E402
 
 DBC = HERE.parents[1] / "can_protocol" / "trunk.dbc"
 BITRATE_BPS = 1_000_000  # the DBC's Baudrate (the tests read it from the DBC and compare)
 # A short run (550 cycles: settle 0.1 s, 8·Ts = 0.4 s, hold 0.05 s); the firmware ends it in Hold. The twin
-# waits up to 5 s for the commands of a cycle: the python tools beside it starve the VM's two CPUs.
+# waits as long as under emulation for the commands of a cycle, in the micro-VM or not: the python tools
+# beside it starve the machine's two CPUs.
 START = {"k_low": 200.0, "ts": 0.05, "k_high": 5000.0}
 RUN = {"name": "ecosystem_run", "mode": "lockstep", "record": True, "timeout_s": 300, "start": START,
-       "twin_args": ["--model", "A", "--ts", "0.05", "--settle", "0.1", "--hold", "0.05", "--wait-ms", "5000"],
+       "twin_args": ["--model", "A", "--ts", "0.05", "--settle", "0.1", "--hold", "0.05",
+                     "--wait-ms", str(EMULATED_LOCKSTEP_WAIT_MS)],
        "fw_args": ["--silence-ms", "10000"]}
 MONITOR_SIZE = (100, 160)  # rows, columns: every message of the run fits on the screen, a signal a line
 CANBUSLOAD_INTERVAL_S = 1.0

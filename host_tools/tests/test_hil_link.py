@@ -173,3 +173,14 @@ def test_channel_is_the_python_can_name_of_iface():
     assert p.parse_args(["--ts", "1", "-c", "can0"]).iface == "can0"
     assert p.parse_args(["--ts", "1", "--channel", "can1"]).iface == "can1"
     assert p.parse_args(["--ts", "1", "--iface", "vcan1"]).iface == "vcan1"
+
+
+def test_the_lockstep_wait_is_chosen_in_one_place():
+    from trunk_tools.hil.scenarios.transition import (EMULATED_LOCKSTEP_WAIT_MS, TURNS_LOCKSTEP_WAIT_MS,
+                                                      lockstep_wait_ms)
+    # Natively the twin's own default (500 ms) tells a dead firmware; emulation and turn frames wait longer.
+    assert lockstep_wait_ms(turns=False, emulated=False) is None
+    assert lockstep_wait_ms(turns=False, emulated=True) == EMULATED_LOCKSTEP_WAIT_MS
+    assert lockstep_wait_ms(turns=True, emulated=False) == TURNS_LOCKSTEP_WAIT_MS
+    assert lockstep_wait_ms(turns=True, emulated=True) == TURNS_LOCKSTEP_WAIT_MS
+    assert TURNS_LOCKSTEP_WAIT_MS >= EMULATED_LOCKSTEP_WAIT_MS > 500

@@ -1,6 +1,6 @@
 // trunk-lcm-record: records LCM traffic to an LCM log file (lcm-logger's format) without losing a message
 // to a slow writer.
-//   trunk-lcm-record [-l URL] [-c REGEX] FILE      stops on SIGINT/SIGTERM; FILE appears when complete
+//   trunk-lcm-record [-l URL] [-c REGEX] FILE      stops on SIGINT/SIGTERM/SIGHUP; FILE appears when complete
 //
 // Why not lcm-logger: it keeps LCM's default of 30 queued messages per subscription, so a logger held up
 // for longer than 30 messages (a loaded, emulated machine) silently drops the rest although the socket
@@ -12,17 +12,15 @@
 
 #include <CLI/CLI.hpp>
 #include <cerrno>
-#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <optional>
 #include <string>
 
-namespace {
+#include "hil/stop_signal.hpp"
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+namespace {
 
 class Recorder {
  public:
@@ -51,7 +49,7 @@ class Recorder {
 
 int main(int argc, char** argv) {
   CLI::App app{"Records LCM traffic to an LCM log file (lcm-logger's format), losing no message to a slow "
-               "writer. Stops on SIGINT or SIGTERM after writing out what was received.",
+               "writer. Stops on SIGINT, SIGTERM or SIGHUP after writing out what was received.",
                "trunk-lcm-record"};
   std::string path, url, channel = ".*";
   int flush_ms = 100;
@@ -68,11 +66,7 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
+  trunk::sim::install_stop_handlers();
 
   lcm::LCM bus(url);
   if (!bus.good()) {
@@ -94,7 +88,7 @@ int main(int argc, char** argv) {
   }
   sub->setQueueCapacity(0);  // unbounded: LCM keeps every message until it is written
 
-  while (!g_stop && !recorder.write_failed()) {
+  while (!trunk::sim::stop_signalled() && !recorder.write_failed()) {
     if (bus.handleTimeout(flush_ms) < 0) break;
     std::fflush(log->getFilePtr());
   }

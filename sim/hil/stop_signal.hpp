@@ -6,5 +6,7 @@ namespace trunk::sim {
 
 void request_stop();   // async-signal-safe
 bool stop_signalled();
+// SIGTERM, SIGINT and SIGHUP call request_stop() (main() installs them once, before its session).
+void install_stop_handlers();
 
 }  // namespace trunk::sim

@@ -2,16 +2,11 @@
 //   trunk-twin -c vcan0 --lockstep --model A --ts 0.15 [--json] [options]   (trunk-twin --help)
 // Exit status: 0 the run finished as a HIL session should, 1 it failed (reported in the JSON and on
 // stderr: lost firmware, refused START, timeouts), 2 bad options or no bus.
-#include <csignal>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "hil/twin_session.hpp"
-
-namespace {
-void on_signal(int) { trunk::sim::request_stop(); }
-}  // namespace
 
 int main(int argc, char** argv) {
   trunk::sim::TwinOptions options;
@@ -21,11 +16,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "trunk-twin: error: %s\n", e.what());
     return 2;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGINT, &sa, nullptr);
+  trunk::sim::install_stop_handlers();
   try {
     trunk::sim::TwinSession session(options);
     return session.run();

@@ -33,7 +33,19 @@ from ..progress import StatusReporter, say
 from ..vcan import candump_buffer_args
 from ..vm import EMULATED_ENV
 
-EMULATED_LOCKSTEP_WAIT_MS = 5000  # the twin's wait for a cycle's commands under emulation (500 ms natively)
+# The twin's wait for a cycle's commands in lockstep (trunk-twin --wait-ms), chosen here only. Natively the
+# twin's own 500 ms tells a dead firmware. Under software emulation a loaded machine stalls a node for more
+# than that (over 500 ms measured in the micro-VM with two builds beside it). A turn frame (faulted
+# lockstep) is never faulted itself: waiting long for it only rides out a stalled machine.
+EMULATED_LOCKSTEP_WAIT_MS = 5000
+TURNS_LOCKSTEP_WAIT_MS = 10000
+
+
+def lockstep_wait_ms(*, turns: bool, emulated: bool) -> int | None:
+    """The --wait-ms to give the twin, or None for its native default."""
+    if turns:
+        return TURNS_LOCKSTEP_WAIT_MS
+    return EMULATED_LOCKSTEP_WAIT_MS if emulated else None
 
 
 def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
@@ -67,13 +79,11 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         host = HostScript(twin_iface, build, want_t=kill is not None)
         result["host_init_s"] = time.monotonic() - t_host
         turns = ["--lockstep-turns"] if faults and mode == "lockstep" else []
-        # A turn is never faulted: waiting long for it only rides out a stalled (emulated) machine.
-        twin_turn_args = [*turns, "--wait-ms", "10000"] if turns else []
-        emulated = bool(os.environ.get(EMULATED_ENV))
-        if not turns and mode == "lockstep" and emulated and "--wait-ms" not in sc.get("twin_args", []):
-            # Under software emulation a loaded machine stalls a node for more than the 500 ms that tell a
-            # dead firmware on real hardware (over 500 ms measured in the micro-VM with two builds beside it).
-            twin_turn_args = ["--wait-ms", str(EMULATED_LOCKSTEP_WAIT_MS)]
+        twin_turn_args = list(turns)
+        wait_ms = lockstep_wait_ms(turns=bool(turns), emulated=bool(os.environ.get(EMULATED_ENV)))
+        # A scenario that sets its own wait (the dead-firmware one) keeps it.
+        if mode == "lockstep" and wait_ms is not None and "--wait-ms" not in sc.get("twin_args", []):
+            twin_turn_args += ["--wait-ms", str(wait_ms)]
         fault_args = [a for f in faults for a in ("--fault", f)]
         gateway = None
         if faults:
