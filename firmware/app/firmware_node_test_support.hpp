@@ -12,6 +12,7 @@
 #include "app/firmware_config.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/in_memory_bus.hpp"
+#include "testing/protocol_frames.hpp"
 #include "trunk_can.h"
 #include "trunk_can_meta.hpp"
 
@@ -33,13 +34,6 @@ inline FirmwareConfig relaxed_config() {
   c.monitor.stuck_travel_rad = 0.0f;
   c.host_cmd_min_interval_cycles = 0;
   return c;
-}
-
-inline CanFrame frame_of(const can::MessageMeta& m) {
-  CanFrame f;
-  f.id = m.frame_id;
-  f.dlc = m.dlc;
-  return f;
 }
 
 // The firmware's frames of one cycle, decoded.
@@ -86,9 +80,7 @@ class FakeRobot {
   void send_cycle() {
     if (send_sync) {
       trunk_can_sync_t s{sync_counter_++};
-      CanFrame f = frame_of(meta::kSync);
-      trunk_can_sync_pack(f.data, &s, 8);
-      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+      ASSERT_EQ(port_.send(sync_frame(s)), CanStatus::Ok);
     }
     if (send_hip) {
       trunk_can_hip_fb_t h{};
@@ -102,9 +94,7 @@ class FakeRobot {
       if (hip_angle_invalid) h.angle = -(1 << 23);
       last_angle_raw = h.angle;
       last_velocity_raw = h.velocity;
-      CanFrame f = frame_of(meta::kHipFb);
-      trunk_can_hip_fb_pack(f.data, &h, 8);
-      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+      ASSERT_EQ(port_.send(hip_fb_frame(h)), CanStatus::Ok);
     }
     if (send_winch) {
       trunk_can_winch_fb_t w{};
@@ -112,17 +102,12 @@ class FakeRobot {
       w.tension = trunk_can_winch_fb_tension_encode(static_cast<float>(t));
       w.winch_state = winch_state;
       w.alive_counter = static_cast<uint8_t>(winch_alive_++ & 0xF);
-      CanFrame f = frame_of(meta::kWinchFb);
-      trunk_can_winch_fb_pack(f.data, &w, 8);
-      can::e2e_protect(meta::kWinchFb.e2e_data_id, f.data, f.dlc, w.alive_counter);
+      CanFrame f = winch_fb_frame(w);
       if (flip_winch_bit >= 0) f.data[flip_winch_bit / 8] = static_cast<uint8_t>(f.data[flip_winch_bit / 8] ^ (1u << (flip_winch_bit % 8)));
       ASSERT_EQ(port_.send(f), CanStatus::Ok);
     }
     if (send_posture && cycle_ % 10 == 0) {
-      trunk_can_posture_1_t p{};
-      CanFrame f = frame_of(meta::kPosture1);
-      trunk_can_posture_1_pack(f.data, &p, 8);
-      ASSERT_EQ(port_.send(f), CanStatus::Ok);
+      ASSERT_EQ(port_.send(posture_1_frame(trunk_can_posture_1_t{})), CanStatus::Ok);
     }
     ++cycle_;
   }
@@ -142,11 +127,8 @@ class FakeRobot {
     c.ts = ts_raw;
     c.k_high = k_high_raw;
     c.alive_counter = host_counter_;
-    CanFrame f = frame_of(meta::kHostCmd);
-    trunk_can_host_cmd_pack(f.data, &c, 8);
-    can::e2e_protect(meta::kHostCmd.e2e_data_id, f.data, f.dlc, host_counter_);
     host_counter_ = static_cast<uint8_t>((host_counter_ + 1) & 0xF);
-    return f;
+    return host_cmd_frame(c);
   }
   void start(double k_low, double ts_s, double k_high) {
     host_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, static_cast<uint16_t>(std::lround(k_low * 10)),

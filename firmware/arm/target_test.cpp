@@ -22,6 +22,7 @@
 #include "decimal_text.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/slcan_port.hpp"
+#include "testing/protocol_frames.hpp"
 #include "trunk_can.h"
 #include "trunk_can_meta.hpp"
 
@@ -262,6 +263,9 @@ void send_or_fail(SlcanPort& port, uint32_t id, const uint8_t* data, uint8_t dlc
   std::memcpy(f.data, data, dlc);
   check(port.send(f) == CanStatus::Ok, "the host end refused a frame");
 }
+void send_or_fail(SlcanPort& port, const CanFrame& f) {
+  check(port.send(f) == CanStatus::Ok, "the host end refused a frame");
+}
 
 // The node behind an adapter-role SlcanPort, driven from a host-role one: START and one cycle of
 // sensor frames in, HIP_CMD / WINCH_CMD / FW_STATUS / HB_FW out, the torque the PD law of the first
@@ -290,25 +294,18 @@ void node_over_slcan() {
 
   uint8_t alive = 0;
   auto robot_cycle = [&] {
-    trunk_can_sync_t sync{};
-    send_or_fail(host, trunk::can::meta::kSync.frame_id, buf,
-                 static_cast<uint8_t>(trunk_can_sync_pack(buf, &sync, sizeof buf)));
+    send_or_fail(host, testing::sync_frame(trunk_can_sync_t{}));
     trunk_can_hip_fb_t hip{};
     hip.angle = trunk_can_hip_fb_angle_encode(-0.1f);
     hip.drive_state = TRUNK_CAN_HIP_FB_DRIVE_STATE_ENABLED_CHOICE;
     hip.alive_counter = alive;
-    send_or_fail(host, trunk::can::meta::kHipFb.frame_id, buf,
-                 static_cast<uint8_t>(trunk_can_hip_fb_pack(buf, &hip, sizeof buf)));
+    send_or_fail(host, testing::hip_fb_frame(hip));
     trunk_can_winch_fb_t winch{};
     winch.tension = trunk_can_winch_fb_tension_encode(100.0f);
     winch.winch_state = TRUNK_CAN_WINCH_FB_WINCH_STATE_ENABLED_CHOICE;
     winch.alive_counter = alive;
-    const auto winch_dlc = static_cast<uint8_t>(trunk_can_winch_fb_pack(buf, &winch, sizeof buf));
-    trunk::can::e2e_protect(trunk::can::meta::kWinchFb.e2e_data_id, buf, winch_dlc, alive);  // WINCH_FB's E2E
-    send_or_fail(host, trunk::can::meta::kWinchFb.frame_id, buf, winch_dlc);
-    trunk_can_posture_1_t p1{};
-    send_or_fail(host, trunk::can::meta::kPosture1.frame_id, buf,
-                 static_cast<uint8_t>(trunk_can_posture_1_pack(buf, &p1, sizeof buf)));
+    send_or_fail(host, testing::winch_fb_frame(winch));  // with its E2E
+    send_or_fail(host, testing::posture_1_frame(trunk_can_posture_1_t{}));
     ++alive;
     pump();
     node.poll();
@@ -327,9 +324,7 @@ void node_over_slcan() {
   cmd.k_low = trunk_can_host_cmd_k_low_encode(200.0f);
   cmd.ts = trunk_can_host_cmd_ts_encode(0.15f);
   cmd.k_high = trunk_can_host_cmd_k_high_encode(5000.0f);
-  trunk_can_host_cmd_pack(buf, &cmd, sizeof buf);
-  trunk::can::e2e_protect(trunk::can::meta::kHostCmd.e2e_data_id, buf, trunk::can::meta::kHostCmd.dlc, 0);
-  send_or_fail(host, trunk::can::meta::kHostCmd.frame_id, buf, trunk::can::meta::kHostCmd.dlc);
+  send_or_fail(host, testing::host_cmd_frame(cmd));  // with its E2E, alive counter 0
   robot_cycle();
   check(node.state() == NodeState::Running, "START over SLCAN did not start the transition");
   bool hip_cmd = false, winch_cmd = false, hb = false, status = false;

@@ -27,6 +27,7 @@
 #include "app/firmware_node.hpp"
 #include "e2e/e2e.hpp"
 #include "fuzz_input.hpp"
+#include "testing/protocol_frames.hpp"
 #include "trunk_can.h"
 #include "trunk_can_meta.hpp"
 
@@ -66,23 +67,13 @@ class FuzzPort final : public CanPort {
   CanStatus inject = CanStatus::Ok;
 };
 
-CanFrame frame_of(const can::MessageMeta& m) {
-  CanFrame f;
-  f.id = m.frame_id;
-  f.dlc = m.dlc;
-  return f;
-}
-
 class Harness {
  public:
   Harness(const FirmwareConfig& config) : config_(config), node_(config, port_) {}
 
   // ---- the robot and the host, written with the generated codec ----
   void sync(uint8_t counter) {
-    trunk_can_sync_t s{counter};
-    CanFrame f = frame_of(meta::kSync);
-    trunk_can_sync_pack(f.data, &s, sizeof f.data);
-    port_.rx.push_back(f);
+    port_.rx.push_back(testing::sync_frame(trunk_can_sync_t{counter}));
   }
   void hip_fb(int32_t angle_raw, int16_t velocity_raw, uint8_t drive_state) {
     trunk_can_hip_fb_t h{};
@@ -94,26 +85,17 @@ class Harness {
                                                          static_cast<float>(meta::kHipFbTorqueRange.minimum),
                                                          static_cast<float>(meta::kHipFbTorqueRange.maximum)));
     h.alive_counter = static_cast<uint8_t>(hip_alive_++ & 0xFu);
-    CanFrame f = frame_of(meta::kHipFb);
-    trunk_can_hip_fb_pack(f.data, &h, sizeof f.data);
-    port_.rx.push_back(f);
+    port_.rx.push_back(testing::hip_fb_frame(h));
   }
   void winch_fb(uint16_t tension_raw, uint8_t winch_state) {
     trunk_can_winch_fb_t w{};
     w.tension = tension_raw;
     w.winch_state = winch_state;
-    const auto counter = static_cast<uint8_t>(winch_alive_++ & 0xFu);
-    w.alive_counter = counter;
-    CanFrame f = frame_of(meta::kWinchFb);
-    trunk_can_winch_fb_pack(f.data, &w, sizeof f.data);
-    can::e2e_protect(meta::kWinchFb.e2e_data_id, f.data, f.dlc, counter);  // WINCH_FB carries E2E
-    port_.rx.push_back(f);
+    w.alive_counter = static_cast<uint8_t>(winch_alive_++ & 0xFu);
+    port_.rx.push_back(testing::winch_fb_frame(w));  // with its E2E
   }
   void posture() {
-    trunk_can_posture_1_t p{};
-    CanFrame f = frame_of(meta::kPosture1);
-    trunk_can_posture_1_pack(f.data, &p, sizeof f.data);
-    port_.rx.push_back(f);
+    port_.rx.push_back(testing::posture_1_frame(trunk_can_posture_1_t{}));
   }
   void host_command(uint8_t command, uint16_t k_low_raw, uint16_t ts_raw, uint16_t k_high_raw) {
     trunk_can_host_cmd_t c{};
@@ -122,11 +104,8 @@ class Harness {
     c.ts = ts_raw;
     c.k_high = k_high_raw;
     c.alive_counter = host_counter_;
-    CanFrame f = frame_of(meta::kHostCmd);
-    trunk_can_host_cmd_pack(f.data, &c, sizeof f.data);
-    can::e2e_protect(meta::kHostCmd.e2e_data_id, f.data, f.dlc, host_counter_);
     host_counter_ = static_cast<uint8_t>((host_counter_ + 1u) & 0xFu);
-    port_.rx.push_back(f);
+    port_.rx.push_back(testing::host_cmd_frame(c));
   }
 
   // One valid cycle of a robot that follows the trajectory exactly and a winch that gives the

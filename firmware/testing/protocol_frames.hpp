@@ -1,0 +1,57 @@
+// The robot's and the host's frames as the protocol defines them, written with the generated codec (not
+// the node's code), for everything that checks the firmware node from outside: the unit tests' FakeRobot,
+// the node's fuzzer and the target tests. No test framework, no heap: it builds for the M4F too.
+#pragma once
+
+#include <cstdint>
+
+#include "e2e/e2e.hpp"
+#include "hal/can_frame.hpp"
+#include "trunk_can.h"
+#include "trunk_can_meta.hpp"
+
+namespace trunk::fw::testing {
+
+// A frame of message m: its identifier and DLC, the payload zero.
+inline CanFrame frame_of(const can::MessageMeta& m) {
+  CanFrame f;
+  f.id = m.frame_id;
+  f.dlc = m.dlc;
+  return f;
+}
+
+inline CanFrame sync_frame(const trunk_can_sync_t& s) {
+  CanFrame f = frame_of(can::meta::kSync);
+  trunk_can_sync_pack(f.data, &s, sizeof f.data);
+  return f;
+}
+
+inline CanFrame hip_fb_frame(const trunk_can_hip_fb_t& h) {
+  CanFrame f = frame_of(can::meta::kHipFb);
+  trunk_can_hip_fb_pack(f.data, &h, sizeof f.data);
+  return f;
+}
+
+// WINCH_FB carries E2E: protected with its own alive counter.
+inline CanFrame winch_fb_frame(const trunk_can_winch_fb_t& w) {
+  CanFrame f = frame_of(can::meta::kWinchFb);
+  trunk_can_winch_fb_pack(f.data, &w, sizeof f.data);
+  can::e2e_protect(can::meta::kWinchFb.e2e_data_id, f.data, f.dlc, w.alive_counter);
+  return f;
+}
+
+inline CanFrame posture_1_frame(const trunk_can_posture_1_t& p) {
+  CanFrame f = frame_of(can::meta::kPosture1);
+  trunk_can_posture_1_pack(f.data, &p, sizeof f.data);
+  return f;
+}
+
+// HOST_CMD carries E2E: protected with its own alive counter.
+inline CanFrame host_cmd_frame(const trunk_can_host_cmd_t& c) {
+  CanFrame f = frame_of(can::meta::kHostCmd);
+  trunk_can_host_cmd_pack(f.data, &c, sizeof f.data);
+  can::e2e_protect(can::meta::kHostCmd.e2e_data_id, f.data, f.dlc, c.alive_counter);
+  return f;
+}
+
+}  // namespace trunk::fw::testing
