@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from trunk_tools import bench_table
+
 HOST_TOOLS = Path(__file__).resolve().parents[1]
 
 
@@ -50,13 +52,38 @@ def test_quick_json_is_one_document_with_the_figures(build_dir: Path):
 def test_hil_json_figures_are_read_from_a_run(build_dir: Path, tmp_path: Path):
     if not (build_dir / "sim" / "trunk_sim_bench").exists():
         pytest.skip("no benchmark programs in this build")
-    hil = tmp_path / "hil.json"
-    hil.write_text(json.dumps({"transport": "vm", "jitter_ms": {"p50": 0.5, "p99": 2.0, "max": 9.0},
-                               "bus_load_percent": 41.5}))
-    r = bench(build_dir, "--quick", "--json", "--filter", "BuildTwin", "--hil-json", str(hil))
+    # The keys as `./trunk hil --json` prints them (trimmed from a real-time run in the micro-VM and a
+    # lockstep one); the figures must come from these, not from names the bench invents.
+    realtime = tmp_path / "realtime.json"
+    realtime.write_text(json.dumps({
+        "outcome": "success", "mode": "realtime", "time_scale": 60.0, "cycles": 4200, "wall_s": 252.07,
+        "cycle_time_us": {"p50": 60002.0, "p99": 61880.0, "max": 67901.0, "count": 4201},
+        "cycle_jitter_us": {"p50": 160.0, "p99": 2592.0, "max": 8169.0, "count": 4201},
+        "bus_load_percent": 49.71, "bus_load_wall_percent": 0.83, "transport": "vm"}))
+    lockstep = tmp_path / "lockstep.json"
+    lockstep.write_text(json.dumps({"outcome": "success", "mode": "lockstep", "cycles": 4200, "wall_s": 28.0,
+                                    "transport": "native"}))
+    r = bench(build_dir, "--quick", "--json", "--filter", "BuildTwin", "--hil-json", str(realtime),
+              "--hil-json", str(lockstep))
     assert r.returncode == 0, r.stderr
     f = json.loads(r.stdout)["figures"]
-    assert (f["hil/transport"], f["hil/jitter_p99_ms"], f["bus/load_measured_percent"]) == ("vm", 2.0, 41.5)
+    assert (f["hil/transport"], f["hil/time_scale"], f["bus/load_measured_percent"]) == ("vm", 60.0, 49.71)
+    assert (f["hil/jitter_p50_ms"], f["hil/jitter_p99_ms"], f["hil/jitter_max_ms"]) == pytest.approx((0.16, 2.592, 8.169))
+    assert f["hil/lockstep_transport"] == "native"
+    assert f["hil/lockstep_cycles_per_s"] == pytest.approx(150.0)
+    table = bench_table.table(json.loads(r.stdout))
+    assert "| HIL real-time cycle jitter p99 | 2.59 ms |" in table
+    assert "| HIL real-time run: where (native, or vm: the micro-VM's emulated kernel) | vm |" in table
+
+
+def test_a_hil_json_that_is_not_a_hil_result_is_refused(build_dir: Path, tmp_path: Path):
+    if not (build_dir / "sim" / "trunk_sim_bench").exists():
+        pytest.skip("no benchmark programs in this build")
+    other = tmp_path / "pil.json"
+    other.write_text(json.dumps({"outcome": "success", "pil": {}}))
+    r = bench(build_dir, "--quick", "--json", "--filter", "BuildTwin", "--hil-json", str(other))
+    assert r.returncode == 2 and r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and "not a `./trunk hil --json` result" in r.stderr
 
 
 @pytest.mark.parametrize("args", [["--repetitions", "0"], ["--hil-json", "/nonexistent/hil.json"]])

@@ -5,8 +5,9 @@ the machines are noisy (compare figures as ratios within one run, not across ses
 
 `--json` prints one document, {"figures": {...}, "machine": "..."}, and nothing else on stdout:
 every benchmark's median (real and CPU time, µs), the sweep throughput (in-process on one core and over
-pools of workers), the bus load computed from the DBC and, when given a HIL run's JSON (`--hil-json`),
-the measured one with the lockstep cycle rate and the real-time jitter; the twin's physics step beside
+pools of workers), the bus load computed from the DBC and, when given HIL runs' JSON (`--hil-json`, once
+for a real-time run and once for a lockstep one), the measured one with the real-time cycle jitter, the
+transport and time scale it ran at, and the lockstep cycle rate; the twin's physics step beside
 the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld (CPU µs, one process, and their
 ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes, the firmware's control step
 on the host (ns); the target's instructions per control step come from a PIL result file (`--pil-json`).
@@ -138,16 +139,18 @@ def compare_figures(figures: dict[str, Any]) -> dict[str, float | None]:
     return out
 
 
-def bus_figures(hil: dict | None) -> dict[str, Any]:
+def _number(d: dict, key: str) -> float | None:
+    v = d.get(key)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def bus_figures(realtime: dict | None) -> dict[str, Any]:
+    """The DBC's worst-case load, and the load a real-time HIL run measured (`bus_load_percent`: the bus's
+    bits per simulated second, so that a run paced slower than the wall clock is comparable)."""
     from trunk_can_protocol import dbc as dbc_mod
     from .protocol.bus_load import compute
-    out: dict[str, Any] = {"bus/load_computed_percent": compute(dbc_mod.load_db()).total_percent}
-    out["bus/load_measured_percent"] = None
-    if hil is not None:
-        for key in ("bus_load_percent", "measured_bus_load_percent"):
-            if isinstance(hil.get(key), (int, float)):
-                out["bus/load_measured_percent"] = float(hil[key])
-    return out
+    return {"bus/load_computed_percent": compute(dbc_mod.load_db()).total_percent,
+            "bus/load_measured_percent": None if realtime is None else _number(realtime, "bus_load_percent")}
 
 
 def pil_figures(pil: dict | None) -> dict[str, Any]:
@@ -159,18 +162,40 @@ def pil_figures(pil: dict | None) -> dict[str, Any]:
     return {"pil/instructions_per_step_median": median if isinstance(median, (int, float)) else None}
 
 
-def hil_figures(hil: dict | None) -> dict[str, Any]:
-    out: dict[str, Any] = {"hil/transport": None, "hil/jitter_p50_ms": None, "hil/jitter_p99_ms": None,
-                           "hil/jitter_max_ms": None}
-    if hil is None:
-        return out
-    out["hil/transport"] = hil.get("transport")
-    jitter = hil.get("jitter_ms") or hil.get("cycle_jitter_ms") or {}
-    if isinstance(jitter, dict):
-        for q in ("p50", "p99", "max"):
-            if isinstance(jitter.get(q), (int, float)):
-                out[f"hil/jitter_{q}_ms"] = float(jitter[q])
+def hil_figures(realtime: dict | None, lockstep: dict | None) -> dict[str, Any]:
+    """From `./trunk hil --json` runs: the real-time one's transport, time scale and cycle jitter
+    (`cycle_jitter_us`), the lockstep one's transport and cycles per wall-clock second."""
+    out: dict[str, Any] = {"hil/transport": None, "hil/time_scale": None, "hil/jitter_p50_ms": None,
+                           "hil/jitter_p99_ms": None, "hil/jitter_max_ms": None,
+                           "hil/lockstep_transport": None, "hil/lockstep_cycles_per_s": None}
+    if realtime is not None:
+        out["hil/transport"] = realtime.get("transport")
+        out["hil/time_scale"] = _number(realtime, "time_scale")
+        jitter = realtime.get("cycle_jitter_us")
+        if isinstance(jitter, dict):
+            for q in ("p50", "p99", "max"):
+                v = _number(jitter, q)
+                out[f"hil/jitter_{q}_ms"] = None if v is None else v * 1e-3
+    if lockstep is not None:
+        out["hil/lockstep_transport"] = lockstep.get("transport")
+        cycles, wall = _number(lockstep, "cycles"), _number(lockstep, "wall_s")
+        out["hil/lockstep_cycles_per_s"] = cycles / wall if cycles is not None and wall else None
     return out
+
+
+def hil_runs(paths: list[Path]) -> tuple[dict | None, dict | None]:
+    """The real-time and the lockstep run among the --hil-json files (at most one of each), by their "mode"."""
+    runs: dict[str, dict] = {}
+    for path in paths:
+        run = read_json_file(path, "HIL")
+        mode = run.get("mode")
+        if mode not in ("realtime", "lockstep"):
+            raise SystemExit(f"trunk bench: error: {path} is not a `./trunk hil --json` result "
+                             f"(its \"mode\" is {mode!r}, expected realtime or lockstep)")
+        if mode in runs:
+            raise SystemExit(f"trunk bench: error: two {mode} HIL runs given ({path}); give one of each")
+        runs[mode] = run
+    return runs.get("realtime"), runs.get("lockstep")
 
 
 def read_json_file(path: Path | None, what: str) -> dict | None:
@@ -197,8 +222,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
     ap.add_argument("--quick", action="store_true", help="one short repetition of everything (CI: the command "
                     "works; the figures mean nothing)")
-    ap.add_argument("--hil-json", type=Path, default=None, metavar="FILE",
-                    help="a HIL run's JSON (`./trunk hil --realtime --json`): its transport, jitter, bus load")
+    ap.add_argument("--hil-json", type=Path, action="append", default=[], metavar="FILE",
+                    help="a HIL run's JSON (`./trunk hil --json`), given once for a --realtime run (transport, "
+                    "time scale, cycle jitter, measured bus load) and once for a lockstep one (cycles/s)")
     ap.add_argument("--pil-json", type=Path, default=None, metavar="FILE",
                     help="a PIL result file: the target's instructions per control step")
     args = ap.parse_args(argv)
@@ -206,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         print("trunk bench: error: --repetitions must be >= 1", file=sys.stderr)
         return 2
     try:
-        hil = read_json_file(args.hil_json, "HIL")
+        hil_realtime, hil_lockstep = hil_runs(args.hil_json)
         pil = read_json_file(args.pil_json, "PIL")
     except SystemExit as e:
         print(e, file=sys.stderr)
@@ -243,8 +269,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.json or args.sweep:
         figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
-    figures.update(bus_figures(hil))
-    figures.update(hil_figures(hil))
+    figures.update(bus_figures(hil_realtime))
+    figures.update(hil_figures(hil_realtime, hil_lockstep))
     figures.update(pil_figures(pil))
     figures.update(compare_figures(figures))
     if args.json:

@@ -40,8 +40,15 @@ ROWS = [
     ("sweep, pool of 2 workers", "sweep/pool2_runs_per_s", "runs/s", 1),
     ("sweep, local Dask scheduler, 2 worker processes", "sweep/dask2_runs_per_s", "runs/s", 1),
     ("bus load, computed from the DBC (worst case)", "bus/load_computed_percent", "%", 1),
-    ("bus load, measured in a HIL real-time run", "bus/load_measured_percent", "%", 1),
+    ("bus load, measured in a HIL real-time run (bits per simulated second)", "bus/load_measured_percent", "%", 1),
+    ("HIL real-time run: where (native, or vm: the micro-VM's emulated kernel)", "hil/transport", "", 0),
+    ("HIL real-time run: time scale (the nodes paced that many times slower than the wall clock)",
+     "hil/time_scale", "×", 0),
+    ("HIL real-time cycle jitter p50", "hil/jitter_p50_ms", "ms", 2),
     ("HIL real-time cycle jitter p99", "hil/jitter_p99_ms", "ms", 2),
+    ("HIL real-time cycle jitter max", "hil/jitter_max_ms", "ms", 2),
+    ("HIL lockstep: where", "hil/lockstep_transport", "", 0),
+    ("HIL lockstep: control cycles per wall-clock second", "hil/lockstep_cycles_per_s", "cycles/s", 0),
     ("firmware control step on the host (TransitionCore::step), CPU", "firmware/step_host_ns", "ns", 1),
     ("firmware control step on the target (PIL), median", "pil/instructions_per_step_median", "instructions", 0),
 ]
@@ -54,7 +61,13 @@ def table(doc: dict) -> str:
              "| what | median |", "|---|---|"]
     for label, key, unit, dec in ROWS:
         v = f.get(key)
-        lines.append(f"| {label} | {'n/a' if v is None else f'{v:.{dec}f} {unit}'} |")
+        if v is None:
+            text = "n/a"
+        elif isinstance(v, str):  # a word (where a HIL run ran)
+            text = v
+        else:
+            text = f"{v:.{dec}f} {unit}".rstrip()
+        lines.append(f"| {label} | {text} |")
     return "\n".join(lines)
 
 
