@@ -1,7 +1,7 @@
 """The HIL session's LCM recorder (trunk-lcm-record), without a VM: it keeps every message although it
 was held up (lcm-logger keeps LCM's default queue of 30 messages per subscription and silently dropped the
 rest of a backlog: 4 154 of 4 200 twin states in a loaded micro-VM, with every UDP counter at 0), writes
-the tail on SIGINT, and its log appears only when complete."""
+the tail on SIGINT, SIGTERM or SIGHUP, and its log appears only when complete."""
 from __future__ import annotations
 
 import os
@@ -38,8 +38,8 @@ def start_recorder(build_dir: Path, log: Path) -> subprocess.Popen:
     return p
 
 
-def stop(p: subprocess.Popen) -> tuple[int, str]:
-    p.send_signal(signal.SIGINT)
+def stop(p: subprocess.Popen, sig: int = signal.SIGINT) -> tuple[int, str]:
+    p.send_signal(sig)
     try:
         _, err = p.communicate(timeout=20)
     finally:
@@ -71,7 +71,8 @@ def test_a_held_up_recorder_loses_nothing(build_dir, publisher, tmp_path):
     assert f"{n} messages to {log}" in err
 
 
-def test_sigint_keeps_the_tail_and_the_log_appears_complete(build_dir, publisher, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["INT", "TERM", "HUP"])
+def test_a_stop_signal_keeps_the_tail_and_the_log_appears_complete(build_dir, publisher, tmp_path, sig):
     log = tmp_path / "x.lcm"
     log.write_bytes(b"the user's old log")
     p = start_recorder(build_dir, log)
@@ -80,7 +81,7 @@ def test_sigint_keeps_the_tail_and_the_log_appears_complete(build_dir, publisher
     for i in range(n):  # ~37 KB at 1 kHz: more than one stdio buffer, less than one flush interval
         publisher.publish("TAIL", i.to_bytes(4, "big") + bytes(900))
         time.sleep(0.001)
-    code, err = stop(p)
+    code, err = stop(p, sig)
     assert code == 0, err
     assert indices(log, "TAIL") == list(range(n))
     assert not Path(f"{log}.part").exists()
