@@ -3,6 +3,7 @@
 // the node's fuzzer and the target tests. No test framework, no heap: it builds for the M4F too.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "e2e/e2e.hpp"
@@ -20,36 +21,30 @@ inline CanFrame frame_of(const can::MessageMeta& m) {
   return f;
 }
 
-inline CanFrame sync_frame(const trunk_can_sync_t& s) {
-  CanFrame f = frame_of(can::meta::kSync);
-  trunk_can_sync_pack(f.data, &s, sizeof f.data);
+// Message m packed by its generated codec function.
+template <class Message>
+CanFrame packed_frame(const can::MessageMeta& m, int (*pack)(uint8_t*, const Message*, size_t), const Message& msg) {
+  CanFrame f = frame_of(m);
+  pack(f.data, &msg, sizeof f.data);
   return f;
 }
 
+inline CanFrame sync_frame(const trunk_can_sync_t& s) { return packed_frame(can::meta::kSync, trunk_can_sync_pack, s); }
 inline CanFrame hip_fb_frame(const trunk_can_hip_fb_t& h) {
-  CanFrame f = frame_of(can::meta::kHipFb);
-  trunk_can_hip_fb_pack(f.data, &h, sizeof f.data);
-  return f;
+  return packed_frame(can::meta::kHipFb, trunk_can_hip_fb_pack, h);
+}
+inline CanFrame posture_1_frame(const trunk_can_posture_1_t& p) {
+  return packed_frame(can::meta::kPosture1, trunk_can_posture_1_pack, p);
 }
 
-// WINCH_FB carries E2E: protected with its own alive counter.
+// WINCH_FB and HOST_CMD carry E2E: protected with their own alive counter.
 inline CanFrame winch_fb_frame(const trunk_can_winch_fb_t& w) {
-  CanFrame f = frame_of(can::meta::kWinchFb);
-  trunk_can_winch_fb_pack(f.data, &w, sizeof f.data);
+  CanFrame f = packed_frame(can::meta::kWinchFb, trunk_can_winch_fb_pack, w);
   can::e2e_protect(can::meta::kWinchFb.e2e_data_id, f.data, f.dlc, w.alive_counter);
   return f;
 }
-
-inline CanFrame posture_1_frame(const trunk_can_posture_1_t& p) {
-  CanFrame f = frame_of(can::meta::kPosture1);
-  trunk_can_posture_1_pack(f.data, &p, sizeof f.data);
-  return f;
-}
-
-// HOST_CMD carries E2E: protected with its own alive counter.
 inline CanFrame host_cmd_frame(const trunk_can_host_cmd_t& c) {
-  CanFrame f = frame_of(can::meta::kHostCmd);
-  trunk_can_host_cmd_pack(f.data, &c, sizeof f.data);
+  CanFrame f = packed_frame(can::meta::kHostCmd, trunk_can_host_cmd_pack, c);
   can::e2e_protect(can::meta::kHostCmd.e2e_data_id, f.data, f.dlc, c.alive_counter);
   return f;
 }
