@@ -71,11 +71,11 @@ void BM_PhysicsStepUpright(benchmark::State& state, const char* model, ContactIn
   ctl.k_low_Nm_rad = 1000.0;
   const testing::ReferenceController controller(ctl);
   while (twin.time_s() < 8.0 * kTs_s + 1.0) twin.step_cycle(controller.step(twin.sensors()));
-  int touching = 0;
+  int on_foot = 0, elsewhere = 0;
   for (const trunk::sim::ContactPointState& p : twin.ground_truth().contacts) {
-    if (p.active && p.in_contact) touching += p.name == "heel" || p.name == "toe" ? 1 : 100;
+    if (p.active && p.in_contact) ++(p.name == "heel" || p.name == "toe" ? on_foot : elsewhere);
   }
-  if ((twin.finished() && !twin.result().success) || touching != 2) {
+  if ((twin.finished() && !twin.result().success) || on_foot != 2 || elsewhere != 0) {
     state.SkipWithError("the transition did not end upright on heel and toe");
     return;
   }
