@@ -142,23 +142,36 @@ void build_mass_matrix(const double* mass, const double* izz, const double* com_
 }  // namespace
 
 bool ChainMassMatrix::set_posture(const double* com_x, const double* com_y, const double* pivot_x,
-                                  const double* pivot_y) {
+                                  const double* pivot_y, double hinge_damping_dt) {
   const size_t n = n_;
   double* M = m_.data();
-  // LDL^T of M in reversed coordinates: R M R = L D L^T (R reverses the order; unit lower triangle of l_).
   switch (n) {
     case 4:
       build_mass_matrix<2>(mass_.data(), izz_.data(), com_x, com_y, pivot_x, pivot_y, ref_x_.data(), ref_y_.data(),
                            seg_x_.data(), seg_y_.data(), M, bodies_);
-      return ldlt_reversed<4>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+      break;
     case 7:
       build_mass_matrix<5>(mass_.data(), izz_.data(), com_x, com_y, pivot_x, pivot_y, ref_x_.data(), ref_y_.data(),
                            seg_x_.data(), seg_y_.data(), M, bodies_);
-      return ldlt_reversed<7>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+      break;
     default:
       build_mass_matrix<0>(mass_.data(), izz_.data(), com_x, com_y, pivot_x, pivot_y, ref_x_.data(), ref_y_.data(),
                            seg_x_.data(), seg_y_.data(), M, bodies_);
-      return ldlt_reversed<0>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+  }
+  if (hinge_damping_dt != 0.0) {  // skipped at 0: M's bits stay those of the explicit damping's
+    for (size_t b = 1; b + 1 < bodies_; ++b) {
+      const size_t p = 2 + b, q = 3 + b;
+      M[p * n + p] += hinge_damping_dt;
+      M[q * n + q] += hinge_damping_dt;
+      M[p * n + q] -= hinge_damping_dt;
+      M[q * n + p] -= hinge_damping_dt;
+    }
+  }
+  // LDL^T in reversed coordinates: R M R = L D L^T (R reverses the order; unit lower triangle of l_).
+  switch (n) {
+    case 4: return ldlt_reversed<4>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+    case 7: return ldlt_reversed<7>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
+    default: return ldlt_reversed<0>(M, l_.data(), d_.data(), inv_d_.data(), t_.data(), n);
   }
 }
 

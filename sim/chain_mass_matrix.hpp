@@ -37,9 +37,13 @@ class ChainMassMatrix {
 
   // The posture: every body's COM, and the pivots of bodies 1.. (pivot_[0] is not read). World, m.
   // Returns false if M is not positive definite there (a degenerate chain); solve() is then invalid.
-  bool set_posture(const double* com_x_m, const double* com_y_m, const double* pivot_x_m, const double* pivot_y_m);
+  // hinge_damping_dt_kg_m2 = dt * Kd > 0 factorises M + dt * Kd * H instead, H the hinges' Laplacian
+  // between bodies b and b+1 for b >= 1 (the trunk joints, not the hip): the implicit step of the joints'
+  // damping torques -Kd (phi_(b+1)' - phi_b'), solved together with the contacts (implicit_contact_solver.hpp).
+  bool set_posture(const double* com_x_m, const double* com_y_m, const double* pivot_x_m, const double* pivot_y_m,
+                   double hinge_damping_dt_kg_m2 = 0.0);
 
-  double entry(size_t i, size_t j) const { return m_[i * n_ + j]; }  // M at the posture
+  double entry(size_t i, size_t j) const { return m_[i * n_ + j]; }  // the matrix factorised at the posture
   // Jacobian rows (size() values each) of the velocity of world point (px, py) fixed to `body`.
   void point_jacobian(size_t body, double px_m, double py_m, double* jx, double* jy) const;
   // out = M^-1 rhs (size() values each; may not alias).

@@ -89,6 +89,35 @@ TEST(ChainMassMatrix, EntriesAreTheKineticEnergysSecondDerivatives) {
   }
 }
 
+TEST(ChainMassMatrix, HingeDampingAddsDtKdOnTheTrunkJointsRelativeRateOnly) {
+  const Fixture f;
+  ChainMassMatrix plain(f.mass, f.izz), damped(f.mass, f.izz);
+  const Posture& p = f.posture;
+  constexpr double c = 0.37;  // dt * Kd
+  ASSERT_TRUE(plain.set_posture(p.com_x.data(), p.com_y.data(), p.pivot_x.data(), p.pivot_y.data()));
+  ASSERT_TRUE(damped.set_posture(p.com_x.data(), p.com_y.data(), p.pivot_x.data(), p.pivot_y.data(), c));
+  const size_t n = plain.size();
+  ASSERT_EQ(n, 5u);  // bodies 0, 1, 2: the hip between 0 and 1 (no damping here), one trunk joint between 1 and 2
+  // v^T (dt Kd H) v = dt Kd (phi_2' - phi_1')^2 for every v: H is that joint's relative rate squared.
+  const std::vector<std::vector<double>> vs{{1, 0, 0, 0, 0}, {0, 0, 1, 0, 0}, {0, 0, 0, 1, 0}, {0, 0, 0, 0, 1},
+                                            {0.3, -1, 2, 0.5, -1.5}};
+  for (const std::vector<double>& v : vs) {
+    double added = 0.0;
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = 0; j < n; ++j) added += v[i] * (damped.entry(i, j) - plain.entry(i, j)) * v[j];
+    EXPECT_NEAR(added, c * (v[4] - v[3]) * (v[4] - v[3]), 1e-12);
+  }
+  // And the factorisation is of that matrix.
+  const std::vector<double> rhs{1.0, -2.0, 0.5, 3.0, -0.7};
+  std::vector<double> x(n);
+  damped.solve(rhs.data(), x.data());
+  for (size_t i = 0; i < n; ++i) {
+    double mx = 0.0;
+    for (size_t j = 0; j < n; ++j) mx += damped.entry(i, j) * x[j];
+    EXPECT_NEAR(mx, rhs[i], 1e-12) << i;
+  }
+}
+
 TEST(ChainMassMatrix, SolveInvertsTheMatrixAndTheFactorSpaceGivesTheSameResponse) {
   const Fixture f;
   ChainMassMatrix c(f.mass, f.izz);

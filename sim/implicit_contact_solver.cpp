@@ -33,6 +33,8 @@ ImplicitContactSolver::ImplicitContactSolver(const std::vector<double>& mass_kg,
   xi_free_.assign(nq, 0.0);
   dxi_.assign(nq, 0.0);
   z_.assign(nq, 0.0);
+  g_.assign(nq, 0.0);
+  wg_.assign(nq, 0.0);
   delta_qd_.assign(6 + nq, 0.0);
 }
 
@@ -49,8 +51,10 @@ void ImplicitContactSolver::add_point(size_t index, int body, double x_m, double
 }
 
 void ImplicitContactSolver::prepare(const ContactParams& params, double dt_s, const double* com_x_m,
-                                    const double* com_y_m, const double* origin_x_m, const double* origin_y_m) {
-  if (!chain_.set_posture(com_x_m, com_y_m, origin_x_m, origin_y_m)) {
+                                    const double* com_y_m, const double* origin_x_m, const double* origin_y_m,
+                                    double trunk_damping_Nms_rad) {
+  hinge_damping_dt_ = trunk_damping_Nms_rad > 0.0 ? dt_s * trunk_damping_Nms_rad : 0.0;
+  if (!chain_.set_posture(com_x_m, com_y_m, origin_x_m, origin_y_m, hinge_damping_dt_)) {
     throw std::runtime_error("twin: the chain's mass matrix is not positive definite at this posture");
   }
   // The presets' sizes (4 and 7 coordinates: loops of known length), else the size at run time; the same
@@ -142,6 +146,20 @@ void ImplicitContactSolver::finish_sized(const ContactParams& params, ContactInt
     }
     ip.vx_free = vx;
     ip.vy_free = vy;
+  }
+  if (hinge_damping_dt_ != 0.0) {
+    // The damping's impulse at the free rates, through (M + dt Kd H)^-1 as the contacts' (the sweeps below
+    // see its velocity change at every point): (M + dt Kd H) dxi = -dt Kd H xi_free + dt sum_p J_p^T F_p.
+    double* __restrict g = g_.data();
+    for (size_t i = 0; i < nq; ++i) g[i] = 0.0;
+    for (size_t b = 1; b < n_links; ++b) {
+      const double impulse = hinge_damping_dt_ * (xi_free[3 + b] - xi_free[2 + b]);
+      g[2 + b] += impulse;
+      g[3 + b] -= impulse;
+    }
+    double* __restrict wg = wg_.data();
+    chain_.forward(g, chain_.bodies() - 1, wg);
+    for (size_t i = 0; i < nq; ++i) z[i] += wg[i] * inv_d[i];
   }
   const int sweeps = count_ > 1 ? kSweeps : 1;
   for (int sweep = 0; sweep < sweeps; ++sweep) {

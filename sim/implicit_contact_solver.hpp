@@ -52,8 +52,11 @@ class ImplicitContactSolver {
   // solve() in two halves, so that the first can run before the articulated-body step: prepare() needs
   // only the step's start (the factorisation, each point's response and the explicit initial guess),
   // finish() the free velocities (the sweeps, the velocity change). prepare() throws as solve().
+  // trunk_damping_Nms_rad > 0: the trunk joints' damping -Kd * (relative rate) is stepped implicitly here too,
+  // at the end-of-step rates and coupled with the contacts (ChainMassMatrix::set_posture); the free
+  // velocities must then be those without it. 0: nothing of it (the ABA applied it explicitly, or there is none).
   void prepare(const ContactParams& params, double dt_s, const double* com_x_m, const double* com_y_m,
-               const double* origin_x_m, const double* origin_y_m);
+               const double* origin_x_m, const double* origin_y_m, double trunk_damping_Nms_rad = 0.0);
   void finish(const ContactParams& params, ContactIntegration mode, double dt_s, double cos_pitch, double sin_pitch,
               const double* free_velocity);
   // Solves the step's points. Posture: every body's COM and frame origin (world, m; ChainMassMatrix's
@@ -80,6 +83,8 @@ class ImplicitContactSolver {
   std::vector<size_t> order_;  // the solve order of points_[0 .. count_): by body, root first
   std::vector<double> xi_free_, dxi_;  // generalized velocity (chain coordinates) after the ABA; its change
   std::vector<double> z_;              // dt * D^-1 sum_p w_p F_p (factor space): dxi = L^-T z
+  double hinge_damping_dt_ = 0.0;      // dt * Kd of the implicit trunk-joint damping, 0 if none
+  std::vector<double> g_, wg_;         // its impulse -dt Kd H xi_free (chain coordinates) and L^-1 R g
   std::vector<double> delta_qd_;       // the change in the multibody's velocity vector (6 base + dofs)
 };
 

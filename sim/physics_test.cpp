@@ -140,6 +140,83 @@ TEST(TrunkJointOscillation, FrequencyIsSqrtKOverIeff) {
   }
 }
 
+// One trunk joint's damping, on the same fixture with Kd > 0: theta'' = -(K theta + Kd theta') / I_eff, so
+// the amplitude decays as exp(-Kd t / (2 I_eff)), whichever way the damping is stepped; stepped explicitly
+// the relative mode is unstable once dt Kd / I_eff > 2, implicitly at no dt.
+
+struct DampedJoint {
+  TwinConfig config;
+  double i_eff = 0.0;
+};
+
+DampedJoint damped_joint(double k, double zeta, bool implicit_damping, double dt_s) {
+  const TrunkSpec trunk = TrunkSpec::from_ratios("two-link", {1, 1});
+  DampedJoint d{free_flight_config(trunk, 0.0)};
+  d.config.initial_tension_N = d.config.calibration.tension_for_stiffness_N(k);
+  d.config.implicit_trunk_damping = implicit_damping;
+  d.config.dt_s = d.config.dt_support_s = dt_s;
+  Twin probe(d.config);
+  const Eigen::Matrix<double, 5, 5> M =
+      chain_mass_matrix(probe.inertia(), d.config.robot.lower_body.leg_length_m, trunk.link_length_m[0]);
+  d.i_eff = 1.0 / M.inverse()(4, 4);
+  d.config.trunk_damping_Nms_rad = 2.0 * zeta * std::sqrt(k * d.i_eff);
+  return d;
+}
+
+// theta at every cycle boundary for `duration_s`, starting from theta = 1 mrad at rest.
+std::vector<double> joint_angle_history(const TwinConfig& c, double duration_s) {
+  Twin twin(c);
+  JointState js = twin.joint_state();
+  js.trunk_joint_angle_rad[0] = 1e-3;
+  twin.set_joint_state(js);
+  CycleInputs in;
+  in.tension_command_N = *c.initial_tension_N;
+  std::vector<double> theta{js.trunk_joint_angle_rad[0]};
+  while (twin.time_s() < duration_s && !twin.finished()) {
+    twin.step_cycle(in);
+    theta.push_back(twin.joint_state().trunk_joint_angle_rad[0]);
+  }
+  return theta;
+}
+
+TEST(TrunkJointDamping, AmplitudeDecaysAsKdOverTwoIeffBothWays) {
+  constexpr double k = 1000.0, zeta = 0.02;
+  for (bool implicit_damping : {false, true}) {
+    const DampedJoint d = damped_joint(k, zeta, implicit_damping, 0.5e-3);
+    const double period_s = 2.0 * kPi / std::sqrt(k / d.i_eff);
+    const std::vector<double> theta = joint_angle_history(d.config, 10.0 * period_s);
+    // The largest |theta| in the first and in the tenth period: 9 periods of decay apart.
+    const size_t per = static_cast<size_t>(period_s / 1e-3);
+    double first = 0.0, last = 0.0;
+    for (size_t i = 0; i < per; ++i) first = std::fmax(first, std::fabs(theta[i]));
+    for (size_t i = 9 * per; i < 10 * per && i < theta.size(); ++i) last = std::fmax(last, std::fabs(theta[i]));
+    const double rate = std::log(first / last) / (9.0 * period_s);
+    const double expected = d.config.trunk_damping_Nms_rad / (2.0 * d.i_eff);
+    EXPECT_NEAR(rate, expected, 0.03 * expected) << (implicit_damping ? "implicit" : "explicit");
+  }
+}
+
+TEST(TrunkJointDamping, ImplicitIsStableWhereExplicitDiverges) {
+  // Heavily overdamped at the default step: dt Kd / I_eff = 4 (explicit: the fast mode's factor 1 - 4 = -3).
+  constexpr double k = 1000.0, dt = 0.5e-3;
+  DampedJoint d = damped_joint(k, 1.0, false, dt);
+  d.config.trunk_damping_Nms_rad = 4.0 * d.i_eff / dt;
+  const std::vector<double> explicit_theta = joint_angle_history(d.config, 0.5);
+  d.config.implicit_trunk_damping = true;
+  const std::vector<double> implicit_theta = joint_angle_history(d.config, 0.5);
+  double explicit_max = 0.0;
+  for (double th : explicit_theta) explicit_max = std::isfinite(th) ? std::fmax(explicit_max, std::fabs(th)) : INFINITY;
+  EXPECT_GT(explicit_max, 100.0 * 1e-3) << "explicit damping should blow up here (from 1 mrad)";
+  // Implicit: theta creeps back to 0 without overshoot, at the slow mode's rate K / Kd (overdamped limit).
+  for (size_t i = 1; i < implicit_theta.size(); ++i) {
+    ASSERT_LE(implicit_theta[i], implicit_theta[i - 1]) << "cycle " << i;
+    ASSERT_GE(implicit_theta[i], 0.0) << "cycle " << i;
+  }
+  const double t = static_cast<double>(implicit_theta.size() - 1) * 1e-3;
+  const double expected = 1e-3 * std::exp(-k / d.config.trunk_damping_Nms_rad * t);
+  EXPECT_NEAR(implicit_theta.back(), expected, 0.05 * expected);
+}
+
 // ---------------------------------------------------------------------------------------------------
 // Conservation: no damping, no contacts, zero hip torque, constant stiffness.
 //

@@ -80,12 +80,13 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
     toe_x = k.ox[0] + k.cos_a[0] * xt;
   }
 
-  // Trunk joints: rubber-disc spring-dampers.
+  // Trunk joints: rubber-disc spring-dampers; an implicit damping is left to the solve after the ABA.
   const btScalar* v = mb_->getVelocityVector() + 6;
   const double kd = config_.trunk_damping_Nms_rad;
+  const bool implicit_damping = config_.implicit_trunk_damping && kd > 0.0 && n_links_ > 1;
   for (size_t i = 0; i + 1 < n_links_; ++i) {
     const double theta = mb_->getLink(static_cast<int>(i) + 2).m_jointPos[0];
-    joint_torque_[i] = -stiffness * theta - kd * v[4 + i];
+    joint_torque_[i] = implicit_damping ? -stiffness * theta : -stiffness * theta - kd * v[4 + i];
   }
 
   // Hand the forces to the multibody (world frame, at each body's COM) and step its velocities.
@@ -99,11 +100,13 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
 
   // The implicit solve's first half needs only the step's start: before the ABA, whose long independent
   // work then overlaps the factorisation's latency chains.
-  if (solver.count() > 0) {
-    solver.prepare(config_.contact, dt_s, k.cx.data(), k.cy.data(), k.ox.data(), k.oy.data());
+  const bool solve = solver.count() > 0 || implicit_damping;
+  if (solve) {
+    solver.prepare(config_.contact, dt_s, k.cx.data(), k.cy.data(), k.ox.data(), k.oy.data(),
+                   implicit_damping ? kd : 0.0);
   }
   mb_->computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt_s, aba_->r, aba_->v, aba_->m, false, false, false);
-  if (solver.count() > 0) {
+  if (solve) {
     // Bullet's velocities are now the free end-of-step ones; the solver's forces change them as the ABA
     // would have.
     solver.finish(config_.contact, config_.contact_integration, dt_s, k.cos_a[0], k.sin_a[0],
@@ -114,6 +117,9 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
       cycle_fx_sum_[ip.index] += ip.fx;
       cycle_fy_sum_[ip.index] += ip.fy;
       if (points_[ip.index].is_support && (ip.fx != 0.0 || ip.fy != 0.0)) support_loaded = true;
+    }
+    if (implicit_damping) {  // the torque the step applied: the damping at the end-of-step rates
+      for (size_t i = 0; i + 1 < n_links_; ++i) joint_torque_[i] -= kd * v[4 + i];
     }
   }
 

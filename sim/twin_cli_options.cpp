@@ -152,6 +152,17 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
        "implicit-damping, or explicit (needs --dt-support <= 0.0000625)")
       ->default_str(contact_integration_name(tw.contact_integration))
       ->group(contacts);
+  text("--trunk-damping", "M",
+       [&tw](const std::string& s) {
+         if (s != "explicit" && s != "implicit") {
+           throw std::invalid_argument("--trunk-damping must be explicit or implicit, got '" + s + "'");
+         }
+         tw.implicit_trunk_damping = s == "implicit";
+       },
+       "how the trunk joints' damping -Kd*rate is stepped: explicit (the rate at the\n"
+       "step's start) or implicit (at its end, with the contacts; stable at any Kd)")
+      ->default_str(tw.implicit_trunk_damping ? "implicit" : "explicit")
+      ->group(contacts);
 
   const std::string protocol = "run protocol";
   number("--settle", "S", tw.settle_s, "settling time before t = 0, s")->group(protocol);
