@@ -47,15 +47,13 @@ inline constexpr double kSweepDecideSuccess_s = 2.0;  // [choice] sweeps end a s
                                                       // rest for this long (TwinConfig::decide_success_s)
 
 // ---- Integration [choices] ------------------------------------------------------------------------
-inline constexpr double kDtSupport_s = 0.5e-3;  // physics step while the support is present (t < Ts) and
-                                                // while settling. With the implicit contact integration
-                                                // (default) the hand's stiff viscous friction no longer sets
-                                                // it: halving 0.5 ms changes no outcome and the peak hip torque
-                                                // by <= 0.23 % (README); 1 ms diverges with Kd = 50, as dt_s.
-                                                // Explicit contacts need <= 0.0625 ms for the same criterion.
-inline constexpr double kDt_s = 0.5e-3;         // physics step after the support is removed: the largest
-                                                // whose halving changes < 1 % of outcomes and the peak hip
-                                                // torque by < 1 % (README: 1 ms diverges with Kd = 50)
+// One physics step per 1 kHz control cycle, the largest step the cycle allows: with the contacts and the
+// trunk joints' damping stepped implicitly (the defaults), halving it changes 0 of the 144-run set's outcomes
+// at Kd 10 and 50 (1 at Kd 1), the peak hip torque by <= 0.42 %, and 0.19 % of the article's maps (README,
+// integration step). Explicit contacts need dt_support_s <= 0.0625 ms; explicit trunk damping at Kd 50
+// needs <= 0.25 ms (models B, C).
+inline constexpr double kDtSupport_s = 1e-3;  // physics step while the support is present (t < Ts), settling
+inline constexpr double kDt_s = 1e-3;         // physics step after the support is removed
 
 // ---- The article's control constants: one place for the firmware and the twin ----------------------
 inline constexpr double kThetaMax_rad = fw::kThetaMax_rad;

@@ -77,9 +77,9 @@ struct TwinConfig {
   // creeps instead of sticking, so results depend on dt_support_s (README, integration step).
   ContactIntegration contact_integration = ContactIntegration::Implicit;
   // The trunk joints' damping -Kd * rate stepped at the end-of-step rates (with the contacts, through the
-  // chain's mass matrix) instead of the step's start: explicitly, Kd = 50 diverges at dt = 0.5 ms in
-  // models B and C and at 1 ms in A (README, integration step).
-  bool implicit_trunk_damping = false;
+  // chain's mass matrix) instead of the step's start. Implicit by default: stepped explicitly, Kd = 50
+  // diverges at dt = 0.5 ms in models B and C and at 1 ms in A (README, integration step).
+  bool implicit_trunk_damping = true;
 
   void validate() const;
 

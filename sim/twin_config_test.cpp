@@ -34,7 +34,9 @@ TEST(TwinConfig, DefaultsAreModelMdChoices) {
   EXPECT_EQ(c.hold_s, 2.0);
   EXPECT_EQ(c.tension_tau_s, 0.0);
   EXPECT_EQ(c.lower_body_pitch_limit_rad, 0.0);
-  EXPECT_EQ(c.dt_support_s, 0.5e-3);
+  EXPECT_EQ(c.dt_support_s, 1e-3);
+  EXPECT_EQ(c.dt_s, 1e-3);
+  EXPECT_TRUE(c.implicit_trunk_damping);
   EXPECT_EQ(c.contact_integration, ContactIntegration::Implicit);
   EXPECT_EQ(c.control_period_s, 1e-3);
   EXPECT_EQ(c.robot.trunk.name, "A");
@@ -43,7 +45,7 @@ TEST(TwinConfig, DefaultsAreModelMdChoices) {
 
 TEST(TwinConfig, DerivedCounts) {
   const TwinConfig c = valid();
-  EXPECT_EQ(c.substeps_support(), 2);
+  EXPECT_EQ(c.substeps_support(), static_cast<int>(std::lround(1e-3 / c.dt_support_s)));
   EXPECT_EQ(c.substeps(), static_cast<int>(std::lround(1e-3 / c.dt_s)));
   EXPECT_EQ(c.settle_cycles(), 1000);
   EXPECT_EQ(c.end_cycle(), 1000 + 3200);  // 8 * 0.15 + 2 = 3.2 s, despite rounding

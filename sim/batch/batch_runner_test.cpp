@@ -33,8 +33,8 @@ TEST(SweepPoint, DefaultsAreTrunkSimDefaults) {
   EXPECT_EQ(p.friction, "two-branch");
   EXPECT_EQ(p.settle, 1.0);
   EXPECT_EQ(p.hold, 2.0);
-  EXPECT_EQ(p.dt, 0.5e-3);
-  EXPECT_EQ(p.dt_support, 0.5e-3);  // TwinConfig{}.dt_support_s
+  EXPECT_EQ(p.dt, 1e-3);
+  EXPECT_EQ(p.dt_support, 1e-3);  // TwinConfig{}.dt_support_s
   EXPECT_EQ(p.control_period_us, 1000);
 }
 

@@ -5,8 +5,11 @@
 //   trunk_sim_dt_study [--quick] [--regularised] [--kd Kd] [--only-dt | --only-support]
 //                      [--integration explicit|implicit-damping|implicit] [--support-dts 1,0.5,0.25,0.125 (ms)]
 //                      [--versus-explicit 0.03125 (ms)] [--models A,B,C,rigid] [--against implicit-light]
+//                      [--trunk-damping explicit|implicit] [--against-steps 0.5 (ms) --against-trunk-damping M]
 // --against M only compares, at the default steps, the runs with --integration's mode and with M (how many
 // outcomes change and by how much the peak hip torque moves when the integration of the contacts changes).
+// --against-steps / --against-trunk-damping likewise compare the default steps and damping with others (the
+// previous default: --against-steps 0.5 --against-trunk-damping explicit).
 // --versus-explicit also compares every dt_support_s level with the explicit contact integration at that
 // (fine) dt_support_s: the limit both integrations approach. Options as `--opt value` or `--opt=value`.
 #include <cmath>
@@ -44,11 +47,14 @@ double g_versus_explicit_s = 0.0;
 std::string g_models = "A,B,C,rigid";
 bool g_against_set = false;
 ContactIntegration g_against = ContactIntegration::ImplicitLight;
+bool g_implicit_damping = TwinConfig{}.implicit_trunk_damping;
+double g_against_steps_s = 0.0;  // 0: the default steps
+int g_against_damping = -1;      // -1: as --trunk-damping, else 0 explicit / 1 implicit
 
 bool model_selected(const std::string& m) { return ("," + g_models + ",").find("," + m + ",") != std::string::npos; }
 
 std::vector<Result> run_all(const std::vector<Case>& cases, double dt_support, double dt,
-                            ContactIntegration integration = g_integration) {
+                            ContactIntegration integration = g_integration, bool implicit_damping = g_implicit_damping) {
   std::vector<Result> out;
   for (const Case& c : cases) {
     TwinConfig cfg;
@@ -59,6 +65,7 @@ std::vector<Result> run_all(const std::vector<Case>& cases, double dt_support, d
     cfg.contact.friction_law = g_law;
     cfg.contact_integration = integration;
     cfg.trunk_damping_Nms_rad = g_kd;
+    cfg.implicit_trunk_damping = implicit_damping;
     testing::ReferenceControllerConfig ctl;
     ctl.k_low_Nm_rad = c.k_low;
     const RunResult r = testing::run_reference_transition(cfg, ctl);
@@ -131,6 +138,21 @@ bool parse_options(int argc, char** argv, bool& quick) {
          "only compare --integration's mode with this one at the default steps")
       ->type_name("M");
   app.add_option("--models", g_models, "trunk models, comma-separated")->type_name("A,B,...")->capture_default_str();
+  auto damping = [](const std::string& s) {
+    if (s != "explicit" && s != "implicit") throw CLI::ValidationError("damping", "explicit or implicit, got '" + s + "'");
+    return s == "implicit";
+  };
+  app.add_option_function<std::string>(
+         "--trunk-damping", [damping](const std::string& s) { g_implicit_damping = damping(s); },
+         "the trunk joints' damping: explicit or implicit")
+      ->type_name("M")
+      ->default_str(g_implicit_damping ? "implicit" : "explicit");
+  add_number_option(app, "--against-steps", "MS", [](double ms) { g_against_steps_s = ms * 1e-3; },
+                    "only compare the default steps with both steps at this size, ms");
+  app.add_option_function<std::string>(
+         "--against-trunk-damping", [damping](const std::string& s) { g_against_damping = damping(s) ? 1 : 0; },
+         "... and/or with the trunk joints' damping stepped this way")
+      ->type_name("M");
   return parse_cli(app, std::vector<std::string>(argv + 1, argv + argc));
 }
 
@@ -161,6 +183,21 @@ int study(int argc, char** argv) {
   std::printf("%zu runs (models %s; A, B, C x K_low x Ts, rigid x Ts; Kd %g, %s friction, %s contact integration)\n",
               cases.size(), g_models.c_str(), g_kd, g_law == FrictionLaw::TwoBranch ? "two-branch" : "regularised",
               contact_integration_name(g_integration));
+  if (g_against_steps_s > 0.0 || g_against_damping >= 0) {
+    const TwinConfig d;
+    const double other_dt = g_against_steps_s > 0.0 ? g_against_steps_s : 0.0;
+    const bool other_damping = g_against_damping >= 0 ? g_against_damping == 1 : g_implicit_damping;
+    const std::vector<Result> mine = run_all(cases, d.dt_support_s, d.dt_s);
+    const std::vector<Result> other = run_all(cases, other_dt > 0.0 ? other_dt : d.dt_support_s,
+                                              other_dt > 0.0 ? other_dt : d.dt_s, g_integration, other_damping);
+    for (const Result& r : mine) success += r.outcome == RunOutcome::Success;
+    std::printf("%d succeed at the default steps, trunk damping %s\n", success,
+                g_implicit_damping ? "implicit" : "explicit");
+    const std::string what = std::string("default steps and damping against trunk damping ") +
+                             (other_damping ? "implicit" : "explicit") + ", both steps";
+    compare(what.c_str(), d.dt_s, other_dt > 0.0 ? other_dt : d.dt_s, cases, mine, other);
+    return 0;
+  }
   if (g_against_set) {
     const TwinConfig d;
     const std::vector<Result> mine = run_all(cases, d.dt_support_s, d.dt_s);

@@ -23,9 +23,13 @@ TwinConfig config(const char* model, double ts_s) {
   return c;
 }
 
-TwinConfig config(const char* model, double ts_s, ContactIntegration integration) {
+// The trunk joints' damping: the default's, or stepped explicitly / implicitly.
+enum class Damping { Default, Explicit, Implicit };
+
+TwinConfig config(const char* model, double ts_s, ContactIntegration integration, Damping damping = Damping::Default) {
   TwinConfig c = config(model, ts_s);
   c.contact_integration = integration;
+  if (damping != Damping::Default) c.implicit_trunk_damping = damping == Damping::Implicit;
   return c;
 }
 
@@ -45,8 +49,9 @@ void time_steps_from(benchmark::State& state, Twin& twin, const TwinState& start
 
 // The settled four-legged posture (contacts active: heel, toe, hand, ground support), stepped at
 // dt_support_s, with the given contact integration.
-void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegration integration) {
-  Twin twin(config(model, 1.0, integration));
+void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegration integration,
+                    Damping damping = Damping::Default) {
+  Twin twin(config(model, 1.0, integration, damping));
   testing::ReferenceControllerConfig ctl;
   ctl.ts_s = 1.0;
   const testing::ReferenceController controller(ctl);
@@ -56,14 +61,17 @@ void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegrati
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_explicit, "A", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit, "A", ContactIntegration::Implicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit_light, "A", ContactIntegration::ImplicitLight);
+BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit_damping_explicit, "A", ContactIntegration::Implicit, Damping::Explicit);
+BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit_damping_implicit, "A", ContactIntegration::Implicit, Damping::Implicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_explicit, "rigid", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, rigid_implicit, "rigid", ContactIntegration::Implicit);
 
 // Upright on the foot alone (heel and toe; the support removed), after a successful transition (model A,
 // K_low 1000, Ts 3, stepped to t = 8 Ts + 1 s): the phase where most of a sweep's steps are.
-void BM_PhysicsStepUpright(benchmark::State& state, const char* model, ContactIntegration integration) {
+void BM_PhysicsStepUpright(benchmark::State& state, const char* model, ContactIntegration integration,
+                           Damping damping = Damping::Default) {
   constexpr double kTs_s = 3.0;
-  TwinConfig c = config(model, kTs_s, integration);
+  TwinConfig c = config(model, kTs_s, integration, damping);
   c.hold_s = 3.0;
   Twin twin(c);
   testing::ReferenceControllerConfig ctl;
@@ -85,6 +93,10 @@ void BM_PhysicsStepUpright(benchmark::State& state, const char* model, ContactIn
 BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_explicit, "A", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit, "A", ContactIntegration::Implicit);
 BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit_light, "A", ContactIntegration::ImplicitLight);
+BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit_damping_explicit, "A", ContactIntegration::Implicit,
+                  Damping::Explicit);
+BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit_damping_implicit, "A", ContactIntegration::Implicit,
+                  Damping::Implicit);
 
 // A whole run: settle 1 s, transition, hold 2 s (or the first failure), controller in the loop; the
 // default config, or the given contact integration and dt_support_s.

@@ -23,6 +23,7 @@ TwinConfig free_swing_config() {
   c.ts_s = 1.0;
   c.support = SupportMode::None;
   c.contacts_enabled = false;
+  c.implicit_trunk_damping = false;  // the rigs apply the spring-damper torques from the step's start
   c.dt_s = 0.25e-3;
   return c;
 }
@@ -33,6 +34,7 @@ TwinConfig drop_config() {
   c.support = SupportMode::None;
   c.contact_integration = ContactIntegration::Explicit;
   c.contact.friction_law = FrictionLaw::Regularised;
+  c.implicit_trunk_damping = false;
   c.dt_s = 0.0625e-3;  // explicit contacts' stable step (robot_constants.hpp)
   return c;
 }

@@ -81,7 +81,7 @@ TEST(TwinOptions, HelpShowsEveryOptionWithItsDefault) {
                             "--tension-tau TAU=0", "--support MODE=arm+ground", "--keep-support",
                             "--friction LAW=two-branch", "--contact-integration M=implicit", "--settle S=1",
                             "--hold S=2", "--pitch-limit-deg DEG", "--upright-fraction F=0.8",
-                            "--no-stop-at-failure", "--dt S=0.0005", "--dt-support S=0.0005",
+                            "--no-stop-at-failure", "--dt S=0.001", "--dt-support S=0.001", "--trunk-damping M=implicit",
                             "--control-hz HZ=1000"}) {
     EXPECT_NE(help.find(shown), std::string::npos) << shown;
   }

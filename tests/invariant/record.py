@@ -55,6 +55,12 @@ RUNS: list[list[str]] = [
     ["--model", "A", "--kp", "200", "--ts", "0.15", "--dt", "0.00025", "--dt-support", "0.00025"],
     ["--model", "A", "--kp", "200", "--ts", "0.15", "--control-hz", "500"],
     ["--model", "B", "--kp", "200", "--ts", "0.15", "--k-high", "4000", "--settle", "0.3", "--hold", "1.0"],
+    # The defaults before the trunk joints' damping was stepped implicitly at 1 ms: the same bits as then.
+    ["--model", "A", "--kp", "200", "--ts", "0.15", "--trunk-damping", "explicit", "--dt", "0.0005",
+     "--dt-support", "0.0005"],
+    ["--model", "A", "--kp", "600", "--ts", "0.3", "--kd", "50", "--trunk-damping", "explicit", "--dt", "0.0005",
+     "--dt-support", "0.0005"],
+    ["--model", "B", "--kp", "600", "--ts", "0.3", "--kd", "50"],
 ]
 # Fields that are timing, not behaviour.
 VOLATILE = {"wall_s", "real_time_factor"}

@@ -63,7 +63,7 @@ def _default_fixed() -> dict:
         d = load(module_dir()).default_point()
     except Exception:  # the report also reads a database without a build
         d = {"k_high": 5000.0, "support": "arm+ground", "friction": "two-branch", "settle": 1.0, "hold": 2.0,
-             "pitch_limit_deg": 0.0, "upright_fraction": 0.8, "dt": 0.0005, "dt_support": 0.0005,
+             "pitch_limit_deg": 0.0, "upright_fraction": 0.8, "dt": 0.001, "dt_support": 0.001,
              "control_period_us": 1000}
     return {n: d[n] for n in SETTLE_NAMES if n not in ("model", "kd", "tension_tau", "hip_torque_limit")}
 

@@ -65,8 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: off)")
     f.add_argument("--upright-fraction", default=None,
                    help="head at least F·trunk length above the hip counts as upright (default 0.8)")
-    f.add_argument("--dt", default=None, help="physics step after the support is removed [s] (default 0.0005)")
-    f.add_argument("--dt-support", default=None, help="physics step while the support is present [s] (default 0.0005)")
+    f.add_argument("--dt", default=None, help="physics step after the support is removed [s] (default 0.001)")
+    f.add_argument("--dt-support", default=None, help="physics step while the support is present [s] (default 0.001)")
     f.add_argument("--control-hz", default=None, help="control rate of firmware and twin [Hz] (default 1000)")
     r = ap.add_argument_group("running")
     r.add_argument("--db", type=Path, default=Path("out/sweeps.sqlite"), help="SQLite database (default out/sweeps.sqlite)")
