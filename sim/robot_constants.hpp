@@ -54,6 +54,8 @@ inline constexpr double kSweepDecideSuccess_s = 2.0;  // [choice] sweeps end a s
 // needs <= 0.25 ms (models B, C).
 inline constexpr double kDtSupport_s = 1e-3;  // physics step while the support is present (t < Ts), settling
 inline constexpr double kDt_s = 1e-3;         // physics step after the support is removed
+inline constexpr double kExplicitStableDtSupport_s = 0.0625e-3;  // the largest stable dt_support_s with
+                                                                 // explicit contacts (the hand's friction)
 
 // ---- The article's control constants: one place for the firmware and the twin ----------------------
 inline constexpr double kThetaMax_rad = fw::kThetaMax_rad;

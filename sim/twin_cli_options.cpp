@@ -17,9 +17,6 @@ namespace {
 
 // Wide enough for "--contact-integration M=implicit" before its description.
 constexpr size_t kHelpNameColumn = 36;
-// The largest --dt-support at which explicit contact stepping is stable (its --help says so).
-constexpr double kExplicitStableDtSupport_s = 0.0000625;
-
 // CLI11's help with the usage line first and one blank line (not two) between option groups.
 class HelpFormatter : public CLI::Formatter {
  public:

@@ -21,11 +21,15 @@ END = "<!-- bench-table:end -->"
 
 # (label, figure key, unit, decimals)
 ROWS = [
-    ("one physics step, model A, settled on its supports, implicit contacts (default), CPU",
+    ("one physics step, model A, settled on its supports, implicit contacts and damping, 1 ms (default), CPU",
      "trunk_sim_bench/BM_PhysicsStep/A_implicit/cpu_us", "µs", 2),
-    ("the same, implicit-light (lower body explicit)", "trunk_sim_bench/BM_PhysicsStep/A_implicit_light/cpu_us", "µs", 2),
-    ("the same, explicit contacts", "trunk_sim_bench/BM_PhysicsStep/A_explicit/cpu_us", "µs", 2),
-    ("one physics step, model A, upright on heel and toe (support removed), implicit contacts (default)",
+    ("the same, trunk damping explicit",
+     "trunk_sim_bench/BM_PhysicsStep/A_implicit_damping_explicit/cpu_us", "µs", 2),
+    ("the same, implicit-light (lower body explicit)",
+     "trunk_sim_bench/BM_PhysicsStep/A_implicit_light/cpu_us", "µs", 2),
+    ("the same, explicit contacts (settled at their stable 0.0625 ms)",
+     "trunk_sim_bench/BM_PhysicsStep/A_explicit/cpu_us", "µs", 2),
+    ("one physics step, model A, upright on heel and toe (support removed), the default",
      "trunk_sim_bench/BM_PhysicsStepUpright/A_implicit/cpu_us", "µs", 2),
     ("the same upright, explicit contacts", "trunk_sim_bench/BM_PhysicsStepUpright/A_explicit/cpu_us", "µs", 2),
     ("whole SIL run (firmware core, codecs, bus, twin), model A, K_low 200, Ts 0.15 (4.2 s simulated)",

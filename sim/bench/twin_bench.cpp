@@ -3,6 +3,8 @@
 //   taskset -c 0 build/sim/trunk_sim_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "reference_controller.hpp"
 #include "twin.hpp"
 
@@ -29,6 +31,9 @@ enum class Damping { Default, Explicit, Implicit };
 TwinConfig config(const char* model, double ts_s, ContactIntegration integration, Damping damping = Damping::Default) {
   TwinConfig c = config(model, ts_s);
   c.contact_integration = integration;
+  // Explicit contacts at their stable step while the support is present (the hand chatters above it and,
+  // stepped on for seconds with the inputs frozen, blows up).
+  if (integration == ContactIntegration::Explicit) c.dt_support_s = trunk::sim::kExplicitStableDtSupport_s;
   if (damping != Damping::Default) c.implicit_trunk_damping = damping == Damping::Implicit;
   return c;
 }
@@ -56,7 +61,8 @@ void BM_PhysicsStep(benchmark::State& state, const char* model, ContactIntegrati
   ctl.ts_s = 1.0;
   const testing::ReferenceController controller(ctl);
   while (twin.time_s() < 0.0) twin.step_cycle(controller.step(twin.sensors()));
-  time_steps_from(state, twin, twin.save_state(), 20000);  // 10 s: the robot stays near the settled state
+  // Restored every 10 s simulated: the robot stays near the settled state.
+  time_steps_from(state, twin, twin.save_state(), std::llround(10.0 / twin.config().dt_support_s));
 }
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_explicit, "A", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStep, A_implicit, "A", ContactIntegration::Implicit);
@@ -88,7 +94,7 @@ void BM_PhysicsStepUpright(benchmark::State& state, const char* model, ContactIn
     return;
   }
   // 0.2 s: the hip torque stays the last command, so the robot must not drift away from upright.
-  time_steps_from(state, twin, twin.save_state(), 400);
+  time_steps_from(state, twin, twin.save_state(), std::llround(0.2 / twin.config().dt_s));
 }
 BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_explicit, "A", ContactIntegration::Explicit);
 BENCHMARK_CAPTURE(BM_PhysicsStepUpright, A_implicit, "A", ContactIntegration::Implicit);
