@@ -100,7 +100,10 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
 
   // The implicit solve's first half needs only the step's start: before the ABA, whose long independent
   // work then overlaps the factorisation's latency chains.
-  const bool solve = solver.count() > 0 || implicit_damping;
+  // A posture gone non-finite has no mass matrix to factorise: the implicit solve is skipped, the step's
+  // NaNs reach the cycle's end, and the monitor reports the run as diverged.
+  const bool finite_posture = std::isfinite(k.ox[n_links_] + k.oy[n_links_] + k.angle[n_links_]);
+  const bool solve = finite_posture && (solver.count() > 0 || implicit_damping);
   if (solve) {
     solver.prepare(config_.contact, dt_s, k.cx.data(), k.cy.data(), k.ox.data(), k.oy.data(),
                    implicit_damping ? kd : 0.0);

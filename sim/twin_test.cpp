@@ -466,3 +466,27 @@ TEST(Twin, RestoreRejectsAStateOfAnotherShape) {
 
 }  // namespace
 }  // namespace trunk::sim
+
+namespace trunk::sim {
+namespace {
+
+// A state gone non-finite is the outcome `diverged`, whichever way the trunk damping is stepped: the
+// implicit solve (contacts, damping) does not try to factorise a NaN posture (it threw).
+TEST(Twin, ANonFiniteStateEndsTheRunAsDivergedWithEitherDamping) {
+  for (bool implicit_damping : {false, true}) {
+    TwinConfig c = config();
+    c.implicit_trunk_damping = implicit_damping;
+    Twin twin(c);
+    const CycleInputs hold{0.0, twin.sensors().tension_N};
+    twin.step_cycle(hold);
+    JointState js = twin.joint_state();
+    js.trunk_joint_angle_rad[0] = std::numeric_limits<double>::quiet_NaN();
+    twin.set_joint_state(js);
+    EXPECT_NO_THROW(twin.step_cycle(hold)) << (implicit_damping ? "implicit" : "explicit");
+    EXPECT_TRUE(twin.finished());
+    EXPECT_EQ(twin.result().outcome, RunOutcome::Diverged) << outcome_name(twin.result().outcome);
+  }
+}
+
+}  // namespace
+}  // namespace trunk::sim

@@ -131,7 +131,9 @@ TEST(MujocoRobot, FollowsTheTwinInAFreeSwingToWithinTheIntegratorsFirstOrderDiff
     const auto [diff, moved] = side_by_side<MujocoRobot>(c, swinging_start(), 200);
     EXPECT_GT(moved, 0.1);
     EXPECT_LT(diff, 0.2 * dt) << "dt " << dt;  // 0.2 s of swing: 44 µm at dt = 0.25 ms
-    if (previous > 0.0) EXPECT_LT(diff, 0.6 * previous) << "halving dt " << dt;  // first order: about half
+    if (previous > 0.0) {
+      EXPECT_LT(diff, 0.6 * previous) << "halving dt " << dt;  // first order: about half
+    }
     previous = diff;
   }
 }
