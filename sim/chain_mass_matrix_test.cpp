@@ -89,6 +89,20 @@ TEST(ChainMassMatrix, EntriesAreTheKineticEnergysSecondDerivatives) {
   }
 }
 
+// M x = rhs for x = solve(rhs), M the matrix entry() shows: the factorisation is of that matrix (5 coordinates).
+void expect_solve_inverts(const ChainMassMatrix& c) {
+  const size_t n = c.size();
+  const std::vector<double> rhs{1.0, -2.0, 0.5, 3.0, -0.7};
+  ASSERT_EQ(rhs.size(), n);
+  std::vector<double> x(n);
+  c.solve(rhs.data(), x.data());
+  for (size_t i = 0; i < n; ++i) {
+    double mx = 0.0;
+    for (size_t j = 0; j < n; ++j) mx += c.entry(i, j) * x[j];
+    EXPECT_NEAR(mx, rhs[i], 1e-12) << i;
+  }
+}
+
 TEST(ChainMassMatrix, HingeDampingAddsDtKdOnTheTrunkJointsRelativeRateOnly) {
   const Fixture f;
   ChainMassMatrix plain(f.mass, f.izz), damped(f.mass, f.izz);
@@ -108,14 +122,7 @@ TEST(ChainMassMatrix, HingeDampingAddsDtKdOnTheTrunkJointsRelativeRateOnly) {
     EXPECT_NEAR(added, c * (v[4] - v[3]) * (v[4] - v[3]), 1e-12);
   }
   // And the factorisation is of that matrix.
-  const std::vector<double> rhs{1.0, -2.0, 0.5, 3.0, -0.7};
-  std::vector<double> x(n);
-  damped.solve(rhs.data(), x.data());
-  for (size_t i = 0; i < n; ++i) {
-    double mx = 0.0;
-    for (size_t j = 0; j < n; ++j) mx += damped.entry(i, j) * x[j];
-    EXPECT_NEAR(mx, rhs[i], 1e-12) << i;
-  }
+  expect_solve_inverts(damped);
 }
 
 TEST(ChainMassMatrix, SolveInvertsTheMatrixAndTheFactorSpaceGivesTheSameResponse) {
@@ -124,14 +131,7 @@ TEST(ChainMassMatrix, SolveInvertsTheMatrixAndTheFactorSpaceGivesTheSameResponse
   const Posture& p = f.posture;
   ASSERT_TRUE(c.set_posture(p.com_x.data(), p.com_y.data(), p.pivot_x.data(), p.pivot_y.data()));
   const size_t n = c.size();
-  const std::vector<double> rhs{1.0, -2.0, 0.5, 3.0, -0.7};
-  std::vector<double> x(n);
-  c.solve(rhs.data(), x.data());
-  for (size_t i = 0; i < n; ++i) {
-    double mx = 0.0;
-    for (size_t j = 0; j < n; ++j) mx += c.entry(i, j) * x[j];
-    EXPECT_NEAR(mx, rhs[i], 1e-12) << i;
-  }
+  expect_solve_inverts(c);
   // Two points, on body 0 and body 2: j M^-1 j'^T from solve() and from the factor space agree, and
   // back(D^-1 w F) = M^-1 j^T F.
   std::vector<double> jx0(n), jy0(n), jx2(n), jy2(n), w0(n), w2(n), u2(n), z(n), out(n);

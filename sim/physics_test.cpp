@@ -192,7 +192,7 @@ TEST(TrunkJointDamping, AmplitudeDecaysAsKdOverTwoIeffBothWays) {
     for (size_t i = 9 * per; i < 10 * per && i < theta.size(); ++i) last = std::fmax(last, std::fabs(theta[i]));
     const double rate = std::log(first / last) / (9.0 * period_s);
     const double expected = d.config.trunk_damping_Nms_rad / (2.0 * d.i_eff);
-    EXPECT_NEAR(rate, expected, 0.03 * expected) << (implicit_damping ? "implicit" : "explicit");
+    EXPECT_NEAR(rate, expected, 0.03 * expected) << trunk_damping_name(implicit_damping);
   }
 }
 

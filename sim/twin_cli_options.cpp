@@ -17,6 +17,7 @@ namespace {
 
 // Wide enough for "--contact-integration M=implicit" before its description.
 constexpr size_t kHelpNameColumn = 36;
+
 // CLI11's help with the usage line first and one blank line (not two) between option groups.
 class HelpFormatter : public CLI::Formatter {
  public:
@@ -150,15 +151,10 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
       ->default_str(contact_integration_name(tw.contact_integration))
       ->group(contacts);
   text("--trunk-damping", "M",
-       [&tw](const std::string& s) {
-         if (s != "explicit" && s != "implicit") {
-           throw std::invalid_argument("--trunk-damping must be explicit or implicit, got '" + s + "'");
-         }
-         tw.implicit_trunk_damping = s == "implicit";
-       },
+       [&tw](const std::string& s) { tw.implicit_trunk_damping = parse_trunk_damping("--trunk-damping", s); },
        "how the trunk joints' damping -Kd*rate is stepped: explicit (the rate at the\n"
        "step's start) or implicit (at its end, with the contacts; stable at any Kd)")
-      ->default_str(tw.implicit_trunk_damping ? "implicit" : "explicit")
+      ->default_str(trunk_damping_name(tw.implicit_trunk_damping))
       ->group(contacts);
 
   const std::string protocol = "run protocol";

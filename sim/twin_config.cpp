@@ -155,4 +155,15 @@ double TwinConfig::initial_tension_or_default_N() const {
   return initial_tension_N ? *initial_tension_N : calibration.tension_for_stiffness_N(kStiffnessHigh_Nm_rad);
 }
 
+const char* trunk_damping_name(bool implicit_trunk_damping) {
+  return implicit_trunk_damping ? "implicit" : "explicit";
+}
+
+bool parse_trunk_damping(const std::string& option, const std::string& name) {
+  if (name != "explicit" && name != "implicit") {
+    throw std::invalid_argument(option + " must be explicit or implicit, got '" + name + "'");
+  }
+  return name == "implicit";
+}
+
 }  // namespace trunk::sim

@@ -92,4 +92,9 @@ struct TwinConfig {
   double initial_tension_or_default_N() const;
 };
 
+// TwinConfig::implicit_trunk_damping as its command-line word, "implicit" or "explicit", and back (throws
+// std::invalid_argument naming `option` on any other word).
+const char* trunk_damping_name(bool implicit_trunk_damping);
+bool parse_trunk_damping(const std::string& option, const std::string& name);
+
 }  // namespace trunk::sim

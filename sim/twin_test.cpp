@@ -482,7 +482,7 @@ TEST(Twin, ANonFiniteStateEndsTheRunAsDivergedWithEitherDamping) {
     JointState js = twin.joint_state();
     js.trunk_joint_angle_rad[0] = std::numeric_limits<double>::quiet_NaN();
     twin.set_joint_state(js);
-    EXPECT_NO_THROW(twin.step_cycle(hold)) << (implicit_damping ? "implicit" : "explicit");
+    EXPECT_NO_THROW(twin.step_cycle(hold)) << trunk_damping_name(implicit_damping);
     EXPECT_TRUE(twin.finished());
     EXPECT_EQ(twin.result().outcome, RunOutcome::Diverged) << outcome_name(twin.result().outcome);
   }

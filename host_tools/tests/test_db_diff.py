@@ -91,6 +91,9 @@ def test_deciding_successes_early_keeps_every_label(build_dir, tmp_path):
     (["{a}", "{a}", "--ignore", "colour"], "unknown key column(s) colour"),
     (["{a}", "{a}", "--ignore", "ts"], "two runs share the key"),
     (["{a}", "{a}", "--show", "-1"], "--show must be >= 0"),
+    (["{a}", "{bad}", "--maps"], "not an SQLite database"),
+    (["{a}", "{a}", "--maps", "--ignore", "ts"], "the maps' axes"),
+    (["{a}", "{a}", "--maps", "--ignore", "colour"], "unknown key column(s) colour"),
 ])
 def test_bad_input_is_one_line_and_exit_2(build_dir, two_sweeps, tmp_path, args, message):
     a, _ = two_sweeps
@@ -168,17 +171,3 @@ def test_maps_of_another_step_size_compare_once_dt_is_ignored(build_dir, two_ada
     d = json.loads(r.stdout)
     assert d["points"] == N_GRID and d["labels_differ"] == len(d["maps"][0]["changed"])
     assert (r.returncode == 1) == (d["labels_differ"] > 0)
-
-
-@pytest.mark.parametrize("args, message", [
-    (["{a}", "{bad}", "--maps"], "not an SQLite database"),
-    (["{a}", "{a}", "--maps", "--ignore", "ts"], "the maps' axes"),
-    (["{a}", "{a}", "--maps", "--ignore", "colour"], "unknown key column(s) colour"),
-])
-def test_maps_bad_input_is_one_line_and_exit_2(build_dir, two_adaptive_sweeps, tmp_path, args, message):
-    a, _ = two_adaptive_sweeps
-    bad = tmp_path / "bad.sqlite"
-    bad.write_text("not a database")
-    r = db_diff(build_dir, *[x.format(a=a, bad=bad) for x in args])
-    assert r.returncode == 2 and r.stdout == ""
-    assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr, r.stderr

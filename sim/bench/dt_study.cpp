@@ -138,19 +138,17 @@ bool parse_options(int argc, char** argv, bool& quick) {
          "only compare --integration's mode with this one at the default steps")
       ->type_name("M");
   app.add_option("--models", g_models, "trunk models, comma-separated")->type_name("A,B,...")->capture_default_str();
-  auto damping = [](const std::string& s) {
-    if (s != "explicit" && s != "implicit") throw CLI::ValidationError("damping", "explicit or implicit, got '" + s + "'");
-    return s == "implicit";
-  };
   app.add_option_function<std::string>(
-         "--trunk-damping", [damping](const std::string& s) { g_implicit_damping = damping(s); },
+         "--trunk-damping",
+         [](const std::string& s) { g_implicit_damping = parse_trunk_damping("--trunk-damping", s); },
          "the trunk joints' damping: explicit or implicit")
       ->type_name("M")
-      ->default_str(g_implicit_damping ? "implicit" : "explicit");
+      ->default_str(trunk_damping_name(g_implicit_damping));
   add_number_option(app, "--against-steps", "MS", [](double ms) { g_against_steps_s = ms * 1e-3; },
                     "only compare the default steps with both steps at this size, ms");
   app.add_option_function<std::string>(
-         "--against-trunk-damping", [damping](const std::string& s) { g_against_damping = damping(s) ? 1 : 0; },
+         "--against-trunk-damping",
+         [](const std::string& s) { g_against_damping = parse_trunk_damping("--against-trunk-damping", s) ? 1 : 0; },
          "... and/or with the trunk joints' damping stepped this way")
       ->type_name("M");
   return parse_cli(app, std::vector<std::string>(argv + 1, argv + argc));
@@ -185,17 +183,16 @@ int study(int argc, char** argv) {
               contact_integration_name(g_integration));
   if (g_against_steps_s > 0.0 || g_against_damping >= 0) {
     const TwinConfig d;
-    const double other_dt = g_against_steps_s > 0.0 ? g_against_steps_s : 0.0;
+    const double other_support = g_against_steps_s > 0.0 ? g_against_steps_s : d.dt_support_s;
+    const double other_dt = g_against_steps_s > 0.0 ? g_against_steps_s : d.dt_s;
     const bool other_damping = g_against_damping >= 0 ? g_against_damping == 1 : g_implicit_damping;
     const std::vector<Result> mine = run_all(cases, d.dt_support_s, d.dt_s);
-    const std::vector<Result> other = run_all(cases, other_dt > 0.0 ? other_dt : d.dt_support_s,
-                                              other_dt > 0.0 ? other_dt : d.dt_s, g_integration, other_damping);
+    const std::vector<Result> other = run_all(cases, other_support, other_dt, g_integration, other_damping);
     for (const Result& r : mine) success += r.outcome == RunOutcome::Success;
-    std::printf("%d succeed at the default steps, trunk damping %s\n", success,
-                g_implicit_damping ? "implicit" : "explicit");
+    std::printf("%d succeed at the default steps, trunk damping %s\n", success, trunk_damping_name(g_implicit_damping));
     const std::string what = std::string("default steps and damping against trunk damping ") +
-                             (other_damping ? "implicit" : "explicit") + ", both steps";
-    compare(what.c_str(), d.dt_s, other_dt > 0.0 ? other_dt : d.dt_s, cases, mine, other);
+                             trunk_damping_name(other_damping) + ", both steps";
+    compare(what.c_str(), d.dt_s, other_dt, cases, mine, other);
     return 0;
   }
   if (g_against_set) {

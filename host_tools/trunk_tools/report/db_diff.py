@@ -52,6 +52,16 @@ class DiffError(ValueError):
     """Two databases that cannot be compared as asked: one line for the user."""
 
 
+def _count_change(d: "Diff | MapDiff", old_label: str, new_label: str) -> bool:
+    """Count a point's label change in d (labels_differ and its direction); True if it changed."""
+    if old_label == new_label:
+        return False
+    d.labels_differ += 1
+    d.success_to_failure += is_success(old_label) and not is_success(new_label)
+    d.failure_to_success += is_success(new_label) and not is_success(old_label)
+    return True
+
+
 def _rows(path, match: tuple[str, ...]) -> dict[tuple, object]:
     con = sweep_db.connect(path, readonly=True)
     try:
@@ -82,10 +92,7 @@ def diff(old_path, new_path, ignore: tuple[str, ...] = ()) -> Diff:
         a, b = old[k], new[k]
         d.in_both += 1
         la, lb = row_label(a), row_label(b)
-        if la != lb:
-            d.labels_differ += 1
-            d.success_to_failure += is_success(la) and not is_success(lb)
-            d.failure_to_success += is_success(lb) and not is_success(la)
+        if _count_change(d, la, lb):
             point = {n: v for n, v in zip(match, k) if n in SHOWN_KEYS}
             d.changed.append({**point, "old": la, "new": lb})
         if a["trajectory_sha256"] is not None and a["trajectory_sha256"] == b["trajectory_sha256"]:
@@ -165,10 +172,7 @@ def diff_maps(old_path, new_path, ignore: tuple[str, ...] = ()) -> MapsDiff:
                     md.unlabelled += 1
                     continue
                 md.points += 1
-                if la != lb:
-                    md.labels_differ += 1
-                    md.success_to_failure += is_success(la) and not is_success(lb)
-                    md.failure_to_success += is_success(lb) and not is_success(la)
+                if _count_change(md, la, lb):
                     md.changed.append({"model": a.group["model"], "kd": a.group["kd"], "k_low": k, "ts": t,
                                        "old": la, "new": lb, "old_inferred": bool(a.inferred[r, j]),
                                        "new_inferred": bool(b.inferred[rb, jb])})
