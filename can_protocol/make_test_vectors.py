@@ -67,6 +67,7 @@ CASES: dict[str, list[tuple[str, dict]]] = {
         ("enable +3000 Nm", {"Enable": 1, "TorqueCmd": 3000.0, "_counter": 15}),
         ("enable -3000 Nm", {"Enable": 1, "TorqueCmd": -3000.0, "_counter": 0}),
         ("disabled", {"Enable": 0, "TorqueCmd": 0.0, "_counter": 6}),
+        ("quick stop", {"Enable": 0, "QuickStop": 1, "TorqueCmd": 0.0, "_counter": 9}),
     ],
     "WINCH_CMD": [
         ("enable 500 N", {"Enable": 1, "TensionCmd": 500.0, "_counter": 5}),
