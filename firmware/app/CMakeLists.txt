@@ -5,6 +5,7 @@
 set(TRUNK_FW_APP_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/cycle_runner.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/fault_monitor.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fault_reaction.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/firmware_config.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/firmware_node.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/transition_core.cpp
@@ -19,6 +20,7 @@ target_compile_options(trunk_fw_core PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_
 add_executable(trunk_fw_app_test
   cycle_runner_test.cpp
   fault_monitor_test.cpp
+  fault_reaction_test.cpp
   firmware_node_fault_test.cpp
   transition_core_test.cpp
   watchdog_test.cpp

@@ -35,6 +35,19 @@ constexpr FaultFlags kFaultsNotResettable = kFaultConfigInvalid;
 constexpr FaultFlags kFaultsPlausibility = kFaultHipImplausible | kFaultHipStuck | kFaultTensionTracking |
                                            kFaultHipTorqueTracking | kFaultSensorNonFinite;
 
+// The two classes of the graded fault reaction (fault_reaction.hpp), by what a fault leaves of the hip's
+// own loop — its encoder, its drive and the bus between them, and the firmware that closes it:
+// - lost: the hip cannot be controlled any more, the drive's damping quick stop takes over. SYNC is the
+//   drive's; command_link may be the winch's alone but cannot be told apart, so it counts as lost; a
+//   non-finite reading may be the tension's, likewise; a configuration that fails its check is a
+//   firmware that cannot be trusted to close the loop.
+// - intact: every other fault (winch, tension sensor, string, posture sensors, the host's abort): the
+//   hip keeps its PD and the robot is brought to a posture that stands.
+constexpr FaultFlags kFaultsHipLoopLost = kFaultSyncTimeout | kFaultHipFbTimeout | kFaultHipDrive |
+                                          kFaultConfigInvalid | kFaultHipImplausible | kFaultHipStuck |
+                                          kFaultHipTorqueTracking | kFaultSensorNonFinite | kFaultCommandLink;
+constexpr bool hip_loop_lost(FaultFlags latched) { return (latched & kFaultsHipLoopLost) != 0u; }
+
 // CANopen (CiA 301) emergency error codes, sent in EMCY_FW.ErrorCode.
 constexpr uint16_t kEmcyErrorReset = 0x0000;          // faults reset / no error
 constexpr uint16_t kEmcyHeartbeatTimeout = 0x8130;    // life guard / heartbeat: a cyclic frame stopped

@@ -16,6 +16,7 @@ const char* to_string(ConfigError error) {
     case ConfigError::HipController: return "HipController";
     case ConfigError::TensionLoop: return "TensionLoop";
     case ConfigError::Cadence: return "Cadence";
+    case ConfigError::FaultReaction: return "FaultReaction";
   }
   return "?";
 }
@@ -38,6 +39,7 @@ ConfigError check_config(const FirmwareConfig& c, CalibrationStatus& calibration
   }
   if (!TensionLoop::config_valid(c.tension_loop)) return ConfigError::TensionLoop;
   if (c.status_period_cycles == 0) return ConfigError::Cadence;
+  if (!FaultReaction::config_valid(c.fault_reaction)) return ConfigError::FaultReaction;
   return ConfigError::None;
 }
 

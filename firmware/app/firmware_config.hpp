@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "app/fault_monitor.hpp"
+#include "app/fault_reaction.hpp"
 #include "app/watchdog.hpp"
 #include "controllers/article_constants.hpp"
 #include "controllers/calibration_table.hpp"
@@ -30,6 +31,7 @@ struct FirmwareConfig {
   TensionLoop::Config tension_loop{};
   Watchdog::Config watchdog{};
   FaultMonitor::Config monitor{};  // plausibility checks
+  FaultReaction::Config fault_reaction{};  // what a latched fault commands (graded by what it leaves)
 
   // Calibration table, string tension [N] -> trunk stiffness [N·m/rad]; validated at init().
   size_t calibration_points = kDefaultCalibrationPoints;
@@ -52,6 +54,7 @@ enum class ConfigError : uint8_t {
   HipController,         // gains or limit not finite, negative limit, θmax not finite
   TensionLoop,           // TensionLoop::config_valid fails
   Cadence,               // status period 0
+  FaultReaction,         // FaultReaction::config_valid fails
 };
 
 const char* to_string(ConfigError error);

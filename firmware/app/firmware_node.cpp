@@ -363,7 +363,7 @@ void FirmwareNode::publish(const Commands& commands) {
   if (status_due_ || (config.status_period_cycles > 0 && cycle % config.status_period_cycles == 0)) {
     send_status();
   }
-  send_hip_cmd(torque_Nm, commands.hip_enable);
+  send_hip_cmd(torque_Nm, commands.hip_enable, commands.hip_quick_stop);
   send_winch_cmd(tension_cmd_N, true);
   send_heartbeat();
 
@@ -380,6 +380,8 @@ void FirmwareNode::publish(const Commands& commands) {
   telemetry_.tension_command_N = tension_cmd_N;
   telemetry_.hip_torque_cmd_Nm = torque_Nm;
   telemetry_.hip_enable = commands.hip_enable;
+  telemetry_.hip_quick_stop = commands.hip_quick_stop;
+  telemetry_.reaction = commands.reaction;
   telemetry_.hip_torque_saturated = commands.hip_torque_saturated;
   telemetry_.hip_pd_invalid = commands.hip_pd_invalid;
   telemetry_.tension_saturated = commands.tension_saturated;
@@ -414,10 +416,11 @@ void FirmwareNode::send_emcy() {
   last_emcy_cycle_ = telemetry_.cycle;
 }
 
-void FirmwareNode::send_hip_cmd(float torque_Nm, bool enable) {
+void FirmwareNode::send_hip_cmd(float torque_Nm, bool enable, bool quick_stop) {
   trunk_can_hip_cmd_t h{};
   h.alive_counter = hip_cmd_counter_;
   h.enable = enable ? 1u : 0u;
+  h.quick_stop = quick_stop ? 1u : 0u;
   h.torque_cmd = trunk_can_hip_cmd_torque_cmd_encode(torque_Nm);
   CanFrame f = frame_for(meta::kHipCmd);
   trunk_can_hip_cmd_pack(f.data, &h, sizeof f.data);

@@ -35,7 +35,8 @@
 //   EMCY_FW    when a fault appears (error code of fault_flags.hpp, FaultFlags = all latched,
 //              Detail = the new flags) and 0x0000 after ResetFaults; at most one per
 //              emcy_inhibit_cycles (later news waits, it is not lost).
-//   HIP_CMD    the core's torque and enable (clamped to what the frame carries, counted).
+//   HIP_CMD    the core's torque, enable and quick stop (the torque clamped to what the frame carries,
+//              counted).
 //   WINCH_CMD  the core's tension (clamped to the frame's range), Enable 1 always.
 //   FW_STATUS  every status_period_cycles, and at the first step() after a host command or a new
 //              fault. RxRejected/RxUnknown saturate at 65535 on the wire (telemetry keeps 32 bits).
@@ -96,7 +97,7 @@ class FirmwareNode {
   void note_fresh_faults(FaultFlags fresh);
   void send(const CanFrame& frame);
   void send_emcy();
-  void send_hip_cmd(float torque_Nm, bool enable);
+  void send_hip_cmd(float torque_Nm, bool enable, bool quick_stop);
   void send_winch_cmd(float tension_N, bool enable);
   void send_status();
   void send_heartbeat();

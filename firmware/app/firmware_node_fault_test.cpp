@@ -35,11 +35,22 @@ class FirmwareFaultTest : public ::testing::Test {
   double pd_torque() const {
     return -kKp_Nm_per_rad * robot.decoded_angle() - kKd_Nms_per_rad * robot.decoded_velocity();
   }
-  void expect_safe_state(const FirmwareOutputs& o) {
+  // The hip loop lost (fault_flags.hpp): the drive's quick stop, no torque from the firmware.
+  void expect_quick_stop(const FirmwareOutputs& o) {
     EXPECT_EQ(node.state(), NodeState::Fault);
+    EXPECT_EQ(node.telemetry().reaction, FaultReactionKind::DriveQuickStop);
     EXPECT_EQ(o.hip_enable, 0);
+    EXPECT_EQ(o.hip_quick_stop, 1);
     EXPECT_EQ(o.hip_torque_Nm, 0.0f);
     EXPECT_NEAR(o.winch_tension_N, 2000.0, 0.05);  // K_high: the trunk stays stiff
+    EXPECT_EQ(o.hb.fault, 1);
+  }
+  // The hip loop intact: the hip stays under the PD, toward the reaction's set-point.
+  void expect_hip_kept(const FirmwareOutputs& o, FaultReactionKind kind) {
+    EXPECT_EQ(node.state(), NodeState::Fault);
+    EXPECT_EQ(node.telemetry().reaction, kind);
+    EXPECT_EQ(o.hip_enable, 1);
+    EXPECT_EQ(o.hip_quick_stop, 0);
     EXPECT_EQ(o.hb.fault, 1);
   }
 
@@ -87,7 +98,7 @@ TEST_F(FirmwareFaultTest, AnImplausibleJumpIsNeverAppliedAndThreeInARowFaultWith
     EXPECT_EQ(node.state(), NodeState::Idle);
   }
   FirmwareOutputs o = cycle();
-  expect_safe_state(o);
+  expect_quick_stop(o);
   EXPECT_EQ(node.telemetry().fault_flags, kFaultHipImplausible);
   EXPECT_EQ(node.telemetry().monitor.hip_rejected, 3u);
   ASSERT_TRUE(o.have_emcy);
@@ -100,7 +111,7 @@ TEST_F(FirmwareFaultTest, NoValidReadingOnTheWireFaultsAsNonFinite) {
   robot.hip_angle_invalid = true;
   FirmwareOutputs o;
   for (int j = 0; j < 3; ++j) o = cycle();
-  expect_safe_state(o);
+  expect_quick_stop(o);
   EXPECT_EQ(node.telemetry().fault_flags, kFaultSensorNonFinite);
   ASSERT_TRUE(o.have_emcy);
   EXPECT_EQ(o.emcy.error_code, kEmcySensor);
@@ -116,7 +127,7 @@ TEST_F(FirmwareFaultTest, MissingHipFeedbackHoldsTheLastCommandThenTheWatchdogFa
     EXPECT_FLOAT_EQ(o.hip_torque_Nm, before.hip_torque_Nm) << k;  // degrade: hold, at most 9 cycles
     EXPECT_EQ(node.state(), NodeState::Idle) << k;
   }
-  expect_safe_state(cycle());
+  expect_quick_stop(cycle());
   EXPECT_EQ(node.telemetry().fault_flags, kFaultHipFbTimeout);
   EXPECT_EQ(node.telemetry().hip_held_cycles, 9u);
 }
@@ -125,7 +136,7 @@ TEST_F(FirmwareFaultTest, ADriveThatLostItsCommandsFaultsTheFirmwareAtOnce) {
   idle();
   robot.drive_state = TRUNK_CAN_HIP_FB_DRIVE_STATE_COMMAND_TIMEOUT_CHOICE;
   const FirmwareOutputs o = cycle();
-  expect_safe_state(o);
+  expect_quick_stop(o);
   EXPECT_EQ(node.telemetry().fault_flags, kFaultCommandLink);
   EXPECT_EQ(o.emcy.error_code, kEmcyRpdoTimeout);
 }
@@ -138,7 +149,7 @@ TEST_F(FirmwareFaultTest, ADriveWhoseTorqueDoesNotFollowFaultsAfter20Cycles) {
     cycle();
     ASSERT_EQ(node.state(), NodeState::Idle) << k;
   }
-  expect_safe_state(cycle());
+  expect_quick_stop(cycle());
   EXPECT_EQ(node.telemetry().fault_flags, kFaultHipTorqueTracking);
 }
 
@@ -150,8 +161,12 @@ TEST_F(FirmwareFaultTest, TheStringLosingItsTensionFaultsAfter100Cycles) {
     cycle();
     ASSERT_EQ(node.state(), NodeState::Idle) << k;
   }
-  expect_safe_state(cycle());
+  robot.hip_angle_rad = 0.01;
+  const FirmwareOutputs o = cycle();
+  expect_hip_kept(o, FaultReactionKind::HoldFourLegs);
   EXPECT_EQ(node.telemetry().fault_flags, kFaultTensionTracking);
+  EXPECT_NEAR(o.hip_torque_Nm, pd_torque(), 0.06);  // still the PD toward theta_d = 0
+  EXPECT_NEAR(o.winch_tension_N, 2000.0, 0.05);     // open loop: the tension sensor may be what failed
 }
 
 TEST_F(FirmwareFaultTest, HostCommandsFasterThanTheirMinimumIntervalAreNotAppliedButAbortAlwaysIs) {
@@ -169,7 +184,7 @@ TEST_F(FirmwareFaultTest, HostCommandsFasterThanTheirMinimumIntervalAreNotApplie
   EXPECT_EQ(o.emcy.error_code, kEmcyProtocol);
   robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE);
   o = cycle();
-  expect_safe_state(o);
+  expect_hip_kept(o, FaultReactionKind::ReturnToFourLegs);  // an abort in the swing: back to four legs
   // After the interval the host's reset is applied and clears the fault and the warning.
   for (int k = 0; k < 100; ++k) cycle();
   robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);
@@ -184,7 +199,7 @@ TEST_F(FirmwareFaultTest, AFaultStaysLatchedWhenTheInputsRecoverUntilTheHostRese
   for (int j = 0; j < 3; ++j) cycle();
   ASSERT_EQ(node.state(), NodeState::Fault);
   robot.hip_angle_invalid = false;
-  for (int k = 0; k < 500; ++k) expect_safe_state(cycle());
+  for (int k = 0; k < 500; ++k) expect_quick_stop(cycle());
   robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);
   cycle();
   EXPECT_EQ(node.state(), NodeState::Idle);

@@ -292,18 +292,29 @@ TEST_F(FirmwareNodeTest, UnknownIdsAndWrongDlcAreCountedAndReported) {
   EXPECT_EQ(node.state(), NodeState::Idle);
 }
 
-// The safe state as seen on the bus.
-void expect_safe_outputs(const FirmwareOutputs& o) {
+// The fault reactions as seen on the bus (fault_reaction.hpp): heartbeats go on with the fault bit, the trunk
+// stiff at K_high. The hip loop lost: the drive's quick stop, no torque.
+void expect_common_fault_outputs(const FirmwareOutputs& o) {
   ASSERT_TRUE(o.have_hip && o.have_winch && o.have_hb);
-  EXPECT_EQ(o.hip_torque_Nm, 0.0f);
-  EXPECT_EQ(o.hip_enable, 0);
   EXPECT_NEAR(o.winch_tension_N, tension_for(5000.0), 0.05);  // K_high
   EXPECT_EQ(o.winch_enable, 1);
   EXPECT_EQ(o.hb.fault, 1);
   EXPECT_EQ(o.hb.nmt_state, TRUNK_CAN_HB_FW_NMT_STATE_OPERATIONAL_CHOICE);  // heartbeats go on
 }
+void expect_quick_stop_outputs(const FirmwareOutputs& o) {
+  expect_common_fault_outputs(o);
+  EXPECT_EQ(o.hip_torque_Nm, 0.0f);
+  EXPECT_EQ(o.hip_enable, 0);
+  EXPECT_EQ(o.hip_quick_stop, 1);
+}
+// The hip loop intact: the hip is kept (enabled, under the PD), never dropped.
+void expect_hip_kept_outputs(const FirmwareOutputs& o) {
+  expect_common_fault_outputs(o);
+  EXPECT_EQ(o.hip_enable, 1);
+  EXPECT_EQ(o.hip_quick_stop, 0);
+}
 
-TEST_F(FirmwareNodeTest, MissingSyncFaultsAfterTheTimeoutIntoTheSafeState) {
+TEST_F(FirmwareNodeTest, MissingSyncFaultsAfterTheTimeoutIntoTheDrivesQuickStop) {
   settle();
   robot.start(200, 0.15, 5000);
   cycles(100);
@@ -315,7 +326,7 @@ TEST_F(FirmwareNodeTest, MissingSyncFaultsAfterTheTimeoutIntoTheSafeState) {
   }
   FirmwareOutputs o = cycle();  // the 10th cycle without SYNC
   EXPECT_EQ(node.state(), NodeState::Fault);
-  expect_safe_outputs(o);
+  expect_quick_stop_outputs(o);
   ASSERT_TRUE(o.have_emcy);
   EXPECT_EQ(o.emcy.error_code, kEmcyHeartbeatTimeout);
   EXPECT_EQ(o.emcy.fault_flags, kFaultSyncTimeout);
@@ -326,7 +337,7 @@ TEST_F(FirmwareNodeTest, MissingSyncFaultsAfterTheTimeoutIntoTheSafeState) {
   EXPECT_EQ(o.status.fault_flags, kFaultSyncTimeout);
   for (int k = 0; k < 50; ++k) {
     o = cycle();
-    expect_safe_outputs(o);
+    expect_quick_stop_outputs(o);
     EXPECT_FALSE(o.have_emcy);  // nothing new
   }
 }
@@ -362,7 +373,13 @@ TEST_F(FirmwareNodeTest, EachMissingSensorFaultsWithItsFlag) {
     const FirmwareOutputs o = one();
     EXPECT_EQ(n.state(), NodeState::Fault) << c.flag;
     EXPECT_EQ(n.telemetry().fault_flags, c.flag);
-    expect_safe_outputs(o);
+    if (hip_loop_lost(c.flag)) {
+      expect_quick_stop_outputs(o);
+      EXPECT_EQ(n.telemetry().reaction, FaultReactionKind::DriveQuickStop) << c.flag;
+    } else {  // the winch's or the posture's feedback: the hip holds the four-legged posture
+      expect_hip_kept_outputs(o);
+      EXPECT_EQ(n.telemetry().reaction, FaultReactionKind::HoldFourLegs) << c.flag;
+    }
     EXPECT_EQ(o.status.fault_flags, c.flag);
     EXPECT_EQ(o.emcy.error_code, kEmcyHeartbeatTimeout);
   }
@@ -398,14 +415,15 @@ TEST_F(FirmwareNodeTest, FaultsResetOnceTheRobotIsBackAndReturnIfItIsNot) {
   EXPECT_EQ(node.state(), NodeState::Idle);
 }
 
-TEST_F(FirmwareNodeTest, AbortDuringTheTransitionGoesToTheSafeStateAtOnce) {
+TEST_F(FirmwareNodeTest, AbortDuringTheSwingReturnsToFourLegsAtOnce) {
   settle();
   robot.start(200, 0.15, 5000);
   cycles(50);
   robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE);
   const FirmwareOutputs o = cycle();
   EXPECT_EQ(node.state(), NodeState::Fault);
-  expect_safe_outputs(o);
+  expect_hip_kept_outputs(o);  // an abort leaves the hip's loop intact: in the swing, back to four legs
+  EXPECT_EQ(node.telemetry().reaction, FaultReactionKind::ReturnToFourLegs);
   EXPECT_EQ(o.emcy.error_code, kEmcyDeviceSpecificAbort);
   EXPECT_EQ(o.status.fault_flags, kFaultHostAbort);
 }
@@ -417,7 +435,7 @@ TEST_F(FirmwareNodeTest, DriveAndWinchFaultsFromFeedbackOrEmergencyFrames) {
   EXPECT_EQ(node.state(), NodeState::Fault);
   EXPECT_EQ(node.telemetry().fault_flags, kFaultHipDrive);
   EXPECT_EQ(o.emcy.error_code, kEmcyExternalError);
-  expect_safe_outputs(o);
+  expect_quick_stop_outputs(o);
 
   InMemoryBus b({2, 64, 0});
   FakeRobot r(b.port(1));
@@ -467,7 +485,7 @@ TEST(FirmwareNodeConfig, AnInvalidCalibrationFaultsAtInitAndCannotBeReset) {
   node.poll();
   node.step();
   FirmwareOutputs o = robot.read_outputs();
-  expect_safe_outputs(o);
+  expect_quick_stop_outputs(o);
   ASSERT_TRUE(o.have_emcy);
   EXPECT_EQ(o.emcy.error_code, kEmcySoftwareConfig);
   EXPECT_EQ(o.status.fault_flags, kFaultConfigInvalid);

@@ -41,6 +41,7 @@ struct FirmwareOutputs {
   bool have_hip = false, have_winch = false, have_hb = false, have_status = false, have_emcy = false;
   float hip_torque_Nm = 0.0f;
   uint8_t hip_enable = 0;
+  uint8_t hip_quick_stop = 0;
   uint8_t hip_counter = 0;
   can::E2EStatus hip_e2e = can::E2EStatus::Initial;
   float winch_tension_N = 0.0f;
@@ -148,6 +149,7 @@ class FakeRobot {
         o.have_hip = true;
         o.hip_torque_Nm = trunk_can_hip_cmd_torque_cmd_decode(h.torque_cmd);
         o.hip_enable = h.enable;
+        o.hip_quick_stop = h.quick_stop;
         o.hip_counter = h.alive_counter;
         o.hip_e2e = hip_rx_.check(f.data, f.dlc);
         last_hip_torque_cmd_Nm_ = h.enable ? o.hip_torque_Nm : 0.0;

@@ -50,6 +50,8 @@ struct FirmwareTelemetry {
   float tension_command_N = 0.0f;
   float hip_torque_cmd_Nm = 0.0f;  // as put in HIP_CMD (before its 0.1 N·m quantisation)
   bool hip_enable = false;
+  bool hip_quick_stop = false;        // HIP_CMD QuickStop: the drive damps the hip (fault_reaction.hpp)
+  FaultReactionKind reaction = FaultReactionKind::None;  // in Fault: what the reaction does
   bool hip_torque_saturated = false;  // the configured torque limit acted
   bool hip_pd_invalid = false;        // the PD law had unusable input: torque 0
   bool tension_saturated = false;

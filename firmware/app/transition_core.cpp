@@ -2,10 +2,19 @@
 
 #include <cmath>
 
+#include "controllers/duration_us.hpp"
+
 namespace trunk::fw {
 
 namespace {
 constexpr float kUsToS = 1.0e-6f;
+
+HipPdController::Config return_pd_config(const FirmwareConfig& c) {
+  HipPdController::Config pd = c.hip_pd;
+  const float limit = c.fault_reaction.return_torque_limit_Nm;
+  if (!(pd.torque_limit_Nm > 0.0f) || pd.torque_limit_Nm > limit) pd.torque_limit_Nm = limit;
+  return pd;
+}
 }  // namespace
 
 TransitionCore::TransitionCore(const FirmwareConfig& config)
@@ -13,8 +22,23 @@ TransitionCore::TransitionCore(const FirmwareConfig& config)
       watchdog_(config.watchdog),
       trajectory_(config.trajectory),
       hip_pd_(config.hip_pd),
+      return_pd_(return_pd_config(config)),
       tension_loop_(config.tension_loop),
-      monitor_(config.monitor) {}
+      monitor_(config.monitor),
+      reaction_(config.fault_reaction) {}
+
+FaultPhase TransitionCore::phase_of_last_cycle() const {
+  switch (last_state_) {
+    case NodeState::Running: {
+      int64_t ts_us = 0;
+      duration_to_us(sm_.params().ts_s, ts_us);
+      return last_t_us_ < ts_us ? FaultPhase::Swing : FaultPhase::AfterSwing;
+    }
+    case NodeState::Hold:
+    case NodeState::Done: return FaultPhase::Upright;
+    default: return FaultPhase::Idle;
+  }
+}
 
 TransitionCore::InitResult TransitionCore::init() {
   InitResult result;
@@ -45,6 +69,7 @@ CmdResult TransitionCore::reset_faults() {
   if (result == CmdResult::Accepted) {
     watchdog_.reset();
     monitor_.reset();
+    reaction_.reset();
   }
   return result;
 }
@@ -70,8 +95,15 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   }
 
   // 1b. Plausibility of this cycle's readings against the previous cycle's commands.
+  // A reaction already under way: does it still control the hip (then its readings are watched)?
+  const float theta_max_rad = trajectory_.config().theta_max_rad;
+  if (state == NodeState::Fault && !reaction_.active()) {
+    reaction_.begin(phase_of_last_cycle(), last_t_us_, last_hip_angle_rad_, theta_max_rad);
+  }
+  const bool reaction_controls_hip =
+      state == NodeState::Fault && reaction_.config().graded && !hip_loop_lost(sm_.fault_flags());
   FaultMonitor::Inputs mi;
-  mi.watching = state != NodeState::Boot && state != NodeState::Fault;
+  mi.watching = state != NodeState::Boot && (state != NodeState::Fault || reaction_controls_hip);
   mi.dt_s = static_cast<float>(config_.control_period_us) * kUsToS;
   mi.hip_fresh = sensors.arrived.hip_fb_seen;
   mi.hip_angle_rad = sensors.hip_angle_rad;
@@ -97,24 +129,40 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   }
 
   // 3. Set-points.
+  FaultReaction::Outputs reaction{};
+  if (state == NodeState::Fault) {
+    if (!reaction_.active()) reaction_.begin(phase_of_last_cycle(), last_t_us_, last_hip_angle_rad_, theta_max_rad);
+    reaction = reaction_.step(sm_.fault_flags(), config_.control_period_us);
+  }
+  out.reaction = reaction.kind;
   const bool safe = state == NodeState::Fault || state == NodeState::Boot;
+  const bool controlling = !safe || reaction.hip_controlled;
   out.theta_d_rad = safe ? 0.0f : theta_d_rad;
   out.stiffness_setpoint_Nm_per_rad = params.k_high;
   if (state == NodeState::Running || state == NodeState::Hold) {
     out.stiffness_setpoint_Nm_per_rad = schedule_.stiffness_at(sm_.t_us());
   }
+  if (reaction.hip_controlled) {
+    out.theta_d_rad = reaction.theta_d_rad;
+    if (reaction.finish_clock) {  // the started run's schedules, on the run's clock
+      out.theta_d_rad = trajectory_.sample(reaction.finish_t_us, params.ts_s).angle_rad;
+      out.stiffness_setpoint_Nm_per_rad = schedule_.stiffness_at(reaction.finish_t_us);
+    }
+  }
 
   // 4. Controllers.
-  out.hip_enable = !safe;
-  if (!safe && !mo.hip_usable && have_last_ && last_hip_enable_) {
+  out.hip_enable = controlling;
+  out.hip_quick_stop = reaction.quick_stop;
+  if (controlling && !mo.hip_usable && have_last_ && last_hip_enable_) {
     out.hip_torque_Nm = last_hip_torque_Nm_;  // degrade: hold, never a stale or implausible reading
     out.hip_held = true;
-  } else if (!safe) {
+  } else if (controlling) {
     HipPdController::Inputs in;
     in.angle_rad = mo.hip_angle_rad;
     in.velocity_rad_s = mo.hip_velocity_rad_s;
     in.target_angle_rad = out.theta_d_rad;
-    const HipPdController::Outputs pd = hip_pd_.step(in);
+    const HipPdController& pd_law = reaction.torque_limit_Nm > 0.0f ? return_pd_ : hip_pd_;
+    const HipPdController::Outputs pd = pd_law.step(in);
     out.hip_torque_Nm = pd.torque_Nm;
     out.hip_torque_saturated = pd.saturated;
     out.hip_pd_invalid = pd.invalid;
@@ -136,6 +184,12 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
     out.winch_tension_N = loop.command_N;
     out.tension_saturated = loop.saturated;
   }
+  if (state != NodeState::Fault) {
+    last_state_ = state;
+    last_t_us_ = sm_.t_us();
+  }
+  if (mo.hip_usable) last_hip_angle_rad_ = mo.hip_angle_rad;
+  last_reaction_ = reaction.kind;
   have_last_ = true;
   last_hip_enable_ = out.hip_enable;
   last_hip_torque_Nm_ = out.hip_torque_Nm;

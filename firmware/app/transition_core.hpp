@@ -9,9 +9,15 @@
 //      used, and a condition that persists latches its fault too.
 //   2. The state machine's cycle: this cycle's state and transition time t.
 //   3. Set-points by state: Idle θd = 0, K = K_high; Running/Hold θd = HipTrajectory(t),
-//      K = StiffnessSchedule(t); Done θd = θmax, K = K_high; Fault/Boot: K = K_high (safe state).
+//      K = StiffnessSchedule(t); Done θd = θmax, K = K_high; Boot: K = K_high, the hip disabled;
+//      Fault: the graded reaction (fault_reaction.hpp) — the hip held, brought back to four legs or
+//      the transition finished (K(t) of the run) while the hip's loop is intact, else the drive's
+//      quick stop; K = K_high unless finishing.
 //      K is the trunk's stiffness set-point [N·m/rad] (K_low … K_high), not the hip's gain.
-//   4. Controllers: τ = HipPdController(θ, θ̇, θd), enabled — in Fault/Boot τ = 0, disabled.
+//      The plausibility checks go on in Fault as long as the reaction controls the hip, so that a
+//      hip fault on the way escalates it to the quick stop.
+//   4. Controllers: τ = HipPdController(θ, θ̇, θd), enabled (torque-limited on a return to four
+//      legs) — in Boot and in a reaction that does not control the hip τ = 0, disabled.
 //      Without a fresh plausible hip reading this cycle (HIP_FB lost, rejected or implausible) the
 //      previous cycle's torque is held (degrade: no stale value goes into the law; the watchdog or
 //      the plausibility check ends it within 10 / 3 cycles).
@@ -29,6 +35,7 @@
 
 #include "app/fault_flags.hpp"
 #include "app/fault_monitor.hpp"
+#include "app/fault_reaction.hpp"
 #include "app/firmware_config.hpp"
 #include "app/transition_state_machine.hpp"
 #include "app/watchdog.hpp"
@@ -58,6 +65,7 @@ struct SensorSnapshot {
 struct Commands {
   float hip_torque_Nm = 0.0f;
   bool hip_enable = false;
+  bool hip_quick_stop = false;       // the drive's own damping quick stop (a fault of the hip's loop)
   float winch_tension_N = 0.0f;      // the winch is always enabled: the trunk stays stiff
   FaultFlags new_faults = 0;         // latched by this cycle's watchdogs and not latched before
 
@@ -69,6 +77,7 @@ struct Commands {
   bool tension_saturated = false;
   bool tension_lookup_clamped = false;  // K fell (by rounding) outside the table: its end's tension used
   bool hip_held = false;                // no usable hip reading: the previous torque held (degrade)
+  FaultReactionKind reaction = FaultReactionKind::None;  // in Fault: what the reaction does
 };
 
 class TransitionCore {
@@ -101,8 +110,10 @@ class TransitionCore {
   int64_t t_us() const { return sm_.t_us(); }
   const TransitionStateMachine::Params& params() const { return sm_.params(); }
   const FaultMonitor::Counters& monitor_counters() const { return monitor_.counters(); }
+  FaultReactionKind reaction() const { return last_reaction_; }
 
  private:
+  FaultPhase phase_of_last_cycle() const;
   FirmwareConfig config_;
   bool initialized_ = false;
   CalibrationTable calibration_{};
@@ -110,9 +121,11 @@ class TransitionCore {
   Watchdog watchdog_;
   HipTrajectory trajectory_;
   HipPdController hip_pd_;
+  HipPdController return_pd_;  // the same law, torque-limited for the return to four legs
   StiffnessSchedule schedule_{};
   TensionLoop tension_loop_;
   FaultMonitor monitor_;
+  FaultReaction reaction_;
   // The previous cycle's commands (held in degrade, compared by the monitor).
   bool have_last_ = false;
   bool last_hip_enable_ = false;
@@ -120,6 +133,11 @@ class TransitionCore {
   bool last_loop_closed_ = false;
   float last_tension_setpoint_N_ = 0.0f;
   float last_tension_command_N_ = 0.0f;
+  // The last cycle before a fault, where the reaction starts from.
+  NodeState last_state_ = NodeState::Boot;
+  int64_t last_t_us_ = 0;
+  float last_hip_angle_rad_ = 0.0f;  // the last usable hip reading
+  FaultReactionKind last_reaction_ = FaultReactionKind::None;
 };
 
 }  // namespace trunk::fw

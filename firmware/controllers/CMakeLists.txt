@@ -4,6 +4,7 @@
 set(TRUNK_FW_CONTROLLERS_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/calibration_table.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/hip_pd_controller.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/hip_move_trajectory.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/hip_trajectory.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/stiffness_schedule.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/tension_loop.cpp
@@ -21,6 +22,7 @@ add_executable(trunk_fw_controllers_test
   calibration_table_test.cpp
   duration_us_test.cpp
   hip_pd_controller_test.cpp
+  hip_move_trajectory_test.cpp
   hip_trajectory_test.cpp
   stiffness_schedule_test.cpp
   tension_loop_test.cpp

@@ -201,8 +201,20 @@ class Harness {
       violated("HIP_CMD torque above the configured limit", s, cycle_);
     }
     if (!std::isfinite(node_.telemetry().hip_torque_cmd_Nm)) violated("telemetry torque not finite", s, cycle_);
-    if ((s == NodeState::Fault || s == NodeState::Boot) && (h.torque_cmd != 0 || h.enable != 0)) {
-      violated("torque or Enable not 0 in Fault/Boot", s, cycle_);
+    // Boot, or a fault that took the hip's loop (fault_reaction.hpp): no torque, no Enable; the quick stop
+    // whenever a hip-lost flag is latched. A hip-intact reaction keeps the hip enabled under the PD.
+    const FaultReactionKind reaction = node_.telemetry().reaction;
+    const bool hip_dropped = s == NodeState::Boot || (s == NodeState::Fault && (reaction == FaultReactionKind::DriveQuickStop ||
+                                                                                reaction == FaultReactionKind::ZeroTorque));
+    if (hip_dropped && (h.torque_cmd != 0 || h.enable != 0)) violated("torque or Enable not 0 with the hip loop lost", s, cycle_);
+    if (s == NodeState::Fault && hip_loop_lost(node_.telemetry().fault_flags) &&
+        config_.fault_reaction.graded && (h.quick_stop != 1 || h.enable != 0)) {
+      violated("a hip-lost fault without the drive's quick stop", s, cycle_);
+    }
+    if (s != NodeState::Fault && h.quick_stop != 0) violated("QuickStop outside Fault", s, cycle_);
+    if (s == NodeState::Fault && reaction == FaultReactionKind::ReturnToFourLegs &&
+        std::fabs(torque_Nm) > config_.fault_reaction.return_torque_limit_Nm + 0.05f + 1e-3f) {
+      violated("the return to four legs above its torque limit", s, cycle_);
     }
   }
 

@@ -233,6 +233,7 @@ void write_status(const Options& o, const FirmwareNode& node, const CycleRunner:
   j["wall_s"] = wall_s;
   j["state"] = trunk::fw::to_string(node.state());
   j["fault_flags"] = t.fault_flags;
+  j["fault_reaction"] = trunk::fw::to_string(t.reaction);
   j["last_cmd_result"] = trunk::fw::to_string(t.last_cmd_result);
   j["host_commands"] = t.host_commands;
   j["cycles"] = t.cycle;
