@@ -74,4 +74,17 @@ inline constexpr double kCalibrationStiffness_Nm_rad[2] = {
     static_cast<double>(fw::kDefaultCalibrationStiffness_Nm_per_rad[1])};
 inline constexpr double kTensionTau_s = 0.0;  // [choice] winch first-order lag; 0 = ideal (the article)
 
+// The hip drive's fallback, as a physical drive would be configured (beyond model.md): the damping of its
+// quick stop on its command timeout, in its fault state or when commanded (HIP_CMD QuickStop), and the
+// standstill at which it then turns its power stage off (the dynamic brake goes on damping any motion).
+inline constexpr double kDriveQuickStopDamping_Nms_rad = 300.0;
+inline constexpr double kDriveStandstillSpeed_rad_s = 0.02;
+inline constexpr uint32_t kDriveStandstillCycles = 200;
+// What the drive can give to its damping: its peak torque (the hip's ~1 400 N.m); faster than
+// limit / D the damping torque saturates there.
+inline constexpr double kDriveDampingTorqueLimit_Nm = 1400.0;
+// The twin steps that damping explicitly at its physics step: D * dt at most this, N.m.s^2/rad (measured on
+// model A: 300 x 1 ms is stable; 500 x 1 ms limit-cycles at the drive's torque limit).
+inline constexpr double kDriveDampingStepMax_Nms2_rad = 0.3;
+
 }  // namespace trunk::sim

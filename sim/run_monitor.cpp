@@ -40,6 +40,11 @@ void RunMonitor::observe_step(const StepObservation& obs) {
   if (obs.fall_point_touching != nullptr) {
     fail(obs.fall_point_x_m > obs.heel_x_m ? RunOutcome::FellForward : RunOutcome::FellBackward, t,
          obs.fall_point_touching);
+    result_.impact_point_speed_m_s = obs.fall_point_speed_m_s;
+    result_.impact_head_speed_m_s = obs.head_speed_m_s;
+    if (obs.joint_speed_m_s != nullptr) {
+      result_.impact_joint_speed_m_s.assign(obs.joint_speed_m_s, obs.joint_speed_m_s + config_.trunk_joints + 1);
+    }
     return;
   }
   if (config_.lower_body_pitch_limit_rad > 0.0 && std::fabs(obs.lower_body_pitch_rad) > config_.lower_body_pitch_limit_rad) {

@@ -44,7 +44,16 @@ struct RunResult {
                                           // the last settling cycle; instantaneous if settle_s = 0)
   int64_t physics_steps = 0;
   int64_t cycles = 0;
-  std::string trajectory_sha256;  // filled by Twin::result()
+  // A fall's landing (outcome fell_*, a point touched): speeds at the step it touched, m/s, of the point
+  // that touched, of the head and of each trunk joint (the hip first, then joints 1..n-1).
+  std::optional<double> impact_point_speed_m_s;
+  std::optional<double> impact_head_speed_m_s;
+  std::vector<double> impact_joint_speed_m_s;
+  // Filled by Twin::result(): the trajectory's hash, the trunk's hip->head line above the horizontal at
+  // the end (rad: 0 on four legs, pi/2 upright) and whether the stand (support) was still under the robot.
+  std::string trajectory_sha256;
+  double end_trunk_pitch_rad = 0.0;
+  bool end_support_active = false;
 };
 
 struct MonitorConfig {
@@ -72,6 +81,11 @@ struct StepObservation {
   bool support_loaded = false;           // any support point carries a force
   const char* fall_point_touching = nullptr;  // name of the first fall-detection point below ground, if any
   double fall_point_x_m = 0.0;
+  // Only with fall_point_touching: speeds (m/s) of that point, the head, the hip and the trunk joints
+  // (trunk_joints + 1 values, the hip first).
+  double fall_point_speed_m_s = 0.0;
+  double head_speed_m_s = 0.0;
+  const double* joint_speed_m_s = nullptr;
 };
 
 class RunMonitor {

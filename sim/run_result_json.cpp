@@ -1,5 +1,7 @@
 #include "run_result_json.hpp"
 
+#include "robot_constants.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -59,6 +61,19 @@ Json run_json(const RunResult& run, const TwinConfig& tw, const RunJsonExtras& x
   p["dt_support"] = tw.dt_support_s;
   p["control_period_us"] = std::llround(tw.control_period_s * 1e6);
   return j;
+}
+
+void add_end_posture_json(nlohmann::ordered_json& j, const RunResult& run, const std::string& drive_state) {
+  j["drive_state"] = drive_state;
+  j["end_trunk_pitch_deg"] = run.end_trunk_pitch_rad * 180.0 / kPi;
+  j["end_support_active"] = run.end_support_active;
+  nlohmann::ordered_json impact = nullptr;
+  if (run.impact_point_speed_m_s) {
+    impact = {{"point_speed_m_s", *run.impact_point_speed_m_s},
+              {"head_speed_m_s", run.impact_head_speed_m_s.value_or(0.0)},
+              {"joint_speed_m_s", run.impact_joint_speed_m_s}};
+  }
+  j["impact"] = impact;
 }
 
 std::string json_text(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }

@@ -31,6 +31,11 @@ struct RunJsonExtras {
 // The run's object: "outcome", "success", ..., "params": {...}; add further keys to it, then json_text().
 nlohmann::ordered_json run_json(const RunResult& run, const TwinConfig& twin, const RunJsonExtras& extras);
 
+// How a faulted run left the robot (the fault matrix's end posture): "drive_state" (the hip drive's, DBC
+// HIP_FB.DriveState name), "end_trunk_pitch_deg", "end_support_active", "impact" (null, or the speeds where
+// something touched the ground: point, head, joints).
+void add_end_posture_json(nlohmann::ordered_json& j, const RunResult& run, const std::string& drive_state);
+
 // A document as one line of JSON text; a string that is not UTF-8 gets U+FFFD instead of an exception.
 std::string json_text(const nlohmann::ordered_json& j);
 

@@ -61,6 +61,7 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
       if (p.is_fall && obs.fall_point_touching == nullptr) {
         obs.fall_point_touching = p.name.c_str();
         obs.fall_point_x_m = x;
+        obs.fall_point_speed_m_s = std::hypot(vx, vy);
       }
       if (p.body == 0 ? implicit_heavy : implicit_light) {  // solved after the free motion
         solver.add_point(pi, b, x, y, h, vx, vy);
@@ -95,7 +96,16 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
     link.m_appliedForce.setValue(body_fx_[b], body_fy_[b], 0);
     link.m_appliedTorque.setValue(0, 0, body_tz_[b]);
   }
-  mb_->getLink(1).m_jointTorque[0] = hip_torque_Nm_;
+  // The drive's damping quick stop: its own fast loop on its rate, at every physics step (explicit: D dt
+  // stays far below the hip's inertia), saturated at the torque the drive can give.
+  double hip_torque_applied_Nm = hip_torque_Nm_;
+  if (hip_damping_Nms_rad_ > 0.0) {
+    const double damping_Nm = std::clamp(-hip_damping_Nms_rad_ * (k.omega[1] - k.omega[0]), -hip_damping_limit_Nm_,
+                                         hip_damping_limit_Nm_);
+    hip_torque_applied_Nm += damping_Nm;
+    hip_damping_torque_sum_Nm_ += damping_Nm;
+  }
+  mb_->getLink(1).m_jointTorque[0] = hip_torque_applied_Nm;
   for (size_t i = 0; i + 1 < n_links_; ++i) mb_->getLink(static_cast<int>(i) + 2).m_jointTorque[0] = joint_torque_[i];
 
   // The implicit solve's first half needs only the step's start: before the ABA, whose long independent
@@ -128,7 +138,7 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
 
   // Monitor: only what it still needs (the whole-body COM is skipped once the run is known dynamic).
   if (!monitor_.finished()) {
-    obs.hip_torque_Nm = hip_torque_Nm_;
+    obs.hip_torque_Nm = hip_torque_applied_Nm;
     obs.trunk_joint_torque_Nm = joint_torque_.data();
     obs.heel_x_m = heel_x;
     obs.toe_x_m = toe_x;
@@ -139,6 +149,14 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
     obs.head_y_m = k.oy[n_links_] + k.sin_a[n_links_] * L_last;
     obs.lower_body_pitch_rad = k.angle[0];
     obs.support_loaded = support_loaded;
+    if (obs.fall_point_touching != nullptr) {  // the landing: how hard (the run ends here)
+      const double om = k.omega[n_links_];
+      obs.head_speed_m_s = std::hypot(k.ovx[n_links_] - om * k.sin_a[n_links_] * L_last,
+                                      k.ovy[n_links_] + om * k.cos_a[n_links_] * L_last);
+      impact_speed_.resize(n_links_);
+      for (size_t b = 1; b <= n_links_; ++b) impact_speed_[b - 1] = std::hypot(k.ovx[b], k.ovy[b]);
+      obs.joint_speed_m_s = impact_speed_.data();
+    }
     if (monitor_.result().is_static && t_s >= 0.0) {
       double mx = inertia_.lower_body.mass_kg * k.cx[0];
       for (size_t b = 1; b < nb; ++b) mx += inertia_.trunk_links[b - 1].mass_kg * k.cx[b];
@@ -154,8 +172,15 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
 void Twin::step_cycle(const CycleInputs& in) {
   if (!std::isfinite(in.hip_torque_Nm)) throw std::invalid_argument("hip torque command is not finite");
   if (!std::isfinite(in.tension_command_N)) throw std::invalid_argument("tension command is not finite");
+  if (!(in.hip_damping_Nms_rad >= 0.0) || !std::isfinite(in.hip_damping_Nms_rad)) {
+    throw std::invalid_argument("hip damping must be a finite number >= 0");
+  }
   maybe_hash_initial();
   hip_torque_Nm_ = in.hip_torque_Nm;
+  if (!(in.hip_damping_limit_Nm > 0.0)) throw std::invalid_argument("hip damping limit must be > 0");
+  hip_damping_Nms_rad_ = in.hip_damping_Nms_rad;
+  hip_damping_limit_Nm_ = in.hip_damping_limit_Nm;
+  hip_damping_torque_sum_Nm_ = 0.0;
   const double cmd = std::fmin(std::fmax(in.tension_command_N, 0.0), config_.tension_max_N);
   tension_command_saturated_ = cmd != in.tension_command_N;
   tension_command_N_ = cmd;
@@ -175,13 +200,16 @@ void Twin::step_cycle(const CycleInputs& in) {
   const WinchLag winch(config_.tension_tau_s, dt);
   for (int j = 0; j < n; ++j) {
     const double t = t0 + j * dt;
-    if (support_active_ && config_.remove_support_at_ts && t >= config_.ts_s - kTimeTolerance_s) {
+    if (support_active_ && config_.remove_support_at_ts && in.support_release && t >= config_.ts_s - kTimeTolerance_s) {
       support_active_ = false;
     }
     tension_N_ = winch.step(tension_N_, tension_command_N_);
     stiffness_now_ = config_.calibration.stiffness_Nm_rad(tension_N_);
     physics_step(t, dt, stiffness_now_);
   }
+  // What the drive applied over the cycle (the sensors' and the trace's hip torque); without damping the
+  // command itself, bit for bit.
+  if (hip_damping_Nms_rad_ > 0.0) hip_torque_Nm_ += hip_damping_torque_sum_Nm_ / n;
   ++cycle_;
   monitor_.count_cycle();
   update_sensors();
@@ -248,6 +276,13 @@ bool Twin::finished() const {
 RunResult Twin::result() const {
   RunResult r = monitor_.result();
   r.trajectory_sha256 = trajectory_sha256();
+  Kinematics k;
+  k.resize(n_links_ + 1);
+  read_kinematics(k);
+  const double L_last = config_.robot.trunk.link_length_m.back();
+  r.end_trunk_pitch_rad = std::atan2(k.oy[n_links_] + k.sin_a[n_links_] * L_last - k.oy[1],
+                                     k.ox[n_links_] + k.cos_a[n_links_] * L_last - k.ox[1]);
+  r.end_support_active = support_active_;
   if (finished() || r.outcome == RunOutcome::Running) r.t_end_s = time_s();
   return r;
 }

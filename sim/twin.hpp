@@ -40,6 +40,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -54,10 +55,19 @@ namespace trunk::sim {
 
 class ImplicitContactSolver;
 
-// What the firmware commands for one control cycle; both held constant over the cycle.
+// What the robot's actuators apply over one control cycle (the firmware's commands, held constant over
+// the cycle, and what the drive does by itself), and the operator's hand on the stand.
 struct CycleInputs {
   double hip_torque_Nm = 0.0;      // must be finite
   double tension_command_N = 0.0;  // must be finite; the winch saturates it to [0, tension_max_N]
+  // The hip drive's damping quick stop, -D * hip rate on top of the torque (>= 0, finite): the drive's own
+  // fast loop, at every physics step (a 1 kHz zero-order hold of a stiff D would not be stable).
+  double hip_damping_Nms_rad = 0.0;
+  // What the drive can give to that damping, |D * rate| <= it (> 0; infinity: no limit).
+  double hip_damping_limit_Nm = std::numeric_limits<double>::infinity();
+  // The operator pulls the stand (the support) at Ts only from a robot whose firmware runs the transition:
+  // false keeps it down over this cycle (model.md, Contacts: support).
+  bool support_release = true;
 };
 
 // What the robot's nodes measure at a cycle boundary (the SYNC instant).
@@ -66,7 +76,7 @@ struct SensorSample {
   double t_s = 0.0;             // time since the transition start (negative while settling)
   double hip_angle_rad = 0.0;
   double hip_velocity_rad_s = 0.0;
-  double hip_torque_Nm = 0.0;   // the drive's applied torque (the command of the cycle just ended)
+  double hip_torque_Nm = 0.0;   // the drive's applied torque over the cycle just ended (mean, its damping included)
   double tension_N = 0.0;       // string tension
   std::vector<double> link_pitch_rad;  // trunk link 1..n direction from +x, CCW, in (-pi, pi]
 };
@@ -235,7 +245,10 @@ class Twin {
   double tension_N_ = 0.0;
   double tension_command_N_ = 0.0;
   bool tension_command_saturated_ = false;
-  double hip_torque_Nm_ = 0.0;
+  double hip_torque_Nm_ = 0.0;        // the command, then (with damping) the cycle's mean applied torque
+  double hip_damping_Nms_rad_ = 0.0;  // the cycle's drive damping
+  double hip_damping_limit_Nm_ = 0.0;
+  double hip_damping_torque_sum_Nm_ = 0.0;
   bool support_active_ = false;
   int64_t upright_at_rest_since_cycle_ = -1;
   bool decided_ = false;
@@ -244,6 +257,7 @@ class Twin {
   TrajectoryHasher hasher_;
   SensorSample sensors_;
   std::vector<double> sample_;  // the trajectory-hash sample of the current cycle boundary
+  std::vector<double> impact_speed_;  // the hip's and trunk joints' speeds at a landing
 };
 
 }  // namespace trunk::sim

@@ -37,7 +37,62 @@ struct Options {
   SilConfig sil;
   bool json = false;
   std::string trace_path;
+  bool zero_torque_reaction = false;  // --fault-reaction zero-torque: the drive without its damping too
 };
+
+// The fault reaction's options (fault_reaction.hpp): the graded reaction with its two policies, or the
+// reaction before it (zero torque, the drive without its damping) for comparison.
+void add_reaction_options(CLI::App& app, Options& o) {
+  const std::string group = "fault reaction (firmware/app/fault_reaction.hpp)";
+  using Policy = trunk::fw::FaultReaction::Policy;
+  const auto policy = [](const std::string& flag, const std::string& word) {
+    if (word == "return") return Policy::ReturnToFourLegs;
+    if (word == "finish") return Policy::Finish;
+    throw std::invalid_argument(flag + " must be 'return' or 'finish', got '" + word + "'");
+  };
+  auto& reaction = o.sil.firmware.fault_reaction;
+  app.add_option_function<std::string>(
+         "--fault-reaction",
+         [&o, &reaction](const std::string& word) {
+           if (word == "graded") {
+             reaction.graded = true;
+           } else if (word == "zero-torque") {
+             reaction.graded = false;
+             o.zero_torque_reaction = true;
+           } else {
+             throw std::invalid_argument("--fault-reaction must be 'graded' or 'zero-torque', got '" + word + "'");
+           }
+         },
+         "graded: by what the fault leaves (hold, return or finish; the drive's quick stop when the hip\n"
+         "loop is lost); zero-torque: the hip dropped on every fault, the drive without its damping")
+      ->type_name("graded|zero-torque")
+      ->default_str("graded")
+      ->group(group);
+  app.add_option_function<std::string>(
+         "--swing-reaction", [&, policy](const std::string& w) { reaction.swing = policy("--swing-reaction", w); },
+         "a hip-intact fault while Running before Ts: return to four legs or finish the transition")
+      ->type_name("return|finish")
+      ->default_str(reaction.swing == Policy::Finish ? "finish" : "return")
+      ->group(group);
+  app.add_option_function<std::string>(
+         "--after-swing-reaction",
+         [&, policy](const std::string& w) { reaction.after_swing = policy("--after-swing-reaction", w); },
+         "a hip-intact fault while Running from Ts on: return to four legs or finish the transition")
+      ->type_name("return|finish")
+      ->default_str(reaction.after_swing == Policy::Finish ? "finish" : "return")
+      ->group(group);
+  trunk::sim::add_number_option(app, "--drive-quick-stop-damping", "D",
+                                [&](double d) {
+                                  if (!(d >= 0.0) || !std::isfinite(d)) {
+                                    throw std::invalid_argument(
+                                        "--drive-quick-stop-damping must be a finite number >= 0 N.m.s/rad");
+                                  }
+                                  o.sil.drive_quick_stop_damping_Nms_rad = d;
+                                },
+                                "the hip drive's quick-stop damping, N.m.s/rad (its fallback; 0: zero torque)")
+      ->default_str(trunk::sim::cli_number_text(o.sil.drive_quick_stop_damping_Nms_rad))
+      ->group(group);
+}
 
 // The options of `trunk-sim run`: the twin's (twin_cli_options.hpp), the START's and the firmware's.
 void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
@@ -64,6 +119,7 @@ void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
                                 },
                                 "hip torque saturation, N.m (default: none)")
       ->group("firmware");
+  add_reaction_options(app, o);
   const std::string faults = "faults (KIND:TARGET[:KEY=VALUE,...]@START_S[+DURATION_S], t = 0 at the START)";
   app.add_option_function<std::vector<std::string>>(
          "--fault",
@@ -114,6 +170,7 @@ Options parse(int argc, char** argv) {
   } catch (const std::invalid_argument& e) {
     fail(e.what());
   }
+  if (o.zero_torque_reaction) o.sil.drive_quick_stop_damping_Nms_rad = 0.0;  // whatever else was given
   if (!twin_args.have_ts) fail("--ts is required (the transition time Ts in s)");
   if (!have_kp) {
     if (tw.robot.trunk.link_count() > 1) fail("--kp is required for a trunk with joints (K_low in N.m/rad)");

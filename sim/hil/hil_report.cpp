@@ -67,6 +67,7 @@ std::string report_json(const HilReport& r) {
     js["start_answer"] = r.start_answer;
   }
   if (!r.plant_faults.empty()) js["plant_faults_injected"] = faults::injections_json(r.plant_faults);
+  if (r.faulted) add_end_posture_json(js, r.run, r.drive_state);
   js["deadline_misses"] = r.deadline_misses;
   js["cycle_time_us"] = percentiles_json(r.sync_interval_us);
   js["cycle_jitter_us"] = percentiles_json(r.sync_interval_deviation_us);  // meaning per mode: hil_report.hpp

@@ -38,6 +38,8 @@ struct HilReport {
   bool lockstep_turns = false;                     // behind the fault gateway
   std::string start_answer;                        // turns: the firmware's answer to the START, as seen
   std::vector<faults::InjectionRecord> plant_faults;  // with --fault: what the nodes played
+  bool faulted = false;      // with --fault: the end posture's keys too (run_result_json.hpp)
+  std::string drive_state;   // the hip drive's at the end
   std::optional<HostStart> start;     // the host's START, as decoded from the bus
   int64_t start_wait_ms = 0;          // wall time the twin waited at t = 0
   uint64_t late_frames = 0, missing_frames = 0;

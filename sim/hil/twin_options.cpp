@@ -53,7 +53,16 @@ struct TwinCommandLine {
     app.add_flag("--realtime", realtime, "pace the cycles by the wall clock, zero-order hold of the last command")
         ->group(session);
     count("--drive-timeout-cycles", o.drive_timeout_cycles,
-          "drive/winch command timeout: zero torque after N silent cycles");
+          "drive/winch command timeout: the drive's quick stop after N silent cycles");
+    number("--drive-quick-stop-damping", "D",
+           [this](double v) {
+             if (!(v >= 0.0) || !std::isfinite(v)) {
+               throw HilOptionError("--drive-quick-stop-damping must be a finite number >= 0");
+             }
+             o.drive_quick_stop_damping_Nms_rad = v;
+           },
+           "the hip drive's quick-stop damping, N.m.s/rad (its fallback; 0: zero torque)",
+           o.drive_quick_stop_damping_Nms_rad);
     number("--wait-ms", "MS",
            [this](double v) {
              if (!(v > 0.0)) throw HilOptionError("--wait-ms must be > 0");

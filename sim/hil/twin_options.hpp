@@ -11,6 +11,7 @@
 
 #include "faults/fault_spec.hpp"
 #include "hil/bus_listen.hpp"
+#include "robot_constants.hpp"
 #include "twin_config.hpp"
 
 namespace trunk::sim {
@@ -31,6 +32,7 @@ struct TwinOptions {
   HilMode mode = HilMode::Lockstep;
   bool mode_given = false;
   uint32_t drive_timeout_cycles = 5;   // the drive's and the winch's command timeout (RobotNodes)
+  double drive_quick_stop_damping_Nms_rad = kDriveQuickStopDamping_Nms_rad;  // the drive's fallback; 0 = zero torque
   double wait_ms = 500.0;              // lockstep: longest wait for a cycle's commands
   double start_timeout_s = 60.0;       // longest wait at t = 0 for the host's START
   double time_scale = 1.0;             // realtime: wall µs per simulated µs (emulated machines)

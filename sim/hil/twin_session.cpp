@@ -91,7 +91,10 @@ struct TwinSession::Impl {
       if (opt.wait_sim_control && !server->wait_for_start(config)) break;
       try {
         check_ts_grid(config);
-        tc = std::make_unique<TwinCycle>(config, opt.drive_timeout_cycles, *port);
+        RobotNodesConfig nodes;
+        nodes.command_timeout_cycles = opt.drive_timeout_cycles;
+        nodes.quick_stop_damping_Nms_rad = opt.drive_quick_stop_damping_Nms_rad;
+        tc = std::make_unique<TwinCycle>(config, nodes, *port);
         if (!opt.faults.empty()) tc->set_plant_faults(opt.faults);
       } catch (const std::invalid_argument& e) {
         if (!opt.wait_sim_control) {
@@ -112,6 +115,8 @@ struct TwinSession::Impl {
       server->end_run();
       run.report.lockstep_turns = opt.lockstep_turns;
       if (!opt.faults.empty()) run.report.plant_faults = tc->nodes().plant_fault_records();
+      run.report.faulted = opt.lockstep_turns;  // behind the fault gateway
+      run.report.drive_state = drive_state_name(tc->nodes().hip_state());
       const HilReport& r = run.report;
       output(r);  // before the status: whoever sees "finished" finds the result written
       server->status(r.hil_ok ? "finished" : (r.stopped ? "stopped" : "failed"),

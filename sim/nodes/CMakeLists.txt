@@ -1,5 +1,5 @@
 # The robot's CAN nodes played by the twin (hip drive, winch + tension sensor, posture sensors).
-add_library(trunk_robot_nodes STATIC robot_nodes.cpp)
+add_library(trunk_robot_nodes STATIC robot_nodes.cpp stand_operator.cpp)
 target_include_directories(trunk_robot_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(trunk_robot_nodes PUBLIC trunk_fw_hal_api trunk_can_codec trunk_can_meta trunk_can_e2e trunk_faults)
 target_compile_options(trunk_robot_nodes PRIVATE ${TRUNK_WARNINGS})

@@ -62,6 +62,12 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
     }
   }
   hip_cmd_this_cycle_ = winch_cmd_this_cycle_ = false;
+  // The commanded quick stop's standstill, on the drive's own (motor-side) velocity.
+  if (hip_quick_stop_cmd_ && hip_ever_ && std::fabs(m.hip_velocity_rad_s) < config_.standstill_speed_rad_s) {
+    if (hip_still_cycles_ < config_.standstill_cycles) ++hip_still_cycles_;
+  } else {
+    hip_still_cycles_ = 0;
+  }
 
   double angle = m.hip_angle_rad, velocity = m.hip_velocity_rad_s, tension = m.tension_N;
   double pitch_buf[8] = {};
@@ -75,6 +81,7 @@ void RobotNodes::send_cycle_frames(const RobotMeasurement& m) {
     if (m.link_pitch_rad != nullptr) link_pitch = pitch_buf;
   }
 
+  stand_.on_cycle();
   uint8_t buf[8];
   trunk_can_sync_t sync{};
   sync.sync_counter = sync_counter_++;
@@ -154,6 +161,7 @@ void RobotNodes::on_frame(const fw::CanFrame& f) {
     trunk_can_hip_cmd_t cmd{};
     trunk_can_hip_cmd_unpack(&cmd, f.data, f.dlc);
     hip_enabled_ = cmd.enable != 0;
+    hip_quick_stop_cmd_ = cmd.quick_stop != 0;
     hip_torque_cmd_Nm_ = static_cast<double>(trunk_can_hip_cmd_torque_cmd_decode(cmd.torque_cmd));
     hip_cmd_this_cycle_ = hip_ever_ = true;
     hip_silent_cycles_ = 0;
@@ -176,14 +184,37 @@ void RobotNodes::on_frame(const fw::CanFrame& f) {
     ++counters_.winch_cmd_accepted;
   } else {
     ++counters_.other_frames;
+    stand_.on_frame(f);
   }
+}
+
+const char* drive_state_name(DriveState state) {
+  switch (state) {
+    case DriveState::Disabled: return "Disabled";
+    case DriveState::Enabled: return "Enabled";
+    case DriveState::CommandTimeout: return "CommandTimeout";
+    case DriveState::Fault: return "Fault";
+    case DriveState::QuickStop: return "QuickStop";
+    case DriveState::Braked: return "Braked";
+  }
+  return "?";
 }
 
 DriveState RobotNodes::hip_state() const {
   if (drive_fault_) return DriveState::Fault;
   if (!hip_ever_) return DriveState::Disabled;
   if (hip_silent_cycles_ >= config_.command_timeout_cycles) return DriveState::CommandTimeout;
+  if (hip_quick_stop_cmd_) {
+    return hip_still_cycles_ >= config_.standstill_cycles ? DriveState::Braked : DriveState::QuickStop;
+  }
   return hip_enabled_ ? DriveState::Enabled : DriveState::Disabled;
+}
+
+bool RobotNodes::hip_damping_active() const {
+  const DriveState s = hip_state();
+  return config_.quick_stop_damping_Nms_rad > 0.0 &&
+         (s == DriveState::CommandTimeout || s == DriveState::Fault || s == DriveState::QuickStop ||
+          s == DriveState::Braked);
 }
 
 DriveState RobotNodes::winch_state() const {
@@ -195,6 +226,8 @@ DriveState RobotNodes::winch_state() const {
 RobotCommands RobotNodes::inputs() const {
   RobotCommands c;
   c.hip_torque_Nm = hip_state() == DriveState::Enabled ? hip_torque_cmd_Nm_ : 0.0;
+  if (hip_damping_active()) c.hip_damping_Nms_rad = config_.quick_stop_damping_Nms_rad;
+  c.support_release = stand_.support_release();
   if (drive_limit_Nm_ >= 0.0) c.hip_torque_Nm = std::clamp(c.hip_torque_Nm, -drive_limit_Nm_, drive_limit_Nm_);
   c.tension_command_N = tension_cmd_N_;
   if (winch_jammed_) c.tension_command_N = jam_tension_N_;

@@ -8,9 +8,17 @@
 //   poll(): takes HIP_CMD / WINCH_CMD off the bus; DLC and E2E (CRC, alive counter) checked; a rejected
 //     frame is counted and leaves the previous command in force.
 //   inputs(): the commands for the coming cycle, zero-order hold of the last accepted ones, as a drive
-//     does. A drive that has heard no valid command for command_timeout_cycles goes to zero torque
-//     (DriveState = CommandTimeout) until commands come back; the winch holds its last tension (its
-//     brake) and reports CommandTimeout. A drive told Enable = 0 applies zero torque.
+//     does. The drive's fallback is its damping quick stop (CiA 402, stay-in-quick-stop): torque 0 and a
+//     damping -D * its motor-side velocity (RobotCommands::hip_damping_Nms_rad, the drive's fast loop,
+//     which the twin steps implicitly) — when it has heard no valid command for command_timeout_cycles
+//     (DriveState CommandTimeout, until commands come back), in its own fault state (Fault), and when the
+//     firmware commands it (HIP_CMD QuickStop: QuickStop, then Braked once the hip stood still for
+//     standstill_cycles: the power stage off, the dynamic brake — the motor's phases shorted — damping any
+//     motion the same way). quick_stop_damping_Nms_rad = 0 is the drive before that fallback: zero torque.
+//     The winch holds its last tension (its brake) on its timeout and reports CommandTimeout. A drive
+//     told Enable = 0 (and no quick stop) applies zero torque.
+//   The stand (stand_operator.hpp): the frames of the firmware and the host tell the operator whether the
+//     stand may be pulled at Ts (support_release()).
 //
 // Plant faults (faults/fault_spec.hpp; set_plant_faults) are played here, from the cycle whose time
 // t_s (RobotMeasurement::t_s) is inside their window: the hip encoder stuck (the joint angle frozen at
@@ -31,12 +39,17 @@
 #include "e2e/e2e.hpp"
 #include "faults/fault_spec.hpp"
 #include "hal/can_port.hpp"
+#include "nodes/stand_operator.hpp"
+#include "robot_constants.hpp"
 
 namespace trunk::sim {
 
 struct RobotNodesConfig {
   size_t trunk_links = 4;                  // posture sensors: POSTURE_1 carries links 1..4, POSTURE_2 5..8
   uint32_t command_timeout_cycles = 5;     // drive/winch: cycles without a valid command -> timeout
+  double quick_stop_damping_Nms_rad = kDriveQuickStopDamping_Nms_rad;  // the drive's fallback; 0 = zero torque
+  double standstill_speed_rad_s = kDriveStandstillSpeed_rad_s;         // |hip rate| below it ...
+  uint32_t standstill_cycles = kDriveStandstillCycles;                 // ... for this long: Braked
   uint32_t posture_period_cycles = 10;     // DBC: POSTURE_x every 10 ms at 1 kHz
   uint32_t heartbeat_period_cycles = 100;  // DBC: HB_HIP/WINCH/POSTURE every 100 ms
   double initial_tension_command_N = 0.0;  // what the winch holds before its first command
@@ -54,7 +67,17 @@ struct RobotMeasurement {
 
 struct RobotCommands {
   double hip_torque_Nm = 0.0;
+  double hip_damping_Nms_rad = 0.0;  // the drive's quick stop or dynamic brake: -D * hip rate on top
+  double hip_damping_limit_Nm = kDriveDampingTorqueLimit_Nm;  // |D * rate| at most this
   double tension_command_N = 0.0;
+  bool support_release = true;       // the operator may pull the stand (stand_operator.hpp)
+
+  bool operator==(const RobotCommands& o) const {
+    return hip_torque_Nm == o.hip_torque_Nm && hip_damping_Nms_rad == o.hip_damping_Nms_rad &&
+           hip_damping_limit_Nm == o.hip_damping_limit_Nm &&
+           tension_command_N == o.tension_command_N && support_release == o.support_release;
+  }
+  bool operator!=(const RobotCommands& o) const { return !(*this == o); }
 };
 
 struct RobotNodesCounters {
@@ -66,7 +89,9 @@ struct RobotNodesCounters {
   uint64_t cycles_without_hip_cmd = 0, cycles_without_winch_cmd = 0;  // counted at each SYNC
 };
 
-enum class DriveState : uint8_t { Disabled = 0, Enabled = 1, CommandTimeout = 2, Fault = 3 };
+// HIP_FB.DriveState (and WINCH_FB.WinchState, which uses the first four) as in the DBC.
+enum class DriveState : uint8_t { Disabled = 0, Enabled = 1, CommandTimeout = 2, Fault = 3, QuickStop = 4, Braked = 5 };
+const char* drive_state_name(DriveState state);  // the DBC's value names: "Disabled", "Enabled", ...
 
 class RobotNodes {
  public:
@@ -84,6 +109,9 @@ class RobotNodes {
   DriveState hip_state() const;
   DriveState winch_state() const;
   const RobotNodesCounters& counters() const { return counters_; }
+  const StandOperator& stand() const { return stand_; }
+  // The drive damps (its quick stop or dynamic brake) over the coming cycle.
+  bool hip_damping_active() const;
 
   // Keeps the plant faults of `faults` (bus faults are the injector's business).
   void set_plant_faults(const std::vector<faults::FaultSpec>& faults);
@@ -103,6 +131,8 @@ class RobotNodes {
   uint8_t sync_counter_ = 0;
   uint8_t hip_fb_counter_ = 0, winch_fb_counter_ = 0;
   bool hip_enabled_ = false;
+  bool hip_quick_stop_cmd_ = false;
+  uint32_t hip_still_cycles_ = 0;  // cycles at standstill in a commanded quick stop
   double hip_torque_cmd_Nm_ = 0.0;
   double tension_cmd_N_ = 0.0;
   uint32_t hip_silent_cycles_ = 0, winch_silent_cycles_ = 0;
@@ -124,6 +154,7 @@ class RobotNodes {
   double drive_limit_Nm_ = -1.0;  // < 0: no saturation
   bool winch_jammed_ = false, string_snapped_ = false;
   double jam_tension_N_ = 0.0;
+  StandOperator stand_{};
 };
 
 }  // namespace trunk::sim

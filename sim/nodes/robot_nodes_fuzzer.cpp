@@ -165,7 +165,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const sim::RobotNodesCounters& c1 = nodes.counters();
       const sim::RobotCommands after = nodes.inputs();
       const bool rejected = c1.rejected_dlc + c1.rejected_e2e > c0.rejected_dlc + c0.rejected_e2e;
-      if (rejected && (std::memcmp(&before, &after, sizeof before) != 0)) {
+      if (rejected && before != after) {
         violated("a rejected frame changed the commands in force", cycle);
       }
       if (op == 4 && f.dlc == meta::kHipCmd.dlc && !rejected && (f.id == meta::kHipCmd.frame_id || f.id == meta::kWinchCmd.frame_id)) {

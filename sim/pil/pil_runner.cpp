@@ -285,7 +285,7 @@ PilResult run_pil(const PilConfig& config) {
   WatchedPort port(slcan, view);
   slcan.send_command("O");
 
-  TwinCycle robot(config.sil.twin, config.sil.drive_command_timeout_cycles, port);
+  TwinCycle robot(config.sil.twin, sil_nodes_config(config.sil), port);
   const int64_t start_cycle = config.sil.twin.settle_cycles();
   const auto wait = std::chrono::duration<double>(config.wait_s);
   while (!robot.finished()) {

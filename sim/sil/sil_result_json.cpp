@@ -37,6 +37,8 @@ nlohmann::ordered_json sil_run_json(const SilResult& r, const SilConfig& config)
     j["firmware_rx_rejected_dlc"] = r.firmware_rx.rejected_dlc;
     j["firmware_rx_host_cmd_too_fast"] = r.firmware_rx.host_cmd_too_fast;
     j["firmware_hip_held_cycles"] = r.hip_held_cycles;
+    j["fault_reaction"] = r.fault_reaction;
+    add_end_posture_json(j, r.run, r.drive_state);
     j["firmware_monitor"] = {{"hip_rejected", r.monitor.hip_rejected},
                              {"hip_stuck", r.monitor.hip_stuck},
                              {"torque_mismatch", r.monitor.torque_mismatch},

@@ -19,6 +19,13 @@ double host_cmd_resolution(const char* signal) {
 
 }  // namespace
 
+RobotNodesConfig sil_nodes_config(const SilConfig& c) {
+  RobotNodesConfig n;
+  n.command_timeout_cycles = c.drive_command_timeout_cycles;
+  n.quick_stop_damping_Nms_rad = c.drive_quick_stop_damping_Nms_rad;
+  return n;
+}
+
 void validate_sil_config(const SilConfig& c) {
   c.twin.validate();
   if (!std::isfinite(c.k_low_Nm_rad) || !std::isfinite(c.k_high_Nm_rad)) {
@@ -30,6 +37,15 @@ void validate_sil_config(const SilConfig& c) {
                                 " us) differs from the twin's (" + std::to_string(period_us) + " us)");
   }
   if (c.drive_command_timeout_cycles == 0) throw std::invalid_argument("drive command timeout must be >= 1 cycle");
+  if (!(c.drive_quick_stop_damping_Nms_rad >= 0.0) || !std::isfinite(c.drive_quick_stop_damping_Nms_rad)) {
+    throw std::invalid_argument("the drive's quick-stop damping must be a finite number >= 0 N.m.s/rad");
+  }
+  const double dt_max_s = std::fmax(c.twin.dt_s, c.twin.dt_support_s);
+  if (c.drive_quick_stop_damping_Nms_rad * dt_max_s > kDriveDampingStepMax_Nms2_rad) {
+    throw std::invalid_argument("the drive's quick-stop damping " + std::to_string(c.drive_quick_stop_damping_Nms_rad) +
+                                " N.m.s/rad is beyond what the twin steps stably at dt " + std::to_string(dt_max_s) +
+                                " s (D x dt <= 0.3)");
+  }
   // The transition reaches the firmware in HOST_CMD: values it cannot carry exactly would make the
   // firmware run another schedule than the twin's, so they are refused rather than rounded.
   auto on_grid = [](double v, double resolution) {

@@ -31,6 +31,9 @@ struct SilConfig {
   double k_low_Nm_rad = 0.0;         // sent in the START command (rigid trunk: any value inside the table)
   double k_high_Nm_rad = fw::kStiffnessHigh_Nm_per_rad;
   uint32_t drive_command_timeout_cycles = 5;
+  // The hip drive's fallback damping (RobotNodesConfig); 0 = zero torque (with the firmware's
+  // fault_reaction.graded = false: the reaction before the graded one, for comparison).
+  double drive_quick_stop_damping_Nms_rad = kDriveQuickStopDamping_Nms_rad;
   // Faults to inject (faults/fault_spec.hpp): bus faults in front of the firmware's port, plant faults in
   // the robot's nodes. With faults, a START the firmware refuses is a result, not an error.
   std::vector<faults::FaultSpec> faults{};
@@ -64,10 +67,15 @@ struct SilResult {
   std::vector<faults::InjectionRecord> faults_injected{};
   std::vector<FirmwareFaultEvent> fault_events{};
   std::string start_result;        // the firmware's answer to the START (or "not received")
+  std::string fault_reaction;      // the firmware's fault reaction at the end (fault_reaction.hpp)
+  std::string drive_state;         // the hip drive's state at the end (DBC HIP_FB.DriveState name)
   double peak_hip_torque_cmd_Nm = 0.0;  // largest |torque| the firmware commanded (after t = 0)
   uint32_t hip_held_cycles = 0;    // cycles the firmware held its torque (no usable hip reading)
   fw::FaultMonitor::Counters monitor{};
 };
+
+// The robot's nodes as `config` configures them (the drive's timeout and fallback).
+RobotNodesConfig sil_nodes_config(const SilConfig& config);
 
 // The one entry check of a SIL configuration: std::invalid_argument with a one-line message.
 void validate_sil_config(const SilConfig& config);

@@ -29,7 +29,7 @@ struct SilSession::Parts {
       : bus(bus_config()),
         injector(bus.port(kFirmwarePort), c.faults, c.twin.control_period_s),
         firmware(c.firmware, injector),
-        robot(c.twin, c.drive_command_timeout_cycles, bus.port(kRobotPort)) {
+        robot(c.twin, sil_nodes_config(c), bus.port(kRobotPort)) {
     robot.set_plant_faults(c.faults);
   }
   Parts(const Parts& settled, const SilConfig& c)
@@ -155,6 +155,8 @@ SilResult SilSession::run(const std::function<void(const SilCycleView&)>& on_cyc
     out.peak_hip_torque_cmd_Nm = p.peak_hip_torque_cmd_Nm;
     out.hip_held_cycles = p.firmware.telemetry().hip_held_cycles;
     out.monitor = p.firmware.telemetry().monitor;
+    out.fault_reaction = fw::to_string(p.firmware.telemetry().reaction);
+    out.drive_state = drive_state_name(p.robot.nodes().hip_state());
   }
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.wall_s = wall_s_;

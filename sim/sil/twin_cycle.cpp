@@ -2,16 +2,14 @@
 
 namespace trunk::sim {
 
-RobotNodesConfig TwinCycle::nodes_config(const Twin& twin, uint32_t timeout_cycles) {
-  RobotNodesConfig c;
+RobotNodesConfig TwinCycle::nodes_config(const Twin& twin, RobotNodesConfig c) {
   c.trunk_links = twin.trunk_links();
-  c.command_timeout_cycles = timeout_cycles;
   c.initial_tension_command_N = twin.ground_truth().tension_command_N;
   return c;
 }
 
-TwinCycle::TwinCycle(const TwinConfig& config, uint32_t drive_command_timeout_cycles, fw::CanPort& port)
-    : twin_(config), nodes_(nodes_config(twin_, drive_command_timeout_cycles), port) {}
+TwinCycle::TwinCycle(const TwinConfig& config, const RobotNodesConfig& nodes, fw::CanPort& port)
+    : twin_(config), nodes_(nodes_config(twin_, nodes), port) {}
 
 TwinCycle::TwinCycle(const TwinCycle& other, const TwinConfig& config, fw::CanPort& port)
     : twin_(config), nodes_(other.nodes_, port), applied_(other.applied_) {
@@ -32,7 +30,8 @@ void TwinCycle::send_cycle_frames() {
 
 const RobotCommands& TwinCycle::step() {
   applied_ = nodes_.inputs();
-  twin_.step_cycle(CycleInputs{applied_.hip_torque_Nm, applied_.tension_command_N});
+  twin_.step_cycle(CycleInputs{applied_.hip_torque_Nm, applied_.tension_command_N, applied_.hip_damping_Nms_rad,
+                               applied_.hip_damping_limit_Nm, applied_.support_release});
   return applied_;
 }
 

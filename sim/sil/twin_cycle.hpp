@@ -21,8 +21,9 @@ namespace trunk::sim {
 
 class TwinCycle {
  public:
-  // Builds the twin (throws std::invalid_argument on a bad config) and its nodes on `port`.
-  TwinCycle(const TwinConfig& config, uint32_t drive_command_timeout_cycles, fw::CanPort& port);
+  // Builds the twin (throws std::invalid_argument on a bad config) and its nodes on `port`, configured by
+  // `nodes` (its trunk_links and initial tension are the twin's).
+  TwinCycle(const TwinConfig& config, const RobotNodesConfig& nodes, fw::CanPort& port);
   // A copy of a settled `other` (before t = 0) continued under `config` — which may differ from other's
   // only in the transition (Ts, hold, outcome rules) — with its nodes on `port` (SIL snapshots).
   TwinCycle(const TwinCycle& other, const TwinConfig& config, fw::CanPort& port);
@@ -44,7 +45,7 @@ class TwinCycle {
   int64_t cycle() const { return twin_.cycle(); }
 
  private:
-  static RobotNodesConfig nodes_config(const Twin& twin, uint32_t timeout_cycles);
+  static RobotNodesConfig nodes_config(const Twin& twin, RobotNodesConfig base);
 
   Twin twin_;
   RobotNodes nodes_;
