@@ -84,23 +84,108 @@ def run_faults(*args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, env={"PYTHONPATH": env_path, "PATH": "/usr/bin:/bin"})
 
 
-def test_matrix_slice_is_as_specified_and_json_has_the_rows():
-    # The CI slice: every fault at the swing onset (the full matrix: ./trunk faults, all four onsets).
-    proc = run_faults("--onset", "swing", "--json")
+def test_matrix_slice_is_as_specified_and_json_has_the_rows(tmp_path):
+    # The CI slice: every fault at the swing onset (the full matrix: ./trunk faults, all four onsets), each
+    # safe_state row compared with the same fault under the zero-torque reaction.
+    proc = run_faults("--onset", "swing", "--json", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
-    rows = json.loads(proc.stdout)["faults"]
+    doc = json.loads(proc.stdout)
+    rows = doc["faults"]
     assert len(rows) == len(matrix.load()["faults"])
     keys = {"fault", "onset", "detected_flag", "detected_ms", "reaction", "final_state", "outcome",
-            "peak_hip_torque_Nm", "as_specified"}
+            "peak_hip_torque_Nm", "as_specified", "fault_class", "fault_reaction", "end_posture", "zero_torque"}
     for r in rows:
         assert keys <= set(r) and r["as_specified"], r
         if r["reaction"] == "safe_state":
             assert r["final_state"] == "Fault" and r["detected_ms"] is not None and r["detected_ms"] >= 0
+            assert r["not_worse"] is True and r["zero_torque"]["end_posture"] in matrix.POSTURES
+            if r["fault_class"] == "hip_lost":
+                assert r["fault_reaction"] == "drive_quick_stop", r
         else:
-            assert r["outcome"] == "success"
+            assert r["outcome"] == "success" and r["end_posture"] == "upright" and r["zero_torque"] is None
     by = {r["fault"]: r for r in rows}
     assert by["silent:HIP"]["detected_flag"].startswith("sync_timeout")
     assert by["corrupt:HIP_CMD:bits=1"]["detected_flag"] == "command_link"
+    # In the swing the hand is still down: a hip-intact fault takes the hip back to four legs, onto it.
+    assert by["silent:WINCH"]["fault_reaction"] == "return_to_four_legs"
+    assert by["silent:WINCH"]["end_posture"] == "four_legs"
+    s = doc["summary"]
+    assert s["rows"] == len(rows) and sum(s["end_posture"].values()) == len(rows)
+    assert s["compared"] == sum(1 for r in rows if r["reaction"] == "safe_state") == s["not_worse"]
+    # The picture and the rows' file, for the report's page.
+    assert (tmp_path / "fault_matrix.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads((tmp_path / "fault_matrix.json").read_text())["summary"] == s
+
+
+def sim_run(*args: str) -> dict:
+    proc = subprocess.run([str(trunk_sim()), "run", "--model", "A", "--kp", "200", "--ts", "0.15", *args, "--json"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+# One fault of each class at each phase: the reaction the firmware takes and where it leaves the robot, against
+# the same fault under the zero-torque reaction (the one before it). Model A, K_low 200, Ts 0.15: the swing
+# ends at Ts, the schedules at 8 Ts = 1.2 s.
+@pytest.mark.parametrize("fault,reaction,posture,support_left", [
+    ("silent:WINCH@-0.5", "hold_four_legs", "four_legs", True),       # Idle: the START is refused, the hand stays
+    ("silent:WINCH@0.05", "return_to_four_legs", "four_legs", True),  # swing: back onto the hand, never pulled
+    ("silent:WINCH@0.9", "finish", "upright", False),                 # after Ts, the hand gone: finish as planned
+    ("silent:WINCH@2", "hold_upright", "upright", False),             # Hold: keep holding
+])
+def test_a_hip_intact_fault_keeps_the_hip_in_every_phase(fault, reaction, posture, support_left):
+    graded = sim_run("--fault", fault)
+    assert graded["firmware_state"] == "Fault" and graded["fault_reaction"] == reaction
+    assert matrix.end_posture(graded) == posture and graded["impact"] is None
+    assert graded["end_support_active"] is support_left
+    assert graded["drive_state"] == "Enabled"  # the drive still follows the firmware
+    zero = sim_run("--fault", fault, "--fault-reaction", "zero-torque")
+    assert zero["fault_reaction"] == "zero_torque" and zero["drive_state"] == "Disabled"
+    if posture == "upright":  # upright, a dropped hip is a fall from 2 m
+        assert matrix.end_posture(zero) == "fall" and zero["impact"]["head_speed_m_s"] > 4.0
+
+
+@pytest.mark.parametrize("fault,drive_states", [
+    ("silent:HIP@0.9", ("QuickStop", "Braked")),   # the hip's loop lost: the firmware commands the quick stop
+    ("silent:FW@0.9", ("CommandTimeout",)),        # the firmware lost: the drive's own timeout, the same damping
+])
+def test_a_lost_hip_loop_is_slowed_by_the_drive_instead_of_dropped(fault, drive_states):
+    graded = sim_run("--fault", fault)
+    assert graded["fault_reaction"] == "drive_quick_stop" and graded["drive_state"] in drive_states
+    zero = sim_run("--fault", fault, "--fault-reaction", "zero-torque")
+    assert matrix.end_posture(zero) == "fall"
+    assert matrix.no_worse(matrix.end_posture(graded), (graded["impact"] or {}).get("head_speed_m_s"),
+                           "fall", zero["impact"]["head_speed_m_s"])
+    # Upright after the swing the damped hip sinks slowly enough to stay up (on the model; the aim's figure).
+    assert matrix.end_posture(graded) == "upright"
+    # The drive damps with at most its peak torque.
+    assert graded["peak_hip_torque_Nm"] <= 1400.0 + 1e-9
+
+
+def test_the_stand_stays_under_a_robot_that_did_not_start():
+    refused = sim_run("--fault", "fault:hip_drive@-0.5")
+    assert refused["start_result"] != "Accepted" and refused["end_support_active"] is True
+    assert refused["outcome"] == "not_upright" and refused["impact"] is None
+
+
+def test_the_reaction_changes_nothing_in_a_fault_free_run():
+    # The reaction acts only in Fault: the fault-free trajectory is the same bit for bit under either.
+    assert sim_run()["trajectory_sha256"] == sim_run("--fault-reaction", "zero-torque")["trajectory_sha256"]
+
+
+def test_the_hip_lost_flags_are_the_firmwares():
+    header = (ROOT / "firmware" / "app" / "fault_flags.hpp").read_text()
+    body = re.search(r"kFaultsHipLoopLost\s*=([^;]*);", header).group(1)
+    names = [re.sub(r"(?<!^)(?=[A-Z])", "_", n).lower() for n in re.findall(r"kFault(\w+)", body)]
+    assert tuple(names) == matrix.HIP_LOST_FLAGS
+
+
+def test_reaction_options_refuse_bad_words():
+    for args in (["--fault-reaction", "zero"], ["--swing-reaction", "hold"], ["--drive-quick-stop-damping", "-1"],
+                 ["--drive-quick-stop-damping", "400"]):
+        proc = subprocess.run([str(trunk_sim()), "run", "--model", "A", "--kp", "200", "--ts", "0.15", *args],
+                              capture_output=True, text=True)
+        assert proc.returncode == 2 and proc.stdout == "" and len(proc.stderr.strip().splitlines()) == 1, args
 
 
 def test_a_row_against_a_wrong_specification_fails_the_command(tmp_path):

@@ -48,7 +48,9 @@ RUN_SUBDIR = "run"  # `./trunk hil --record` of a scenario that runs the command
 FAULT_DOC = {**fault_matrix.load(), "transition": [*fault_matrix.load()["transition"], *SHORT]}
 FAULT_SLICE = [("corrupt:HIP_FB:bits=1", "swing"),  # HIP_FB has no CRC: the alive counter and plausibility
                ("stuck:hip_encoder", "swing"),      # a plant fault played by the twin's drive node
-               ("silent:HIP", "swing")]             # the twin's drive (and its SYNC) stops: the watchdogs
+               ("silent:HIP", "swing"),             # the twin's drive (and its SYNC) stops: the watchdogs
+               ("silent:WINCH", "swing"),           # the hip loop intact: back to four legs under the PD
+               ("busoff:FW", "swing")]              # the firmware lost: the drive's own quick stop
 FAULT_CASES = [c for c in fault_matrix.cases(FAULT_DOC) if (c.fault, c.onset) in FAULT_SLICE]
 
 
@@ -492,8 +494,11 @@ def test_hil_fault_reacts_as_specified_and_as_in_sil(session, build_dir, i):
     assert row.as_specified, row.why
     assert row.final_state == "Fault" and set(row.detected_flag.split("+")) & set(case.flags)
     assert 0.0 <= row.detected_ms <= case.max_detect_ms
-    # The firmware's safe state as the twin saw it: no hip torque after the fault, the drive disabled.
+    # The fault reaction of the fault's class, and where it left the robot: as in SIL.
     assert r["fw"]["state"] == "Fault" and r["fw"]["fault_flags"] != 0
+    assert (row.fault_class, row.fault_reaction, row.drive_state, row.end_posture) == \
+        (sil.fault_class, sil.fault_reaction, sil.drive_state, sil.end_posture)
+    assert row.fault_reaction == ("return_to_four_legs" if case.fault_class == "hip_intact" else "drive_quick_stop")
     # The same verdict as SIL for the same fault (same reaction, same first flag, both as specified).
     assert (row.reaction, row.detected_flag, row.as_specified) == (sil.reaction, sil.detected_flag, sil.as_specified)
     # What was injected and when: the fault acted from its onset on.

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from .faults import matrix, spec
+from .faults import matrix, matrix_plot, spec
 from .sim import trunk_sim
 
 
@@ -35,6 +35,14 @@ def main(argv: list[str] | None = None) -> int:
                         "whether SIL gives the same verdict")
     p.add_argument("--transport", choices=("auto", "native", "vm"), default="auto",
                    help="--hil: where the SocketCAN bus comes from (as ./trunk hil; default auto)")
+    p.add_argument("--no-compare", action="store_true",
+                   help="skip the comparison runs (each safe_state row again under --fault-reaction zero-torque, "
+                        "the reaction before the graded one); by default a row that ends worse than it is not as "
+                        "specified")
+    p.add_argument("--out", type=Path, default=Path("out/report"), metavar="DIR",
+                   help="folder for the picture fault_matrix.png and the rows fault_matrix.json (default out/report, "
+                        "the report's folder: ./trunk report shows them there); created")
+    p.add_argument("--no-plot", action="store_true", help="write neither the picture nor the rows' file")
     p.add_argument("--readme-table", action="store_true",
                    help="print the README's table of specified reactions (generated from reactions.json) and exit")
     a = p.parse_args(argv)
@@ -54,17 +62,34 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if a.hil:
         return run_hil(a, doc, selected)
+    if not a.no_plot:
+        try:
+            a.out.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            print(f"trunk faults: error: --out {a.out}: cannot create the folder ({e.strerror})", file=sys.stderr)
+            return 2
     try:
-        rows, wall_s = matrix.run(a.build, doc, selected, a.workers)
+        rows, wall_s = matrix.run(a.build, doc, selected, a.workers, compare=not a.no_compare)
     except trunk_sim.TrunkSimError as e:
         print(f"trunk faults: error: {e}", file=sys.stderr)
         return 2
     ok = sum(r.as_specified for r in rows)
+    summary = matrix.summary(rows)
+    runs = 1 + len(rows) + summary["compared"]
+    document = {"transition": doc["transition"], "summary": summary, "faults": matrix.rows_json(rows)}
+    if not a.no_plot:
+        title = f"fault reactions, {' '.join(doc['transition'])}: {ok}/{len(rows)} rows as specified"
+        png = matrix_plot.save(rows, a.out / "fault_matrix.png", title)
+        matrix_plot.write_atomically(a.out / "fault_matrix.json",
+                                     lambda tmp: tmp.write_text(json.dumps(document, indent=1) + "\n"))
+        print(f"trunk faults: wrote {png} and {a.out / 'fault_matrix.json'}", file=sys.stderr)
     if a.json:
-        print(json.dumps({"faults": matrix.rows_json(rows)}))
+        print(json.dumps(document))
     else:
         print(matrix.table(rows))
-        print(f"\n{ok}/{len(rows)} rows as specified ({100.0 * ok / len(rows):.1f} %), {len(rows) + 1} SIL runs in "
+        print()
+        print(matrix.summary_text(summary))
+        print(f"{ok}/{len(rows)} rows as specified ({100.0 * ok / len(rows):.1f} %), {runs} SIL runs in "
               f"{wall_s:.1f} s on {a.workers} workers")
     return 0 if ok == len(rows) else 1
 

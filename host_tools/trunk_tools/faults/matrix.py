@@ -1,5 +1,16 @@
 """The fault matrix: every fault of reactions.json at each onset (idle, swing before Ts, ramp, hold) of
-one transition, run in SIL (`trunk-sim run --fault`), each row judged against its specified reaction."""
+one transition, run in SIL (`trunk-sim run --fault`), each row judged against its specified reaction and
+compared with the same fault under the reaction before the graded one (zero hip torque, the drive without
+its damping: `trunk-sim run --fault-reaction zero-torque`).
+
+Each row's end posture, from the run's own report:
+  upright             nothing touched the ground, the trunk ends above 45 degrees
+  four_legs           nothing touched the ground, the trunk ends below 45 degrees (on its hand or the stand)
+  controlled_descent  a fall-detection point touched the ground, the head and that point both slower than
+                      IMPACT_LIMIT_M_S
+  fall                touched faster than that (or fell by the lower body's pitch limit)
+  diverged            the numbers blew up
+"""
 from __future__ import annotations
 
 import json
@@ -13,6 +24,19 @@ from . import spec as spec_mod
 
 REACTIONS = Path(__file__).with_name("reactions.json")
 REACTION_NAMES = ("ride_through", "degrade", "safe_state")
+# What a safe_state fault leaves (fault_flags.hpp's kFaultsHipLoopLost decides it in the firmware).
+CLASS_NAMES = ("hip_intact", "hip_lost", "firmware_lost")
+POSTURES = ("upright", "four_legs", "controlled_descent", "fall", "diverged")
+# [choice] A landing at most this fast (the head and the point that touched) is a controlled descent: about
+# the speed of a 5 cm drop, what a person lowering the trunk by hand would give.
+IMPACT_LIMIT_M_S = 1.0
+UPRIGHT_PITCH_DEG = 45.0
+# The firmware's graded reactions by class (fault_reaction.hpp); the hip-lost ones end in the drive's quick stop.
+HIP_INTACT_REACTIONS = ("hold_four_legs", "return_to_four_legs", "finish", "hold_upright")
+DRIVE_FALLBACK_STATES = ("QuickStop", "Braked")
+# The flags that take the hip's loop (fault_flags.hpp's kFaultsHipLoopLost; a test holds the two equal).
+HIP_LOST_FLAGS = ("sync_timeout", "hip_fb_timeout", "hip_drive", "config_invalid", "hip_implausible", "hip_stuck",
+                  "hip_torque_tracking", "sensor_non_finite", "command_link")
 
 
 class MatrixError(ValueError):
@@ -29,6 +53,7 @@ class Case:
     flags: tuple[str, ...]
     max_detect_ms: float | None
     from_start: bool    # detection time counted from t = 0 (the fault only shows once the robot moves)
+    fault_class: str | None = None  # safe_state: hip_intact | hip_lost | firmware_lost
 
 
 @dataclass
@@ -45,6 +70,14 @@ class Row:
     as_specified: bool
     specified: str
     why: str
+    fault_class: str | None = None
+    fault_reaction: str | None = None     # the firmware's, at the end (none without a fault)
+    drive_state: str | None = None        # the hip drive's, at the end
+    end_posture: str | None = None
+    impact_head_m_s: float | None = None  # where something touched the ground
+    impact_joint_m_s: float | None = None  # the fastest of the hip and the trunk joints then
+    zero_torque: dict | None = None       # the same fault under the zero-torque reaction
+    not_worse: bool | None = None         # than zero_torque (None: not compared)
 
 
 def load(path: Path = REACTIONS) -> dict:
@@ -62,6 +95,13 @@ def load(path: Path = REACTIONS) -> dict:
             if r is not None and r not in REACTION_NAMES:
                 raise MatrixError(f"{path}: {entry.get('fault')}: reaction '{r}' is not one of {REACTION_NAMES}")
         spec_mod.parse(f"{entry['fault']}@0")  # the vocabulary's own check
+        reactions = {entry["reaction"]} | {o.get("reaction", entry["reaction"]) for o in entry.get("onsets", {}).values()}
+        if "safe_state" in reactions and entry.get("class") not in CLASS_NAMES:
+            raise MatrixError(f"{path}: {entry['fault']}: a safe_state fault needs 'class', one of {CLASS_NAMES}")
+    classes = doc.get("classes")
+    if not isinstance(classes, dict) or set(classes) != set(CLASS_NAMES) or \
+            not all(isinstance(c, dict) and {"reaction", "protects", "why"} <= set(c) for c in classes.values()):
+        raise MatrixError(f"{path}: expected 'classes' {CLASS_NAMES}, each with 'reaction', 'protects' and 'why'")
     return doc
 
 
@@ -76,11 +116,67 @@ def cases(doc: dict, only: str | None = None, onsets: list[str] | None = None) -
             e = {**entry, **entry.get("onsets", {}).get(name, {})}
             text = f"{entry['fault']}@{t:g}" + (f"+{entry['duration_s']:g}" if "duration_s" in entry else "")
             out.append(Case(entry["fault"], name, float(t), text, e["reaction"], tuple(e.get("flags", ())),
-                            e.get("max_detect_ms"), e.get("from") == "start"))
+                            e.get("max_detect_ms"), e.get("from") == "start", e.get("class")))
     return out
 
 
-def judge(case: Case, result: dict, baseline: dict) -> Row:
+def end_posture(result: dict) -> str:
+    """How the run left the robot (the module's docstring), from trunk-sim's JSON."""
+    outcome = result["outcome"]
+    if outcome == "diverged":
+        return "diverged"
+    if outcome.startswith("fell_"):
+        impact = result.get("impact")
+        if impact and max(impact["head_speed_m_s"], impact["point_speed_m_s"]) <= IMPACT_LIMIT_M_S:
+            return "controlled_descent"
+        return "fall"
+    pitch = result.get("end_trunk_pitch_deg")
+    if pitch is None:  # a fault-free run's report (no faults block): its outcome says it
+        return "upright" if outcome == "success" else "four_legs"
+    return "upright" if pitch >= UPRIGHT_PITCH_DEG else "four_legs"
+
+
+def impact_speeds(result: dict) -> tuple[float | None, float | None]:
+    impact = result.get("impact")
+    if not impact:
+        return None, None
+    joints = impact.get("joint_speed_m_s") or []
+    return float(impact["head_speed_m_s"]), (float(max(joints)) if joints else None)
+
+
+def _severity(posture: str | None, head_m_s: float | None) -> tuple[int, float]:
+    rank = {"upright": 0, "four_legs": 0, "controlled_descent": 1, "fall": 2, "diverged": 3}.get(posture or "", 3)
+    return rank, head_m_s or 0.0
+
+
+# A landing counts as no harder than another within this (the speeds are sampled at the touching step).
+SPEED_TOLERANCE_M_S = 0.05
+
+
+def no_worse(posture: str, head_m_s: float | None, other_posture: str, other_head_m_s: float | None) -> bool:
+    """Whether a run ends no worse than another: on its feet (upright or four legs) beats touching the ground,
+    a controlled descent beats a fall; between two landings of the same kind, the head's speed decides."""
+    a, b = _severity(posture, head_m_s), _severity(other_posture, other_head_m_s)
+    if a[0] != b[0]:
+        return a[0] < b[0]
+    return a[0] == 0 or a[1] <= b[1] + SPEED_TOLERANCE_M_S
+
+
+def _check_class(case: Case, result: dict, faults: list[dict]) -> str:
+    """Why the reaction is not the one of the fault's class ('' when it is). A hip-intact reaction may end in
+    the quick stop only by the firmware's escalation: a hip-lost flag latched after the first fault."""
+    taken, drive = result.get("fault_reaction"), result.get("drive_state")
+    if case.fault_class == "hip_intact":
+        escalated = taken == "drive_quick_stop" and any(set(e["flags"]) & set(HIP_LOST_FLAGS) for e in faults[1:])
+        if taken not in HIP_INTACT_REACTIONS and not escalated:
+            return f"reaction {taken}, not one that keeps the hip ({'/'.join(HIP_INTACT_REACTIONS)})"
+    elif case.fault_class in ("hip_lost", "firmware_lost"):
+        if taken != "drive_quick_stop" and drive not in DRIVE_FALLBACK_STATES:
+            return f"reaction {taken} with the drive {drive}, not the drive's quick stop"
+    return ""
+
+
+def judge(case: Case, result: dict, baseline: dict, zero_torque: dict | None = None) -> Row:
     events = result.get("firmware_fault_events", [])
     faults = [e for e in events if any(f != "host_cmd_rate" for f in e["flags"])]
     first = faults[0] if faults else None
@@ -94,6 +190,8 @@ def judge(case: Case, result: dict, baseline: dict) -> Row:
         observed = "degrade"
     else:
         observed = "ride_through"
+    posture = end_posture(result)
+    head, joint = impact_speeds(result)
     why = ""
     if case.reaction == "safe_state":
         ok = observed == "safe_state" and result["firmware_state"] == "Fault" and first is not None
@@ -103,6 +201,8 @@ def judge(case: Case, result: dict, baseline: dict) -> Row:
             ok, why = False, f"flag {'+'.join(first['flags'])} not in {'/'.join(case.flags)}"
         elif case.max_detect_ms is not None and detected_ms > case.max_detect_ms:
             ok, why = False, f"detected after {detected_ms:g} ms > {case.max_detect_ms:g} ms"
+        elif (why := _check_class(case, result, faults)):
+            ok = False
     else:
         ok = observed != "safe_state" and result["outcome"] == baseline["outcome"]
         if observed == "safe_state":
@@ -111,29 +211,93 @@ def judge(case: Case, result: dict, baseline: dict) -> Row:
             why = f"outcome {result['outcome']} instead of {baseline['outcome']}"
         elif case.reaction == "degrade" and observed != "degrade":
             ok, why = False, "nothing was rejected or held"
+    zt, better = None, None
+    if zero_torque is not None:
+        zt_posture = end_posture(zero_torque)
+        zt_head, _ = impact_speeds(zero_torque)
+        zt = {"end_posture": zt_posture, "impact_head_m_s": zt_head, "outcome": zero_torque["outcome"],
+              "peak_hip_torque_Nm": float(zero_torque["peak_hip_torque_Nm"])}
+        better = no_worse(posture, head, zt_posture, zt_head)
+        if ok and not better:
+            ok, why = False, f"worse than zero torque ({posture} vs {zt_posture})"
     return Row(case.fault, case.onset, case.onset_s, "+".join(first["flags"]) if first else None, detected_ms,
                observed, result["firmware_state"], result["outcome"], float(result["peak_hip_torque_Nm"]), ok,
-               case.reaction, why)
+               case.reaction, why, case.fault_class, result.get("fault_reaction"), result.get("drive_state"),
+               posture, head, joint, zt, better)
 
 
-def run(build: Path | str | None, doc: dict, selected: list[Case], workers: int = 2) -> tuple[list[Row], float]:
-    """Runs the fault-free transition and every case; (rows in the cases' order, wall time in s)."""
+ZERO_TORQUE_ARGS = ["--fault-reaction", "zero-torque"]
+
+
+def run(build: Path | str | None, doc: dict, selected: list[Case], workers: int = 2,
+        compare: bool = True) -> tuple[list[Row], float]:
+    """Runs the fault-free transition and every case (and, with compare, every case again under the zero-torque
+    reaction); (rows in the cases' order, wall time in s)."""
     t0 = time.monotonic()
     args = list(doc["transition"])
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
         baseline_f = pool.submit(trunk_sim.run, build, args)
         futures = [pool.submit(trunk_sim.run, build, [*args, "--fault", c.spec]) for c in selected]
+        zt_futures = [pool.submit(trunk_sim.run, build, [*args, *ZERO_TORQUE_ARGS, "--fault", c.spec])
+                      if compare and c.reaction == "safe_state" else None for c in selected]
         baseline = baseline_f.result()
-        rows = [judge(c, f.result(), baseline) for c, f in zip(selected, futures)]
+        rows = [judge(c, f.result(), baseline, z.result() if z is not None else None)
+                for c, f, z in zip(selected, futures, zt_futures)]
     return rows, time.monotonic() - t0
+
+
+def summary(rows: list[Row]) -> dict:
+    """Rows per end posture (graded and zero torque), and the issue's two aims as figures."""
+    def count(postures: list[str | None]) -> dict:
+        return {p: sum(1 for x in postures if x == p) for p in POSTURES}
+    compared = [r for r in rows if r.zero_torque is not None]
+    intact = [r for r in rows if r.fault_class == "hip_intact" and r.specified == "safe_state"]
+    lost = [r for r in compared if r.fault_class in ("hip_lost", "firmware_lost")]
+    ratios = [r.impact_head_m_s / r.zero_torque["impact_head_m_s"] for r in lost
+              if r.impact_head_m_s is not None and r.zero_torque["impact_head_m_s"]]
+    return {
+        "rows": len(rows),
+        "end_posture": count([r.end_posture for r in rows]),
+        "end_posture_zero_torque": count([r.zero_torque["end_posture"] for r in compared]),
+        "compared": len(compared),
+        "not_worse": sum(1 for r in compared if r.not_worse),
+        "hip_intact_rows": len(intact),
+        "hip_intact_falls": sum(1 for r in intact if r.end_posture in ("fall", "diverged")),
+        "hip_lost_rows": len(lost),
+        "hip_lost_landings": len(ratios),
+        "hip_lost_head_impact_ratio_max": max(ratios) if ratios else None,
+        "hip_lost_head_impact_ratio_median": sorted(ratios)[len(ratios) // 2] if ratios else None,
+        "impact_limit_m_s": IMPACT_LIMIT_M_S,
+    }
+
+
+def summary_text(s: dict) -> str:
+    def line(counts: dict) -> str:
+        return ", ".join(f"{counts[p]} {p.replace('_', ' ')}" for p in POSTURES if counts[p])
+    out = [f"end posture: {line(s['end_posture'])}"]
+    if s["compared"]:
+        out.append(f"zero torque, the same {s['compared']} faults: {line(s['end_posture_zero_torque'])}; "
+                   f"graded no worse in {s['not_worse']}/{s['compared']}")
+    out.append(f"hip loop intact: {s['hip_intact_falls']} falls in {s['hip_intact_rows']} rows")
+    if s["hip_lost_landings"]:
+        out.append(f"hip loop lost: head impact speed vs zero torque, median x{s['hip_lost_head_impact_ratio_median']:.2f}, "
+                   f"worst x{s['hip_lost_head_impact_ratio_max']:.2f} over {s['hip_lost_landings']} landings")
+    return "\n".join(out)
 
 
 def rows_json(rows: list[Row]) -> list[dict]:
     return [asdict(r) for r in rows]
 
 
+def _landing(posture: str | None, head_m_s: float | None) -> str:
+    if posture is None:
+        return "-"
+    return posture.replace("_", " ") + (f" {head_m_s:.2f} m/s" if head_m_s is not None else "")
+
+
 def table(rows: list[Row]) -> str:
-    head = ("fault", "onset", "detected (flag, ms)", "reaction", "final state", "outcome", "peak hip N.m", "as_specified")
+    head = ("fault", "onset", "detected (flag, ms)", "reaction", "final state", "outcome", "peak hip N.m",
+            "end posture (head impact)", "zero torque", "as_specified")
     body = []
     for r in rows:
         if not r.detected_flag:
@@ -143,8 +307,10 @@ def table(rows: list[Row]) -> str:
         else:  # detected, but when is not known (a HIL event without its cycle time)
             det = f"{r.detected_flag}, ?"
         spec = "yes" if r.as_specified else f"NO ({r.specified}: {r.why})"
-        body.append((r.fault, f"{r.onset} ({r.onset_s:g} s)", det, r.reaction, r.final_state, r.outcome,
-                     f"{r.peak_hip_torque_Nm:.1f}", spec))
+        reaction = r.reaction if r.fault_reaction in (None, "none") else f"{r.reaction}: {r.fault_reaction}"
+        zt = _landing(r.zero_torque["end_posture"], r.zero_torque["impact_head_m_s"]) if r.zero_torque else "-"
+        body.append((r.fault, f"{r.onset} ({r.onset_s:g} s)", det, reaction, r.final_state, r.outcome,
+                     f"{r.peak_hip_torque_Nm:.1f}", _landing(r.end_posture, r.impact_head_m_s), zt, spec))
     widths = [max(len(str(x[i])) for x in [head, *body]) for i in range(len(head))]
     lines = ["  ".join(str(c).ljust(w) for c, w in zip(line, widths)).rstrip() for line in [head, *body]]
     lines.insert(1, "  ".join("-" * w for w in widths))
@@ -153,8 +319,11 @@ def table(rows: list[Row]) -> str:
 
 def readme_table(doc: dict) -> str:
     """The README's table of specified reactions, from reactions.json (a test holds the README to it)."""
-    lines = ["| fault (`./trunk sim run --fault`) | what | specified reaction | detected by | within | note |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| a fault that leaves | reaction | protects | why |", "|---|---|---|---|"]
+    for name, c in doc["classes"].items():
+        lines.append(f"| **{name.replace('_', ' ')}** | {c['reaction']} | {c['protects']} | {c['why']} |")
+    lines += ["", "| fault (`./trunk sim run --fault`) | what | specified reaction | detected by | within | note |",
+              "|---|---|---|---|---|---|"]
     for e in doc["faults"]:
         fault = e["fault"] + (f" (+{e['duration_s']:g} s)" if "duration_s" in e else "")
         within = f"{e['max_detect_ms']:g} ms" if e.get("max_detect_ms") is not None else ""
@@ -164,6 +333,7 @@ def readme_table(doc: dict) -> str:
                      for k, v in o.items() if k != "note"]
             parts = [p for p in parts if p]
             notes.append(f"{name}: {', '.join(parts)}" + (f" ({o['note']})" if o.get("note") else ""))
-        lines.append(f"| `{fault}` | {e['what']} | {e['reaction'].replace('_', ' ')} | "
+        reaction = e["reaction"].replace("_", " ") + (f": {e['class'].replace('_', ' ')}" if e.get("class") else "")
+        lines.append(f"| `{fault}` | {e['what']} | {reaction} | "
                      f"{', '.join(e.get('flags', [])) or '-'} | {within} | {'; '.join(notes)} |")
     return "\n".join(lines)

@@ -299,6 +299,8 @@ def compose(result: dict, transport: str, why: str, session: dict, plan: BusPlan
     if fw:
         out["firmware_state"] = fw["state"]
         out["firmware_faults"] = fw["fault_flags"]
+        if "fault_reaction" in fw:
+            out["fault_reaction"] = fw["fault_reaction"]
         out["firmware_rx_rejected"] = fw["rx"]["rejected"]
         out["firmware_loop"] = fw["loop"]
     gateway = result.get("gateway")

@@ -4,6 +4,7 @@ the kernel has no CAN), each row judged against reactions.json exactly as the SI
 and the SIL verdict of the same case beside it."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import tempfile
 import time
@@ -71,10 +72,14 @@ def run(build: Path | str | None, doc: dict, selected: list[matrix.Case], transp
         shutil.rmtree(root, ignore_errors=True)
 
 
+OPTIONAL_FIELDS = {f.name for f in dataclasses.fields(matrix.Row) if f.default is None}
+
+
 def table(rows: list[dict]) -> str:
     """The SIL table's columns, plus whether SIL gives the same verdict."""
     def cell(r: dict, k: str):
-        if r.get(k) is not None or k in ("detected_flag", "detected_ms"):  # None there: not detected / unknown
+        # None there: not detected / unknown / not compared (the fields that may be None in a Row)
+        if r.get(k) is not None or k in ("detected_flag", "detected_ms") or k in OPTIONAL_FIELDS:
             return r.get(k)
         return float("nan") if k in ("onset_s", "peak_hip_torque_Nm") else "-"
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import html
+import json
 import os
 import sqlite3
 import sys
@@ -227,6 +228,8 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
             sections.append(f"<h2>Beyond the article: the {html.escape(label)}</h2>" + img(
                 f, f"How the feasible region shrinks with the {label}"))
 
+    sections.append(fault_section(out))
+
     # the table
     rows = summary_rows(jointed + [m for m in maps if m not in jointed and m is not rigid], rigid)
     head = ("<tr><th>map</th><th>points</th><th>runs</th><th>inferred</th><th>success</th><th>static</th>"
@@ -260,6 +263,24 @@ the foot whenever the support carried no load.</p>
     index = out / "index.html"
     index.write_text(page, encoding="utf-8")
     return index
+
+
+def fault_section(out: Path) -> str:
+    """The fault matrix of `./trunk faults` (its default --out is this folder), when it has been run."""
+    data = out / "fault_matrix.json"
+    if not (out / "fault_matrix.png").exists() or not data.exists():
+        return ("<h2>Fault reactions</h2><p>Not run yet: <code>./trunk faults</code> writes its matrix "
+                "(fault_matrix.png, fault_matrix.json) into this folder.</p>")
+    try:
+        summary = json.loads(data.read_text())["summary"]
+        counts = ", ".join(f"{n} {p.replace('_', ' ')}" for p, n in summary["end_posture"].items() if n)
+        text = (f"{summary['rows']} rows: {counts}; no worse than the zero-torque reaction in "
+                f"{summary['not_worse']}/{summary['compared']} compared rows.")
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        text = "fault_matrix.json is unreadable: run ./trunk faults again."
+    return ("<h2>Fault reactions</h2><figure><img src='fault_matrix.png' alt='fault matrix'>"
+            f"<figcaption>{html.escape(text)} Colour: the end posture; text: the head's speed at impact (m/s); "
+            "each fault's zero-torque run beside it (pale).</figcaption></figure>")
 
 
 def main(argv: list[str] | None = None) -> int:
