@@ -31,7 +31,7 @@ def channel() -> str:
 
 
 def hip_cmd(counter: int, torque: float) -> bytes:
-    payload = HIP_CMD.encode({"Crc": 0, "AliveCounter": counter, "Enable": 1, "TorqueCmd": torque})
+    payload = HIP_CMD.encode({"Crc": 0, "AliveCounter": counter, "Enable": 1, "QuickStop": 0, "TorqueCmd": torque})
     return protect(dbc_mod.e2e_config(DB, HIP_CMD).data_id, payload, counter)
 
 

@@ -33,7 +33,7 @@ def vectors():
 
 REQUIRED_SIGNALS = {
     "SYNC": {"SyncCounter"},
-    "HIP_CMD": {"Crc", "AliveCounter", "Enable", "TorqueCmd"},
+    "HIP_CMD": {"Crc", "AliveCounter", "Enable", "QuickStop", "TorqueCmd"},
     "HIP_FB": {"Angle", "Velocity", "Torque", "DriveState"},
     "WINCH_CMD": {"Crc", "AliveCounter", "Enable", "TensionCmd"},
     "WINCH_FB": {"Tension"},
@@ -178,7 +178,7 @@ def test_vectors_decode_within_half_a_step_with_cantools(db, vectors):
 def test_hand_encoded_frames(db):
     # Independent of every tool: little endian, two's complement, by hand.
     hip_cmd = db.get_message_by_name("HIP_CMD")
-    data = hip_cmd.encode({"Crc": 0xC2, "AliveCounter": 1, "Enable": 1, "TorqueCmd": -1.0})
+    data = hip_cmd.encode({"Crc": 0xC2, "AliveCounter": 1, "Enable": 1, "QuickStop": 0, "TorqueCmd": -1.0})
     assert data == bytes([0xC2, 0x11, 0xF6, 0xFF])  # -1.0 N·m = raw -10 = 0xFFF6
     hip_fb = db.get_message_by_name("HIP_FB")
     data = hip_fb.encode({"Angle": -0.00003, "Velocity": 1.0, "Torque": -0.1, "DriveState": 1, "AliveCounter": 10})
