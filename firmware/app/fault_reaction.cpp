@@ -19,13 +19,14 @@ const char* to_string(FaultReactionKind kind) {
 
 bool FaultReaction::config_valid(const Config& c) {
   return HipMoveTrajectory::config_valid(c.return_move) && std::isfinite(c.return_torque_limit_Nm) &&
-         c.return_torque_limit_Nm > 0.0f;
+         c.return_torque_limit_Nm > 0.0f && std::isfinite(c.divergence_rad) && c.divergence_rad > 0.0f;
 }
 
 void FaultReaction::begin(FaultPhase phase, int64_t t_us, float hip_angle_rad, float theta_max_rad) {
   active_ = true;
   fault_t_us_ = t_us;
   elapsed_us_ = 0;
+  diverging_cycles_ = 0;
   move_ = HipMoveTrajectory(config_.return_move);
   const auto by_policy = [](Policy p) {
     return p == Policy::Finish ? FaultReactionKind::Finish : FaultReactionKind::ReturnToFourLegs;
@@ -44,12 +45,18 @@ void FaultReaction::begin(FaultPhase phase, int64_t t_us, float hip_angle_rad, f
   if (!config_.graded) kind_ = FaultReactionKind::ZeroTorque;
 }
 
-FaultReaction::Outputs FaultReaction::step(FaultFlags latched, int64_t period_us) {
+FaultReaction::Outputs FaultReaction::step(FaultFlags latched, int64_t period_us, float hip_error_rad) {
   Outputs out;
   if (!active_) return out;
   // This cycle is one period after the last one before the fault (begin()'s t_us).
   const int64_t now_us = elapsed_us_ + period_us;
   if (config_.graded && hip_loop_lost(latched)) kind_ = FaultReactionKind::DriveQuickStop;  // never back
+  const bool holding = kind_ == FaultReactionKind::HoldFourLegs || kind_ == FaultReactionKind::HoldUpright ||
+                       kind_ == FaultReactionKind::ReturnToFourLegs || kind_ == FaultReactionKind::Finish;
+  if (holding && config_.divergence_cycles > 0) {
+    diverging_cycles_ = std::fabs(hip_error_rad) > config_.divergence_rad ? diverging_cycles_ + 1 : 0;  // NaN: 0
+    if (diverging_cycles_ >= config_.divergence_cycles) kind_ = FaultReactionKind::DriveQuickStop;
+  }
   out.kind = kind_;
   switch (kind_) {
     case FaultReactionKind::None:

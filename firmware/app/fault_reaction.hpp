@@ -17,13 +17,17 @@
 //     on from the fault — and ends holding θmax at K_high.
 //   The tension is commanded open loop in every reaction (its sensor may be what failed).
 // The reaction escalates, never relaxes: a hip-lost flag latched later turns any reaction into the
-// quick stop. ZeroTorque is the reaction before this one (every fault: torque 0, disabled), kept as a
+// quick stop, and so does a hip that no longer follows its set-point (|θ - θd| beyond divergence_rad for
+// divergence_cycles in a row): the robot is then coming down whatever the PD does, and a hip held
+// against it lands it harder than the drive's damping (measured in the fault matrix: a tension fault
+// found 1 s late, 8.1 m/s held against 3.5 m/s damped). ZeroTorque is the reaction before this one (every fault: torque 0, disabled), kept as a
 // configuration so that the fault matrix can compare a run with the same fault under both.
 //
 // Pure: no CAN, no heap, no exceptions.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "app/fault_flags.hpp"
 #include "controllers/hip_move_trajectory.hpp"
@@ -55,6 +59,8 @@ class FaultReaction {
     Policy after_swing = Policy::Finish;             // fault while Running, t ≥ Ts
     HipMoveTrajectory::Config return_move{1.0f, 0.5f};  // peak 1 rad/s, at least 0.5 s
     float return_torque_limit_Nm = 800.0f;           // the hip PD's limit on the way back (> 0)
+    float divergence_rad = 0.3f;                     // a hip this far from its set-point ...
+    uint32_t divergence_cycles = 50;                 // ... for this long: the quick stop (0: never)
   };
 
   // What the reaction commands this cycle.
@@ -76,8 +82,11 @@ class FaultReaction {
   // measured (the return starts there), θmax.
   void begin(FaultPhase phase, int64_t t_us, float hip_angle_rad, float theta_max_rad);
   // One cycle in Fault with the flags latched so far; each is period_us after the previous one (the
-  // first, period_us after begin()'s t_us). The return move starts at the first.
-  Outputs step(FaultFlags latched, int64_t period_us);
+  // first, period_us after begin()'s t_us). The return move starts at the first. hip_error_rad: this
+  // cycle's measured angle minus the previous cycle's set-point (NaN: no usable reading, not counted).
+  Outputs step(FaultFlags latched, int64_t period_us, float hip_error_rad = kNoReading);
+
+  static constexpr float kNoReading = std::numeric_limits<float>::quiet_NaN();
   void reset() { active_ = false; }
   bool active() const { return active_; }
   const Config& config() const { return config_; }
@@ -90,6 +99,7 @@ class FaultReaction {
   HipMoveTrajectory move_{};
   int64_t fault_t_us_ = 0;   // the run's clock when the fault came
   int64_t elapsed_us_ = 0;   // since then
+  uint32_t diverging_cycles_ = 0;
 };
 
 }  // namespace trunk::fw

@@ -124,5 +124,34 @@ TEST(FaultReaction, ConfigNeedsAPositiveTorqueLimitAndAValidMove) {
   EXPECT_FALSE(FaultReaction::config_valid(c));
 }
 
+TEST(FaultReaction, AHipThatNoLongerFollowsHandsOverToTheQuickStopAfterTheConfiguredCycles) {
+  FaultReaction::Config c;
+  c.divergence_rad = 0.3f;
+  c.divergence_cycles = 50;
+  FaultReaction r(c);
+  r.begin(FaultPhase::Upright, 2'000'000, kThetaMax, kThetaMax);
+  // 49 cycles beyond 0.3 rad, one within (the count restarts), then 49 more: still holding.
+  for (int k = 0; k < 49; ++k) ASSERT_EQ(r.step(kFaultTensionTracking, kPeriod_us, 0.31f).kind, FaultReactionKind::HoldUpright);
+  ASSERT_EQ(r.step(kFaultTensionTracking, kPeriod_us, -0.29f).kind, FaultReactionKind::HoldUpright);
+  // An unusable reading is no evidence either way: it restarts the count too.
+  for (int k = 0; k < 49; ++k) ASSERT_EQ(r.step(kFaultTensionTracking, kPeriod_us, -0.31f).kind, FaultReactionKind::HoldUpright);
+  ASSERT_EQ(r.step(kFaultTensionTracking, kPeriod_us, FaultReaction::kNoReading).kind, FaultReactionKind::HoldUpright);
+  for (int k = 0; k < 49; ++k) ASSERT_EQ(r.step(kFaultTensionTracking, kPeriod_us, 0.5f).kind, FaultReactionKind::HoldUpright);
+  // The 50th in a row: the drive's quick stop, for good (the error back to 0 does not undo it).
+  FaultReaction::Outputs out = r.step(kFaultTensionTracking, kPeriod_us, 0.5f);
+  EXPECT_EQ(out.kind, FaultReactionKind::DriveQuickStop);
+  EXPECT_TRUE(out.quick_stop);
+  EXPECT_FALSE(out.hip_controlled);
+  out = r.step(kFaultTensionTracking, kPeriod_us, 0.0f);
+  EXPECT_EQ(out.kind, FaultReactionKind::DriveQuickStop);
+  // divergence_cycles = 0 turns it off.
+  c.divergence_cycles = 0;
+  FaultReaction never(c);
+  never.begin(FaultPhase::Idle, 0, 0.0f, kThetaMax);
+  for (int k = 0; k < 500; ++k) ASSERT_EQ(never.step(kFaultWinchFbTimeout, kPeriod_us, 1.0f).kind, FaultReactionKind::HoldFourLegs);
+  c.divergence_rad = 0.0f;
+  EXPECT_FALSE(FaultReaction::config_valid(c));
+}
+
 }  // namespace
 }  // namespace trunk::fw

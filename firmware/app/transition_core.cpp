@@ -132,7 +132,8 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   FaultReaction::Outputs reaction{};
   if (state == NodeState::Fault) {
     if (!reaction_.active()) reaction_.begin(phase_of_last_cycle(), last_t_us_, last_hip_angle_rad_, theta_max_rad);
-    reaction = reaction_.step(sm_.fault_flags(), config_.control_period_us);
+    const float hip_error_rad = mo.hip_usable && have_last_ ? mo.hip_angle_rad - last_theta_d_rad_ : FaultReaction::kNoReading;
+    reaction = reaction_.step(sm_.fault_flags(), config_.control_period_us, hip_error_rad);
   }
   out.reaction = reaction.kind;
   const bool safe = state == NodeState::Fault || state == NodeState::Boot;
@@ -192,6 +193,7 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   last_reaction_ = reaction.kind;
   have_last_ = true;
   last_hip_enable_ = out.hip_enable;
+  last_theta_d_rad_ = out.theta_d_rad;
   last_hip_torque_Nm_ = out.hip_torque_Nm;
   last_loop_closed_ = loop_closed;
   last_tension_setpoint_N_ = out.tension_setpoint_N;

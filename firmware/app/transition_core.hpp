@@ -137,6 +137,7 @@ class TransitionCore {
   NodeState last_state_ = NodeState::Boot;
   int64_t last_t_us_ = 0;
   float last_hip_angle_rad_ = 0.0f;  // the last usable hip reading
+  float last_theta_d_rad_ = 0.0f;      // the previous cycle's hip set-point (the reaction's divergence)
   FaultReactionKind last_reaction_ = FaultReactionKind::None;
 };
 

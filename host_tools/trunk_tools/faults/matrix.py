@@ -163,12 +163,15 @@ def no_worse(posture: str, head_m_s: float | None, other_posture: str, other_hea
 
 
 def _check_class(case: Case, result: dict, faults: list[dict]) -> str:
-    """Why the reaction is not the one of the fault's class ('' when it is). A hip-intact reaction may end in
-    the quick stop only by the firmware's escalation: a hip-lost flag latched after the first fault."""
+    """Why the reaction is not the one of the fault's class ('' when it is). A hip-intact fault's first flags
+    must leave the hip's loop; its reaction may end in the quick stop by the firmware's escalation (a hip-lost
+    flag latched later, or a hip that no longer follows its set-point: fault_reaction.hpp)."""
     taken, drive = result.get("fault_reaction"), result.get("drive_state")
     if case.fault_class == "hip_intact":
-        escalated = taken == "drive_quick_stop" and any(set(e["flags"]) & set(HIP_LOST_FLAGS) for e in faults[1:])
-        if taken not in HIP_INTACT_REACTIONS and not escalated:
+        first = set(faults[0]["flags"]) if faults else set()
+        if first & set(HIP_LOST_FLAGS):  # the firmware's classification, not the data's
+            return f"first flag {'+'.join(sorted(first))} takes the hip's loop: not a hip-intact fault"
+        if taken not in HIP_INTACT_REACTIONS and taken != "drive_quick_stop":  # the quick stop: by escalation
             return f"reaction {taken}, not one that keeps the hip ({'/'.join(HIP_INTACT_REACTIONS)})"
     elif case.fault_class in ("hip_lost", "firmware_lost"):
         if taken != "drive_quick_stop" and drive not in DRIVE_FALLBACK_STATES:
