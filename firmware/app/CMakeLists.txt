@@ -18,6 +18,7 @@ target_link_libraries(trunk_fw_core PUBLIC trunk_fw_hal_api trunk_fw_controllers
 target_compile_options(trunk_fw_core PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
 
 add_executable(trunk_fw_app_test
+  alive_counter_check_test.cpp
   cycle_runner_test.cpp
   fault_monitor_test.cpp
   fault_reaction_test.cpp
