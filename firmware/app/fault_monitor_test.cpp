@@ -116,6 +116,63 @@ TEST(FaultMonitor, TorqueNotFollowingTheCommandFor20CyclesLatches) {
   EXPECT_EQ(m.step(in).detected, kFaultHipTorqueTracking);
 }
 
+TEST(FaultMonitor, AnIntermittentTorqueMismatchNeverLatchesAndASustainedOneLatchesAtTheCount) {
+  FaultMonitor::Config c;
+  c.torque_fault_cycles = 5;
+  auto torque = [](bool mismatch) {
+    FaultMonitor::Inputs in = moving(0, 0.0f);
+    in.last_hip_enable = true;
+    in.last_hip_torque_Nm = 400.0f;
+    in.hip_torque_measured_Nm = mismatch ? 100.0f : 400.0f;  // off by 300 against max(20, 40) N·m
+    return in;
+  };
+  {  // every other cycle, for 2000 cycles: 1000 mismatches, never 2 in a row
+    FaultMonitor m(c);
+    for (int k = 0; k < 2000; ++k) ASSERT_EQ(m.step(torque(k % 2 == 0)).detected, 0u) << k;
+    EXPECT_EQ(m.counters().torque_mismatch, 1000u);
+  }
+  {  // bursts of 4 (one short of the count) between single good cycles, 400 times
+    FaultMonitor m(c);
+    for (int k = 0; k < 2000; ++k) ASSERT_EQ(m.step(torque(k % 5 != 4)).detected, 0u) << k;
+    EXPECT_EQ(m.counters().torque_mismatch, 1600u);
+  }
+  {  // sustained: the 5th in a row latches, not the 4th
+    FaultMonitor m(c);
+    for (int k = 0; k < 3; ++k) m.step(torque(true));
+    m.step(torque(false));  // the run is broken: counting starts again
+    for (int k = 1; k < 5; ++k) ASSERT_EQ(m.step(torque(true)).detected, 0u) << k;
+    EXPECT_EQ(m.step(torque(true)).detected, kFaultHipTorqueTracking);
+  }
+}
+
+// After a dropout of N cycles (no HIP_FB), the next reading is held against the last accepted one
+// integrated over the N + 1 cycles since, with N + 1 times the per-cycle tolerance. Hand-worked at
+// 40 rad/s: the last accepted reading 0.36 rad (k = 9), readings k = 10..14 lost, at k = 15 the gap is
+// 6 cycles: predicted 0.36 + 40 · 6 ms = 0.60 rad, tolerance 6 · 0.02 = 0.12 rad.
+TEST(FaultMonitor, AfterADropoutTheJumpToleranceGrowsWithTheCyclesSinceTheLastAcceptedReading) {
+  constexpr float kW_rad_s = 40.0f;
+  auto after_dropout = [](float offset_rad) {
+    FaultMonitor m;
+    for (int k = 0; k < 10; ++k) m.step(moving(k, kW_rad_s));
+    for (int k = 10; k < 15; ++k) {
+      FaultMonitor::Inputs none = moving(k, kW_rad_s);
+      none.hip_fresh = false;
+      m.step(none);
+    }
+    FaultMonitor::Inputs in = moving(15, kW_rad_s);
+    in.hip_angle_rad += offset_rad;
+    return m.step(in);
+  };
+  const auto on_track = after_dropout(0.0f);
+  EXPECT_TRUE(on_track.hip_usable);  // 0.24 rad from the last reading: what 40 rad/s does in 6 cycles
+  EXPECT_FLOAT_EQ(on_track.hip_angle_rad, 0.6f);
+  EXPECT_TRUE(after_dropout(0.06f).hip_usable);    // inside 0.12 rad, three times one cycle's 0.02 rad
+  EXPECT_TRUE(after_dropout(-0.06f).hip_usable);
+  EXPECT_FALSE(after_dropout(0.13f).hip_usable);   // beyond 0.12 rad
+  EXPECT_FALSE(after_dropout(-0.13f).hip_usable);
+  EXPECT_FALSE(after_dropout(-0.20f).hip_usable);  // 0.40 rad: as if the hip had moved for one cycle only
+}
+
 TEST(FaultMonitor, TensionLostLatchesAfter100CyclesAndTensionOffAfter1000) {
   auto tension = [](float measured, float setpoint, float command) {
     FaultMonitor::Inputs in;
