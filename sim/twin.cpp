@@ -257,13 +257,7 @@ void Twin::check_decided_success(const Kinematics& k) {
   const bool holding = !support_active_ && t >= config_.ts_s && monitor_.result().t_upright_s.has_value() &&
                        head_y - k.oy[1] >= config_.upright_head_fraction * config_.robot.trunk.total_length_m() &&
                        std::fmin(heel_x, toe_x) <= com_x && com_x <= std::fmax(heel_x, toe_x) && kinetic <= config_.rest_energy_J;
-  if (!holding) {
-    upright_at_rest_since_cycle_ = -1;
-    return;
-  }
-  if (upright_at_rest_since_cycle_ < 0) upright_at_rest_since_cycle_ = cycle_;
-  const double held_s = static_cast<double>(cycle_ - upright_at_rest_since_cycle_) * config_.control_period_s;
-  if (held_s >= config_.decide_success_s - kTimeTolerance_s) {
+  if (rest_clock_.held_for(holding, cycle_, config_.control_period_s, config_.decide_success_s, kTimeTolerance_s)) {
     monitor_.finish(t, k.oy[1], head_y, com_x, heel_x, toe_x);
     decided_ = true;
   }

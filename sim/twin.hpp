@@ -44,6 +44,7 @@
 #include <string>
 #include <vector>
 
+#include "rest_clock.hpp"
 #include "robot_spec.hpp"
 #include "run_monitor.hpp"
 #include "trajectory_hash.hpp"
@@ -250,7 +251,7 @@ class Twin {
   double hip_damping_limit_Nm_ = 0.0;
   double hip_damping_torque_sum_Nm_ = 0.0;
   bool support_active_ = false;
-  int64_t upright_at_rest_since_cycle_ = -1;
+  RestClock rest_clock_;  // TwinConfig::decide_success_s
   bool decided_ = false;
   double stiffness_now_ = 0.0;
   RunMonitor monitor_;

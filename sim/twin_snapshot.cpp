@@ -30,7 +30,7 @@ TwinState Twin::save_state() const {
   s.tension_command_saturated = tension_command_saturated_;
   s.hip_torque_Nm = hip_torque_Nm_;
   s.support_active = support_active_;
-  s.upright_at_rest_since_cycle = upright_at_rest_since_cycle_;
+  s.upright_at_rest_since_cycle = rest_clock_.since_cycle;
   s.decided = decided_;
   s.monitor = monitor_;
   s.hasher = hasher_;
@@ -56,7 +56,7 @@ void Twin::restore_state(const TwinState& s) {
   tension_command_saturated_ = s.tension_command_saturated;
   hip_torque_Nm_ = s.hip_torque_Nm;
   support_active_ = s.support_active;
-  upright_at_rest_since_cycle_ = s.upright_at_rest_since_cycle;
+  rest_clock_.since_cycle = s.upright_at_rest_since_cycle;
   decided_ = s.decided;
   stiffness_now_ = config_.calibration.stiffness_Nm_rad(tension_N_);
   monitor_ = s.monitor;
