@@ -57,6 +57,19 @@ def test_python_and_cpp_parsers_agree(text, valid):
         assert len(proc.stderr.strip().splitlines()) == 1 and "fault '" in proc.stderr
 
 
+EDGES = json.loads((ROOT / "sim" / "faults" / "fault_spec_edges.json").read_text())["cases"]
+
+
+@pytest.mark.parametrize("case", EDGES, ids=[c["spec"] for c in EDGES])
+def test_every_parameters_range_holds_at_both_edges_as_in_the_cpp_parser(case):
+    # The same list is held against the C++ parser by FaultSpec.EveryParametersRangeHoldsAtBothEdges...
+    if case["valid"]:
+        assert spec.parse(case["spec"]).text == case["spec"]
+    else:
+        with pytest.raises(spec.FaultSpecError):
+            spec.parse(case["spec"])
+
+
 def test_scenario_files_list_several_and_bad_ones_are_one_line(tmp_path):
     good = tmp_path / "s.json"
     good.write_text(json.dumps({"faults": ["drop:SYNC:burst=1@0.1", "stuck:posture@0"]}))

@@ -9,6 +9,8 @@ target_compile_features(trunk_faults PUBLIC cxx_std_17)
 add_executable(trunk_faults_test fault_spec_test.cpp bus_fault_injector_test.cpp)
 target_link_libraries(trunk_faults_test PRIVATE trunk_faults trunk_fw_hal GTest::gtest_main)
 target_compile_options(trunk_faults_test PRIVATE ${TRUNK_WARNINGS})
+# The grammar's edges, one list for the C++ and the Python parser (host_tools/tests/test_faults.py).
+target_compile_definitions(trunk_faults_test PRIVATE TRUNK_FAULT_SPEC_EDGES="${CMAKE_CURRENT_SOURCE_DIR}/fault_spec_edges.json")
 gtest_discover_tests(trunk_faults_test PROPERTIES LABELS sim)
 
 # The HIL gateway: its logic (testable on in-memory ports) and the program around two SocketCAN buses.

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "trunk_can_meta.hpp"
 
 namespace trunk::sim::faults {
@@ -78,6 +80,23 @@ TEST(FaultSpec, BadSpecsAreOneLineErrorsThatSayWhat) {
       EXPECT_EQ(what.find('\n'), std::string::npos) << what;
       EXPECT_NE(what.find("fault '"), std::string::npos) << what;
     }
+  }
+}
+
+TEST(FaultSpec, EveryParametersRangeHoldsAtBothEdgesAsInThePythonParser) {
+  std::ifstream in(TRUNK_FAULT_SPEC_EDGES);
+  ASSERT_TRUE(in) << TRUNK_FAULT_SPEC_EDGES;
+  const nlohmann::json doc = nlohmann::json::parse(in);
+  ASSERT_GT(doc["cases"].size(), 0u);
+  for (const auto& c : doc["cases"]) {
+    const std::string spec = c["spec"].get<std::string>();
+    bool accepted = true;
+    try {
+      parse_fault_spec(spec);
+    } catch (const std::invalid_argument&) {
+      accepted = false;
+    }
+    EXPECT_EQ(accepted, c["valid"].get<bool>()) << spec;
   }
 }
 
