@@ -1,7 +1,10 @@
 """The native HIL bus without a kernel bus: the interface facts read from recorded `ip -details -json link
 show` outputs (data/ip_link/, recorded in the micro-VM with iproute2 6.1 on a vcan and on QEMU's emulated
 SJA1000 controller, kvaser_pci, at 1 Mbit/s and 500 kbit/s; the bus-off one is the 1 Mbit/s recording with
-the fields the kernel changes at bus-off: state BUS-OFF, carrier lost, no restart), the refusals, and the
+the fields the kernel changes at bus-off: state BUS-OFF, carrier lost, no restart; the no-bit-rate one, a
+freshly plugged adapter, is the 1 Mbit/s down recording without what such a controller lacks: no
+"bittiming" (the kernel's can_fill_info leaves IFLA_CAN_BITTIMING out while the bit rate is 0) and
+restart_ms 0, the default), the refusals, and the
 plan of `./trunk hil` for every starting point (root or not, vcan0 absent / down / up, vcan module, --iface).
 """
 from __future__ import annotations
@@ -54,6 +57,15 @@ def test_controller_at_another_bit_rate_is_refused_with_both_rates_and_the_fix()
     assert why.startswith("can0 runs at 500000 bit/s, the bus of the DBC runs at 1000000 bit/s")
     assert "ip link set can0 up type can bitrate 1000000" in why
     assert refusal(c, 500_000) is None  # the same interface is right for a 500 kbit/s DBC
+
+
+def test_controller_with_no_bit_rate_is_refused_with_the_command_that_sets_it():
+    c = recorded("can0_no_bitrate")  # a freshly plugged adapter: no bit timing, and it cannot come up without
+    assert (c.kind, c.bitrate_bps, c.up) == ("can", None, False) and c.is_controller
+    assert link_mod.describe(c) == "can0: CAN controller (can), no bit rate set, STOPPED, down"
+    assert refusal(c, DBC_BPS) == ("can0 has no bit rate set, the bus of the DBC runs at 1000000 bit/s: "
+                                   "sudo ip link set can0 down && sudo ip link set can0 up type can bitrate 1000000 "
+                                   "restart-ms 100")
 
 
 def test_bus_off_controller_is_refused_even_at_the_right_bit_rate():
@@ -147,7 +159,8 @@ def test_iface_uses_the_existing_interface_as_it_is_without_a_namespace(machine,
 
 
 @pytest.mark.parametrize("recording, words", [
-    ("can0_500k", "runs at 500000 bit/s"), ("can0_1000k_busoff", "is bus-off"), ("can0_1000k_down", "is down")])
+    ("can0_500k", "runs at 500000 bit/s"), ("can0_1000k_busoff", "is bus-off"), ("can0_1000k_down", "is down"),
+    ("can0_no_bitrate", "has no bit rate set")])
 def test_iface_refuses_a_wrong_bit_rate_bus_off_or_down_controller(machine, recording, words):
     machine.update(links={"can0": recording})
     with pytest.raises(hil.NoBus, match=words):
@@ -166,6 +179,14 @@ def test_cli_exits_2_with_one_line_when_there_is_no_bus(machine, capsys):
     assert hil.main(["--model", "A", "--kp", "200", "--ts", "0.15"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("trunk hil: error: no vcan0 here")
+
+
+def test_cli_exits_2_with_the_fix_on_one_line_for_a_controller_with_no_bit_rate(machine, capsys):
+    machine.update(links={"can0": "can0_no_bitrate"})
+    assert hil.main(["--model", "A", "--kp", "200", "--ts", "0.15", "--iface", "can0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("trunk hil: error: can0 has no bit rate set"), err
+    assert err[0].endswith("sudo ip link set can0 up type can bitrate 1000000 restart-ms 100"), err
 
 
 def test_channel_is_the_python_can_name_of_iface():
