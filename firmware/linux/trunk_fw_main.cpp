@@ -21,7 +21,8 @@
 //
 // SIGTERM / SIGINT end the loop; the summary (state, faults, counters, loop timing) goes to
 // --status-file as one JSON object, and one line to stderr. Exit status 0, or 2 for bad options or a
-// bus that cannot be opened.
+// bus that cannot be opened or must not be used (down, or a controller without the DBC's bit rate: the
+// line names the command that fixes it, can_link.hpp).
 //
 // A host program (CLI11 and nlohmann-json may throw); the loop itself allocates nothing: statistics
 // are fixed histograms.
@@ -44,6 +45,7 @@
 #include "app/cycle_runner.hpp"
 #include "app/firmware_config.hpp"
 #include "app/firmware_node.hpp"
+#include "can_link.hpp"
 #include "hal/linux_clock.hpp"
 #include "hal/lockstep_turn.hpp"
 #include "hal/socketcan_port.hpp"
@@ -51,6 +53,7 @@
 
 namespace {
 
+using trunk::fw::CanLink;
 using trunk::fw::CycleRunner;
 using trunk::fw::FirmwareConfig;
 using trunk::fw::FirmwareNode;
@@ -282,7 +285,8 @@ const char* open_failure_hint(SocketCanOpenStatus status, int err) {
   }
 }
 
-// Whether the interface is administratively up (a down one binds, then fails every send).
+// Whether the interface is administratively up (a down one binds, then fails every send): the check when
+// ip cannot be asked.
 bool interface_is_up(int fd, const std::string& iface) {
   ifreq req{};
   std::strncpy(req.ifr_name, iface.c_str(), IFNAMSIZ - 1);
@@ -329,9 +333,17 @@ int main(int argc, char** argv) {
                  trunk::fw::socketcan_open_status_name(open_status), open_failure_hint(open_status, port.last_errno()));
     return 2;
   }
-  if (!interface_is_up(port.fd(), o.iface)) {
-    std::fprintf(stderr, "trunk-fw: error: CAN interface %s is down (sudo ip link set %s up)\n", o.iface.c_str(),
-                 o.iface.c_str());
+  // ip's facts when it is there (a controller's bit rate: a fresh adapter has none and cannot come up),
+  // else the interface's flags alone.
+  CanLink link;
+  if (!trunk::fw::read_can_link(o.iface, link)) {
+    link = CanLink{};
+    link.name = o.iface;
+    link.up = interface_is_up(port.fd(), o.iface);
+  }
+  const std::string why = trunk::fw::can_link_refusal(link, trunk::can::meta::kBitrate_bps);
+  if (!why.empty()) {
+    std::fprintf(stderr, "trunk-fw: error: CAN interface %s\n", why.c_str());
     return 2;
   }
   static TurnPort turn_port(port);
