@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
+
+from . import outputs
 
 BEGIN = "<!-- bench-table:begin -->"
 END = "<!-- bench-table:end -->"
@@ -104,10 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as e:
         print(f"bench_table: error: {e}", file=sys.stderr)
         return 2
-    fd, tmp = tempfile.mkstemp(dir=args.readme.parent, prefix=".readme.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(new)
-    os.replace(tmp, args.readme)
+    outputs.write_text(args.readme, new)
     return 0
 
 

@@ -15,7 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import build_tree
+from . import build_tree, outputs
 from .sim import trunk_sim
 from .sim.run_plots import save_run_animation, save_run_plot
 from .sim.trace import read_trace
@@ -30,7 +30,7 @@ def run_sil(build: Path, out: Path) -> dict | None:
     except trunk_sim.TrunkSimError as e:
         print(f"trunk demo: {e}", file=sys.stderr)
         return None
-    (out / "sil_result.json").write_text(json.dumps(result, indent=2) + "\n")
+    outputs.write_text(out / "sil_result.json", json.dumps(result, indent=2) + "\n")
     trace = read_trace(trace_path)
     title = f"SIL, model A, K_low 200, Ts 0.15 s, Kd 10: {result['outcome']}"
     save_run_plot(trace, out / "sil_plot.png", 0.15, title, result)
@@ -51,6 +51,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"trunk demo: {e}", file=sys.stderr)
         return 2
     out = args.out.resolve()
+    try:
+        outputs.check([("--out", out, "folder")])
+    except outputs.OutputError as e:
+        print(f"trunk demo: error: {e}", file=sys.stderr)
+        return 2
     out.mkdir(parents=True, exist_ok=True)
 
     print("trunk demo 1/2: SIL, model A, K_low 200 N·m/rad, Ts 0.15 s, Kd 10 (firmware + twin over the CAN protocol)")

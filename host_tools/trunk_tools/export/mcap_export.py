@@ -18,13 +18,12 @@ from __future__ import annotations
 import heapq
 import json
 import math
-import os
-import tempfile
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import outputs
 from ..protocol.candump_log import CandumpError, read_candump
 from ..protocol.decode import FrameDecoder
 from ..sim.trace import TraceError, read_trace
@@ -238,8 +237,11 @@ def export_mcap(out: str | Path, trace: str | Path | None = None, recording: str
     if trace is None and recording is None:
         raise ExportError("nothing to export: give a trace CSV (--trace) and/or a HIL recording folder (--hil)")
     out = Path(out)
-    if not out.parent.is_dir():
-        raise ExportError(f"{out.parent} is not a folder")
+    rec_files = [Path(recording) / n for n in ("candump.log", "lcm.log")] if recording is not None else []
+    try:
+        outputs.check([("--mcap", out, "mcap")], inputs=[trace, *rec_files])
+    except outputs.OutputError as e:
+        raise ExportError(str(e)) from None
     streams: list[Iterator[Record]] = []
     skipped: Counter = Counter()
     t0_ns = None
@@ -268,32 +270,22 @@ def export_mcap(out: str | Path, trace: str | Path | None = None, recording: str
     from mcap.writer import Writer
 
     counts: Counter = Counter()
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            w = Writer(f)
-            w.start(profile="", library="trunk_tools.export")
-            channels: dict[str, int] = {}
-            seq: Counter = Counter()
-            for r in heapq.merge(*streams, key=lambda r: r.log_time_ns):
-                ch = channels.get(r.topic.name)
-                if ch is None:
-                    sid = w.register_schema(name=r.topic.schema_name, encoding="jsonschema",
-                                            data=json.dumps(r.topic.schema).encode())
-                    ch = channels[r.topic.name] = w.register_channel(topic=r.topic.name, message_encoding="json",
-                                                                      schema_id=sid)
-                seq[ch] += 1
-                w.add_message(channel_id=ch, log_time=r.log_time_ns, publish_time=r.publish_time_ns,
-                              sequence=seq[ch], data=json.dumps(r.message, allow_nan=False).encode())
-                counts[r.topic.name] += 1
-            w.finish()
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o666 & ~umask)  # mkstemp's 0600 is for the temp file, not the user's
-        tmp.replace(out)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with outputs.open_writing(out, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="trunk_tools.export")
+        channels: dict[str, int] = {}
+        seq: Counter = Counter()
+        for r in heapq.merge(*streams, key=lambda r: r.log_time_ns):
+            ch = channels.get(r.topic.name)
+            if ch is None:
+                sid = w.register_schema(name=r.topic.schema_name, encoding="jsonschema",
+                                        data=json.dumps(r.topic.schema).encode())
+                ch = channels[r.topic.name] = w.register_channel(topic=r.topic.name, message_encoding="json",
+                                                                  schema_id=sid)
+            seq[ch] += 1
+            w.add_message(channel_id=ch, log_time=r.log_time_ns, publish_time=r.publish_time_ns,
+                          sequence=seq[ch], data=json.dumps(r.message, allow_nan=False).encode())
+            counts[r.topic.name] += 1
+        w.finish()
     return {"mcap": str(out), "messages": sum(counts.values()), "topics": dict(sorted(counts.items())),
             "skipped_lcm": dict(skipped)}

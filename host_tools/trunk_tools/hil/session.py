@@ -17,6 +17,7 @@ import os
 import sys
 from pathlib import Path
 
+from .. import outputs
 from . import scenarios
 from .lcm_link import SESSION_URL, LcmMissing
 from .progress import say

@@ -14,15 +14,14 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import os
 import struct
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .. import build_tree
+from .. import build_tree, outputs
+from ..outputs import open_writing
 from ..sim.trace import Trace, TraceError
 from .lcm_link import PARAMS_CHANNEL, STATE_CHANNEL, LcmMissing, import_types
 
@@ -177,34 +176,13 @@ def rows_to_trace(header: list[str], rows: list[list]) -> Trace:
 
 
 def write_rows_csv(header: list[str], rows: list[list], out: str | Path) -> Path:
-    """The rows as CSV (the reader of `sim run --trace` reads it back), written whole to a temp file first."""
-    out = Path(out)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")  # renamed when complete
-    try:
-        with os.fdopen(fd, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            for r in rows:
-                w.writerow(["nan" if isinstance(v, float) and math.isnan(v) else v for v in r])
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return out
-
-
-def check_output_path(option: str, path: str | None) -> None:
-    """An output file's folder exists and is writable, and the path is not a folder: checked before any work."""
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        raise TraceError(f"{option} {p}: is a folder")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise TraceError(f"{option} {p}: folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise TraceError(f"{option} {p}: folder {parent} is not writable")
+    """The rows as CSV (the reader of `sim run --trace` reads it back), through the one writer (outputs.py)."""
+    with open_writing(out, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["nan" if isinstance(v, float) and math.isnan(v) else v for v in r])
+    return Path(out)
 
 
 def trace_from_lcm_log(log_path: str | Path, ts_s: float | None = None, python_dir: str | Path | None = None) -> Trace:
@@ -231,8 +209,8 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     types = a.lcm_types or build_tree.lcm_python_dir()
     try:
-        for option, path in (("--csv", a.csv), ("--plot", a.plot), ("--animate", a.animate)):
-            check_output_path(option, path)
+        outputs.check([("--csv", a.csv, "csv"), ("--plot", a.plot, "plot"), ("--animate", a.animate, "animation")],
+                      inputs=[a.log])
         states, ts_s, params = load_run(a.log, a.ts, types)
         title = a.title or (f"HIL {params.mode}: model {params.model}, Ts {ts_s:g} s" if params is not None else "")
         header, rows = states_to_rows(states, ts_s)
@@ -247,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"plot: {save_run_plot(tr, a.plot, ts_s, title)}")
             if a.animate:
                 print(f"animation: {save_run_animation(tr, a.animate, title)}")
-    except (TraceError, LcmMissing) as e:
+    except (TraceError, LcmMissing, outputs.OutputError) as e:
         print(f"hil-trace: error: {e}", file=sys.stderr)
         return 2
     except OSError as e:

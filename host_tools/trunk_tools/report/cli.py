@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import html
 import json
-import os
 import sqlite3
 import sys
 import tempfile
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import outputs
 from ..build_tree import build_dir as default_build_dir
 from ..build_tree import trunk_sim as trunk_sim_path
 from ..sim import trunk_sim
@@ -260,9 +260,7 @@ the foot whenever the support carried no load.</p>
 {''.join(sections)}
 </body></html>
 """
-    index = out / "index.html"
-    index.write_text(page, encoding="utf-8")
-    return index
+    return outputs.write_text(out / "index.html", page)
 
 
 def fault_section(out: Path) -> str:
@@ -297,11 +295,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # Inputs before any work: the database (read only, never changed) and a writable --out folder.
         sweep_db.check_sweep_db(args.db, must_exist=True)
-        if args.out.exists() and not args.out.is_dir():
-            raise ValueError(f"--out {args.out}: exists and is not a folder")
-        args.out.mkdir(parents=True, exist_ok=True)
-        if not os.access(args.out, os.W_OK | os.X_OK):
-            raise ValueError(f"--out {args.out}: not writable")
+        outputs.check([("--out", args.out, "folder")], inputs=[args.db])
+        if (args.out / "index.html").exists():
+            outputs.check([("--out", args.out / "index.html", "html")])
         index = build(args.db, args.out, default_build_dir(args.build), args.trace,
                       with_traces=not args.no_traces)
     except (ValueError, FileNotFoundError, RuntimeError, sqlite3.Error) as e:

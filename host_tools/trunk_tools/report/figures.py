@@ -10,7 +10,8 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
-from ..sim.run_plots import new_figure, write_atomically
+from ..outputs import write_with
+from ..sim.run_plots import new_figure
 from ..sweep.labels import LABEL_TEXT, LABELS, NOT_RUN
 from .data import Map
 
@@ -276,4 +277,4 @@ def beyond_figure(series: dict[str, list[tuple[float, int, int, float | None]]],
 
 def save(fig, out: Path) -> Path:
     """The figure as PNG at `out` (complete, then renamed into place)."""
-    return write_atomically(out, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
+    return write_with(out, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))

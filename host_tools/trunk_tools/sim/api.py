@@ -6,6 +6,7 @@ and the same checks): a parameter it refuses raises ValueError with its message,
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import numbers
 import subprocess
@@ -13,6 +14,7 @@ import tempfile
 from pathlib import Path
 from typing import Sequence
 
+from .. import outputs
 from . import trunk_sim
 from .run_plots import RunAnimation, default_title, run_animation, run_figure
 from .trace import Trace, read_trace
@@ -96,12 +98,13 @@ def run_args(args: list[str], trace: bool | str | Path = True, build: Path | str
     for parameters it refuses; trunk_sim.TrunkSimError (a RuntimeError) when the program is missing or
     the run itself fails."""
     exe = trunk_sim.executable(build)
-    with tempfile.TemporaryDirectory(prefix="trunk-run-") as tmp:
+    with contextlib.ExitStack() as stack:
         csv = None
         if trace is True:
-            csv = Path(tmp) / "trace.csv"
-        elif trace:
-            csv = Path(trace)
+            csv = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="trunk-run-"))) / "trace.csv"
+        elif trace:  # the one writer: the trace appears only when the run succeeded and wrote it whole
+            outputs.check([("trace", trace, "csv")])
+            csv = stack.enter_context(outputs.writing(trace))
         cmd = [str(exe), "run", *args, "--json"] + (["--trace", str(csv)] if csv is not None else [])
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
         if proc.returncode == 2:

@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from .. import outputs
 from . import api, trunk_sim
 from .run_plots import default_title, save_run_animation, save_run_plot
 
@@ -41,12 +42,12 @@ def main(argv: list[str] | None = None) -> int:
     if rest[0] != "run":
         print(f"trunk sim: error: unknown command '{rest[0]}' (try: ./trunk sim run --help)", file=sys.stderr)
         return 2
-    for p in (ns.plot, ns.animate):
-        if p is not None and not p.parent.exists():
-            print(f"trunk sim: error: folder '{p.parent}' does not exist", file=sys.stderr)
-            return 2
-    if ns.trace is not None and not ns.trace.parent.exists():
-        print(f"trunk sim: error: folder '{ns.trace.parent}' does not exist", file=sys.stderr)
+    fault_files = [rest[i + 1] for i, x in enumerate(rest[:-1]) if x == "--fault-file"]
+    try:
+        outputs.check([("--plot", ns.plot, "plot"), ("--animate", ns.animate, "animation"), ("--trace", ns.trace, "csv")],
+                      inputs=fault_files)
+    except outputs.OutputError as e:
+        print(f"trunk sim: error: {e}", file=sys.stderr)
         return 2
     # the same call as trunk_tools.run(...): the options as trunk-sim takes them
     try:

@@ -19,14 +19,12 @@ these is in the legend.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
+from ..outputs import write_with
 from .trace import Trace
 
 OUTCOME_TEXT = {"success": "success", "fell_forward": "fell forward", "fell_backward": "fell backward",
@@ -44,21 +42,6 @@ def new_figure(figsize: tuple[float, float], pyplot: bool = True):
         return plt.figure(figsize=figsize)
     from matplotlib.figure import Figure
     return Figure(figsize=figsize)
-
-
-def write_atomically(out: str | Path, write: Callable[[Path], None]) -> Path:
-    """write(tmp) into a temporary file beside `out`, then rename it over `out`: a reader never sees
-    half a file and an existing file is replaced only by a complete one."""
-    out = Path(out)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix, dir=out.parent)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return out
 
 
 def fmt_number(v: float) -> str:
@@ -216,7 +199,7 @@ def save_run_plot(trace: Trace, out: str | Path, ts_s: float, title: str = "", r
                   dpi: int = 110) -> Path:
     """The run figure written to `out` (PNG, or any format matplotlib knows by the suffix)."""
     fig = run_figure(trace, ts_s, title, result, pyplot=False)
-    return write_atomically(out, lambda tmp: fig.savefig(tmp, dpi=dpi, format=Path(out).suffix.lstrip(".") or "png"))
+    return write_with(out, lambda tmp: fig.savefig(tmp, dpi=dpi, format=Path(out).suffix.lstrip(".") or "png"))
 
 
 class RunAnimation:
@@ -300,7 +283,7 @@ class RunAnimation:
 
     def save(self, out: str | Path) -> Path:
         from matplotlib.animation import PillowWriter
-        return write_atomically(out, lambda tmp: self.animation.save(tmp, writer=PillowWriter(fps=self.fps)))
+        return write_with(out, lambda tmp: self.animation.save(tmp, writer=PillowWriter(fps=self.fps)))
 
 
 def run_animation(trace: Trace, title: str = "", fps: int = 25, pyplot: bool = True) -> RunAnimation:

@@ -10,6 +10,8 @@ import subprocess
 import time
 from pathlib import Path
 
+from ... import outputs
+
 
 def run_command_scenario(sc: dict, build: Path, iface: str) -> dict:
     """A program that needs the session's kernel bus (the C++ SocketCAN tests, skipped where there is no
@@ -26,5 +28,5 @@ def run_command_scenario(sc: dict, build: Path, iface: str) -> dict:
     except (OSError, subprocess.TimeoutExpired) as e:
         result.update(exit=None, error=str(e))
     result["session_wall_s"] = time.monotonic() - t0
-    (out / "result.json").write_text(json.dumps(result, indent=1))
+    outputs.write_text(out / "result.json", json.dumps(result, indent=1))
     return result

@@ -12,6 +12,7 @@ import signal
 import time
 from pathlib import Path
 
+from ... import outputs
 from .. import sim_control
 from ..host_script import HostScript
 from ..lcm_link import CONTROL_CHANNEL
@@ -127,5 +128,5 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     result["fw"] = read_json(out / "fw_status.json")
     result["fw_status_seen_by_host"] = host.fw_status_log[-20:] if host is not None else []
     result["stderr"] = {p.name: p.stderr_text()[-4000:] for p in procs}
-    (out / "result.json").write_text(json.dumps(result, indent=1))
+    outputs.write_text(out / "result.json", json.dumps(result, indent=1))
     return result

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from trunk_can_protocol import dbc as dbc_mod
 
+from ... import outputs
 from ...protocol.candump_log import CandumpError, measured_load, read_candump
 from ...sim import trunk_sim
 from ..host_script import HostScript, session_db
@@ -168,7 +169,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
     result["stderr"] = {p.name: p.stderr_text()[-4000:] for p in procs}
     if record and (out / "candump.log").is_file():
         result["bus"] = bus_figures(out / "candump.log", result["twin"])
-    (out / "result.json").write_text(json.dumps(result, indent=1))
+    outputs.write_text(out / "result.json", json.dumps(result, indent=1))
     return result
 
 
