@@ -4,8 +4,8 @@
     python -m trunk_tools.bus.log replay FILE [bus options] [--speed X | --ignore-timestamps] [--skip S] [--start S]
     python -m trunk_tools.bus.log convert IN OUT          (e.g. a candump .log to .blf)
 
-The format follows the file's suffix (.asc Vector ASCII, .blf Vector binary, .log candump -L, .csv, .trc, .mf4
-where asammdf is installed; .gz compresses). replay's options mean what python-can's `can_player` options
+The format follows the file's suffix (.asc Vector ASCII, .blf Vector binary, .log candump -L, .csv; .asc.gz,
+.log.gz and .csv.gz compressed, as python-can's own loggers offer them). replay's options mean what python-can's `can_player` options
 mean: --skip S shortens every silence longer than S seconds to S, --ignore-timestamps (alias --fast) sends
 back to back, --error-frames also sends error frames; --start S begins S seconds into the file, --speed X
 plays X times as fast. A file written (record, convert) appears under its name only once complete.
@@ -20,45 +20,16 @@ onto itself is refused.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
 import sys
-import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import can
 from can.util import channel2int
 
-from ..protocol.can_log_file import LogFileError, check_log_suffix, read_can_log
+from .. import outputs
+from ..protocol.can_log_file import LogFileError, read_can_log
 from .args import CONFIG_EPILOG, BusOpenError, add_bus_arguments, open_bus, parse_args
-
-
-@contextlib.contextmanager
-def replacing(dst: str | Path) -> Iterator[Path]:
-    """A temporary path beside `dst` (same suffix, so python-can picks the same format) that replaces
-    `dst` when the block ends without an exception, and is removed when it raises."""
-    dst = Path(dst)
-    check_log_suffix(dst)
-    if dst.is_dir():
-        raise LogFileError(f"{dst}: is a directory")
-    fd, tmp = tempfile.mkstemp(dir=dst.parent if str(dst.parent) else ".", prefix=f".{dst.stem}.", suffix=dst.suffix)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, dst)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def same_file(a: str | Path, b: str | Path) -> bool:
-    try:
-        return Path(a).resolve() == Path(b).resolve() or (Path(b).exists() and os.path.samefile(a, b))
-    except OSError:
-        return False
 
 
 def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, count: int | None = None) -> int:
@@ -67,7 +38,7 @@ def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, c
     path = Path(path)
     n = 0
     end = time.monotonic() + duration_s if duration_s else None
-    with replacing(path) as tmp, can.Logger(str(tmp)) as writer:
+    with outputs.writing(path) as tmp, can.Logger(str(tmp)) as writer:
         while count is None or n < count:
             timeout = 0.2 if end is None else min(0.2, end - time.monotonic())
             if timeout <= 0:
@@ -87,17 +58,23 @@ def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, c
     return n
 
 
-def read_log(path: str | Path) -> list[can.Message]:
-    """Every frame of the file; LogFileError if it is not a complete log."""
-    return read_can_log(path)
+def read_log(path: str | Path, strict: bool = True) -> list[can.Message]:
+    """Every frame of the file; LogFileError if it is not a complete log (strict: a bad candump line too;
+    else it is skipped, and the count said on stderr)."""
+    skipped: list = []
+    messages = read_can_log(path, strict, skipped)
+    if skipped:
+        print(f"can-log: {path}: {len(skipped)} bad lines skipped (first: line {skipped[0][0]}: {skipped[0][1]}; "
+              "--strict refuses them)", file=sys.stderr)
+    return messages
 
 
 def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s: float = 86400.0,
-           start_s: float = 0.0, error_frames: bool = False) -> int:
+           start_s: float = 0.0, error_frames: bool = False, strict: bool = True) -> int:
     """Sends the file's frames with their recorded spacing, `speed` times as fast (None: back to back),
     every silence longer than skip_s (file time) shortened to skip_s as can_player does, from start_s seconds
     into the file; error frames only with error_frames. Returns the number of frames sent."""
-    messages = read_log(path)
+    messages = read_log(path, strict)
     if not messages:
         return 0
     t_file0 = messages[0].timestamp
@@ -127,14 +104,14 @@ def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s:
     return n
 
 
-def convert(src: str | Path, dst: str | Path) -> int:
+def convert(src: str | Path, dst: str | Path, strict: bool = True) -> int:
     """Writes every frame of `src` to `dst` (formats from the suffixes); returns the number of frames.
     `src` is read completely first; `dst` is replaced only once the new file is complete."""
-    if same_file(src, dst):
+    if outputs.same_file(src, dst):
         raise LogFileError(f"{dst}: is the source itself; convert to another file")
-    check_log_suffix(dst)
-    messages = read_can_log(src)
-    with replacing(dst) as tmp, can.Logger(str(tmp)) as writer:
+    outputs.check([("", dst, "can_log")])
+    messages = read_log(src, strict)
+    with outputs.writing(dst) as tmp, can.Logger(str(tmp)) as writer:
         for m in messages:
             writer(m)
     return len(messages)
@@ -145,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("record", help="record the bus to a file", epilog=CONFIG_EPILOG)
-    r.add_argument("file", help="the log to write; its suffix gives the format (.asc, .blf, .log, .csv, ...)")
+    r.add_argument("file", help="the log to write; its suffix gives the format (.asc, .blf, .log, .csv, or .asc.gz, "
+                                ".log.gz, .csv.gz compressed)")
     r.add_argument("--duration", type=float, help="stop after S seconds (default: until Ctrl-C)")
     r.add_argument("--count", type=int, help="stop after N frames")
     add_bus_arguments(r)
@@ -158,45 +136,34 @@ def main(argv: list[str] | None = None) -> int:
                     help="shorten every silence longer than S seconds to S, as can_player --skip (default 86400)")
     pl.add_argument("--start", type=float, default=0.0, help="begin S seconds into the file (default 0)")
     pl.add_argument("--error-frames", action="store_true", help="also send the file's error frames (as can_player)")
+    pl.add_argument("--strict", action="store_true", help="a bad candump line is an error (default: skipped and counted)")
     add_bus_arguments(pl, filter_arg=False)
     c = sub.add_parser("convert", help="convert between log formats (by the files' suffixes)")
     c.add_argument("src", help="the log to read")
     c.add_argument("dst", help="the log to write (replaced only once complete)")
+    c.add_argument("--strict", action="store_true", help="a bad candump line is an error (default: skipped and counted)")
     a = parse_args(p, argv)
     try:
         if a.command == "record":
-            check_log_suffix(a.file)
-            if Path(a.file).is_dir():
-                raise LogFileError(f"{a.file}: is a directory")
-            if a.duration is not None and not (a.duration > 0 and a.duration < float("inf")):
+            outputs.check([("", a.file, "can_log")])
+            if a.duration is not None and not 0 < a.duration < float("inf"):
                 raise LogFileError(f"--duration must be a positive number of seconds, got {a.duration}")
             if a.count is not None and a.count <= 0:
                 raise LogFileError(f"--count must be a positive number of frames, got {a.count}")
         if a.command == "replay":
-            read_can_log(a.file)  # a bad file is refused before the bus is opened
+            if not (a.fast or 0 < a.speed < float("inf")):
+                p.error("--speed must be > 0")
+            if not (a.skip > 0 and 0 <= a.start < float("inf")):
+                p.error("--skip must be > 0 and --start >= 0")
+            read_log(a.file, a.strict)  # a bad file is refused before the bus is opened
         if a.command == "convert":
             if not Path(a.src).is_file():
                 print(f"can-log: error: {a.src} does not exist", file=sys.stderr)
                 return 2
-            print(f"{convert(a.src, a.dst)} frames written to {a.dst}")
+            print(f"{convert(a.src, a.dst, a.strict)} frames written to {a.dst}")
             return 0
-        if a.command == "record":
-            if a.duration is not None and not a.duration > 0:
-                p.error("--duration must be > 0")
-            if a.count is not None and a.count < 1:
-                p.error("--count must be >= 1")
-            if not Path(a.file).resolve().parent.is_dir():
-                p.error(f"folder '{Path(a.file).parent}' does not exist")
-        if a.command == "replay":
-            if not Path(a.file).is_file():
-                print(f"can-log: error: {a.file} does not exist", file=sys.stderr)
-                return 2
-            if not (a.fast or a.speed > 0):
-                p.error("--speed must be > 0")
-            if not a.skip > 0 or a.start < 0:
-                p.error("--skip must be > 0 and --start >= 0")
         bus = open_bus(a)
-    except (BusOpenError, LogFileError) as e:
+    except (BusOpenError, LogFileError, outputs.OutputError) as e:
         print(f"can-log: error: {e}", file=sys.stderr)
         return 2
     except (OSError, ValueError) as e:
@@ -207,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             n = record(bus, a.file, a.duration, a.count)
             print(f"{n} frames recorded to {a.file}")
         else:
-            n = replay(bus, a.file, None if a.fast else a.speed, a.skip, a.start, a.error_frames)
+            n = replay(bus, a.file, None if a.fast else a.speed, a.skip, a.start, a.error_frames, a.strict)
             print(f"{n} frames replayed from {a.file}")
     except KeyboardInterrupt:
         pass

@@ -93,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
                      help='one JSON document at the end: {"frames": [...], "counts": {...}, "bad": n}')
     out.add_argument("--json-lines", action="store_true", help="one JSON object per frame, as it comes")
     p.add_argument("--summary", action="store_true", help="counts per message and E2E verdicts on stderr at the end")
-    p.add_argument("--strict", action="store_true", help="exit 1 if any frame failed its DLC or E2E check")
+    p.add_argument("--strict", action="store_true", help="exit 1 if any frame failed its DLC or E2E check; a bad "
+                   "candump line in --log is an error (exit 2; without --strict it is skipped and counted)")
     a = parse_args(p, argv)
     if a.count is not None and a.count <= 0:
         p.error(f"--count must be a positive number of frames, got {a.count}")
@@ -104,10 +105,11 @@ def main(argv: list[str] | None = None) -> int:
     counts: Counter[str] = Counter()
     frames: list[dict] = []
     bad = 0
+    skipped: list = []
     try:
         if a.log:
             try:
-                log = read_can_log(a.log)
+                log = read_can_log(a.log, a.strict, skipped)
             except LogFileError as e:
                 print(f"can-monitor: error: {e}", file=sys.stderr)
                 return 2
@@ -156,8 +158,12 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if bus is not None:
             bus.shutdown()
+    if skipped:
+        print(f"can-monitor: {a.log}: {len(skipped)} bad lines skipped (first: line {skipped[0][0]}: "
+              f"{skipped[0][1]}; --strict refuses them)", file=sys.stderr)
     if a.json:
-        print(json.dumps({"frames": frames, "counts": dict(sorted(counts.items())), "bad": bad}))
+        print(json.dumps({"frames": frames, "counts": dict(sorted(counts.items())), "bad": bad,
+                          "skipped_lines": len(skipped)}))
     if a.summary:
         for name, n in sorted(counts.items()):
             print(f"# {name}: {n}", file=sys.stderr)

@@ -3,9 +3,12 @@
 python-can's readers skip what they cannot parse and stop quietly at a cut-off end, so a truncated or
 foreign file reads as a shorter, complete recording. read_can_log() refuses those with one LogFileError
 line naming the file and what is wrong (the caller prints it and exits 2):
-  - not a regular file, empty, or a suffix python-can has no reader for
-  - .log: a line that is not candump -L (with python-can's R/T direction), or no newline at the end
-    (candump ends every line: a missing one means the file was cut)
+  - not a regular file, empty, or a suffix python-can has no reader for (each also as .gz, as python-can
+    compresses them; .blf has no .gz form)
+  - .log: read by the one candump parser (candump_log.parse_candump, as can-utils parses a line, bounded):
+    strict, a bad line is an error; not strict, it is skipped and counted (never decoded into other bytes);
+    no newline at the end (candump ends every line: a missing one means the file was cut), or no frame
+    at all, is an error either way
   - .asc: no `Begin Triggerblock`, no final `End TriggerBlock` (truncated), or an event line that does
     not start with its time stamp
   - .blf: not a BLF header, or another size than the header announces (truncated, or never closed)
@@ -13,16 +16,17 @@ line naming the file and what is wrong (the caller prints it and exits 2):
 """
 from __future__ import annotations
 
+import gzip
 import re
+import zlib
 from pathlib import Path
 
 import can
 
-SUFFIXES = (".asc", ".blf", ".log", ".csv")
+from ..outputs import KINDS
+from .candump_log import CandumpError, parse_candump
 
-# candump -L: (seconds) interface id#data, id#R[len], id##flags+data (CAN FD); python-can adds R/T.
-_CANDUMP_LINE = re.compile(
-    r"^\(\d+\.\d+\)\s+\S+\s+[0-9A-Fa-f]{3,8}#(R\d?|[0-9A-Fa-f]*|#[0-9A-Fa-f][0-9A-Fa-f]*)(\s+[RT])?\s*$")
+SUFFIXES = KINDS["can_log"]
 _ASC_EVENT = re.compile(r"^\s*(\d+\.\d+\s|//|$)")
 
 
@@ -31,26 +35,46 @@ class LogFileError(ValueError):
 
 
 def check_log_suffix(path: str | Path) -> str:
-    suffix = Path(path).suffix.lower()
-    if suffix not in SUFFIXES:
-        raise LogFileError(f"{path}: unknown log format {suffix or '(no suffix)'!r}; use one of {', '.join(SUFFIXES)}")
-    return suffix
+    """The log's format suffix (.log, .asc.gz, ...), or LogFileError."""
+    name = Path(path).name.lower()
+    for suffix in sorted(SUFFIXES, key=len, reverse=True):
+        if name.endswith(suffix) and len(name) > len(suffix):
+            return suffix
+    got = "".join(Path(path).suffixes[-2:]) or "(no suffix)"
+    raise LogFileError(f"{path}: unknown log format {got!r}; use one of {', '.join(SUFFIXES)}")
+
+
+def _bytes(path: Path) -> bytes:
+    data = path.read_bytes()
+    if path.name.lower().endswith(".gz"):
+        try:
+            return gzip.decompress(data)
+        except (OSError, EOFError, zlib.error) as e:
+            raise LogFileError(f"{path}: not a complete gzip file ({e})") from None
+    return data
 
 
 def _text(path: Path, kind: str) -> str:
     try:
-        return path.read_bytes().decode("utf-8")
+        return _bytes(path).decode("utf-8")
     except UnicodeDecodeError:
         raise LogFileError(f"{path}: not a {kind} file (binary content)") from None
 
 
-def _check_candump(path: Path) -> None:
-    text = _text(path, "candump -L .log")
-    for n, line in enumerate(text.splitlines(), start=1):
-        if line.strip() and not _CANDUMP_LINE.match(line):
-            raise LogFileError(f"{path}:{n}: not a candump -L frame: {line[:60]!r}")
-    if not text.endswith("\n"):
-        raise LogFileError(f"{path}: truncated (the last line has no end)")
+def read_candump_messages(path: Path, strict: bool = True, skipped: list | None = None) -> list[can.Message]:
+    try:
+        log = parse_candump(_text(path, "candump -L .log"), path, strict)
+    except CandumpError as e:
+        raise LogFileError(str(e)) from None
+    if not log.frames:
+        raise LogFileError(f"{path}: no candump -L frame in it" + (f" ({len(log.skipped)} bad lines)" if log.skipped else ""))
+    if skipped is not None:
+        skipped.extend(log.skipped)
+    return [can.Message(timestamp=f.t_s, arbitration_id=f.can_id, is_extended_id=f.extended,
+                        is_remote_frame=f.remote, is_error_frame=f.error, is_fd=f.fd,
+                        bitrate_switch=bool(f.fd_flags & 0x1), error_state_indicator=bool(f.fd_flags & 0x2),
+                        dlc=f.dlc, data=f.data, channel=f.channel, is_rx=f.direction != "T")
+            for f in log.frames]
 
 
 def _check_asc(path: Path) -> None:
@@ -81,8 +105,9 @@ def _check_blf(path: Path) -> None:
         reader.stop()
 
 
-def read_can_log(path: str | Path) -> list[can.Message]:
-    """Every frame of the log, or LogFileError (see the module's docstring)."""
+def read_can_log(path: str | Path, strict: bool = True, skipped: list | None = None) -> list[can.Message]:
+    """Every frame of the log, or LogFileError (see the module's docstring). skipped: a list to which the
+    (line, why) of each bad candump line left out (not strict) is added."""
     p = Path(path)
     suffix = check_log_suffix(p)
     if not p.exists():
@@ -91,9 +116,9 @@ def read_can_log(path: str | Path) -> list[can.Message]:
         raise LogFileError(f"{p}: not a regular file")
     if p.stat().st_size == 0:
         raise LogFileError(f"{p}: empty file (no CAN frames)")
-    if suffix == ".log":
-        _check_candump(p)
-    elif suffix == ".asc":
+    if suffix in (".log", ".log.gz"):
+        return read_candump_messages(p, strict, skipped)
+    if suffix in (".asc", ".asc.gz"):
         _check_asc(p)
     elif suffix == ".blf":
         _check_blf(p)
