@@ -24,6 +24,7 @@ import pytest
 
 from trunk_tools import build_tree
 from trunk_tools.hil import cli as hil
+from trunk_tools.hil import vm as vm_mod
 from trunk_tools.protocol.decode import FrameDecoder
 from trunk_tools.bus.log import convert, read_log
 from trunk_tools.protocol.candump_log import read_candump
@@ -109,7 +110,12 @@ def session(build_dir):
         sc.update(out=str(root / sc["name"]), start=START, record=True)
     spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
     # The whole boot: generous, since the machine may be shared (each scenario has its own timeout too).
-    facts = hil.run_session(spec, root / "spec.json", transport, 1800.0, root / "console.log")
+    # With a reaper: a test run killed outright (SIGKILL) takes the VM down too; SIGTERM unwinds (conftest).
+    reaper = vm_mod.Reaper()
+    try:
+        facts = hil.run_session(spec, root / "spec.json", transport, 1800.0, root / "console.log", reaper)
+    finally:
+        reaper.close()
     results = {}
     for sc in scenarios:
         try:
