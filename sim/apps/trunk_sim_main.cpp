@@ -36,6 +36,7 @@ const char* kDescription =
 struct Options {
   SilConfig sil;
   bool json = false;
+  bool check_only = false;
   std::string trace_path;
   bool zero_torque_reaction = false;  // --fault-reaction zero-torque: the drive without its damping too
 };
@@ -125,6 +126,10 @@ void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
          "--fault",
          [&](const std::vector<std::string>& specs) {
            for (const std::string& s : specs) o.sil.faults.push_back(trunk::sim::faults::parse_fault_spec(s));
+           if (o.sil.faults.size() > trunk::sim::faults::kMaxFaultsPerRun) {
+             throw std::invalid_argument("more than " + std::to_string(trunk::sim::faults::kMaxFaultsPerRun) +
+                                         " faults in one run");
+           }
          },
          "inject a fault (repeatable), e.g. drop:SYNC:burst=3@0.1, corrupt:HIP_CMD@0.2+0.05,\n"
          "stuck:hip_encoder@0.3, jam:winch@-0.5 (bus: drop delay duplicate reorder corrupt replay dlc\n"
@@ -144,6 +149,10 @@ void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
       ->group(faults);
   const std::string output = "output";
   app.add_flag("--json", o.json, "print one JSON object with the outcome and metrics")->group(output);
+  app.add_flag("--check", o.check_only,
+               "check every parameter as a run would (the same checks, the same messages), run nothing:\n"
+               "exit 0 if the run would start, 2 with its error line (./trunk hil asks this before it boots)")
+      ->group(output);
   app.add_option("--trace", o.trace_path, "write the time series, one row per control cycle")
       ->type_name("FILE.csv")
       ->group(output);
@@ -177,6 +186,14 @@ Options parse(int argc, char** argv) {
     o.sil.k_low_Nm_rad = o.sil.k_high_Nm_rad;  // rigid: no trunk joint, the stiffness is irrelevant
   }
   o.sil.firmware.control_period_us = static_cast<int64_t>(std::llround(tw.control_period_s * 1e6));
+  if (o.check_only) {
+    try {
+      trunk::sim::validate_sil_config(o.sil);
+    } catch (const std::invalid_argument& e) {
+      fail(e.what());
+    }
+    std::exit(0);
+  }
   return o;
 }
 

@@ -203,10 +203,15 @@ FaultSpec parse_fault_spec(const std::string& raw) {
   // Parameters: each kind takes its own keys.
   bool have_p = false;
   if (parts.size() == 3) {
+    std::vector<std::string> seen;
     for (const std::string& kv : split(parts[2], ',')) {
       const size_t eq = kv.find('=');
       if (eq == std::string::npos || eq == 0) bad(text, "parameter '" + kv + "' is not KEY=VALUE");
       const std::string key = kv.substr(0, eq);
+      for (const std::string& k : seen) {
+        if (k == key) bad(text, "parameter '" + key + "' is given twice");
+      }
+      seen.push_back(key);
       const std::string val = kv.substr(eq + 1);
       double d = 0.0;
       uint64_t u = 0;
@@ -272,6 +277,10 @@ std::vector<FaultSpec> read_fault_file(const std::string& path) {
     throw std::invalid_argument("fault scenario '" + path + "': expected JSON {\"faults\": [\"KIND:TARGET@START\", ...]}");
   }
   std::vector<FaultSpec> out;
+  if (doc["faults"].size() > kMaxFaultsPerRun) {
+    throw std::invalid_argument("fault scenario '" + path + "': " + std::to_string(doc["faults"].size()) +
+                                " faults (at most " + std::to_string(kMaxFaultsPerRun) + " in one run)");
+  }
   for (const auto& e : doc["faults"]) {
     if (!e.is_string()) throw std::invalid_argument("fault scenario '" + path + "': every entry must be a spec string");
     out.push_back(parse_fault_spec(e.get<std::string>()));

@@ -29,6 +29,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -76,6 +77,9 @@ struct FaultSpec {
 };
 
 // Parses one spec; std::invalid_argument with a one-line message naming what is wrong.
+// At most this many faults in one run (--fault and --fault-file together; host_tools' faults/spec.py: the same).
+inline constexpr std::size_t kMaxFaultsPerRun = 64;
+
 FaultSpec parse_fault_spec(const std::string& text);
 // Reads a scenario file; std::invalid_argument (one line) if it cannot be read or an entry is bad.
 std::vector<FaultSpec> read_fault_file(const std::string& path);

@@ -130,6 +130,8 @@ def parse(raw: str) -> FaultSpec:
             key, eq, val = kv.partition("=")
             if not eq or not key:
                 raise _bad(text, f"parameter '{kv}' is not KEY=VALUE")
+            if key in params:
+                raise _bad(text, f"parameter '{key}' is given twice")
             rule = _KEYS.get(key)
             if rule is None or kind not in rule[0]:
                 raise _bad(text, f"'{kind}' takes no parameter '{key}'")
@@ -147,9 +149,22 @@ def parse(raw: str) -> FaultSpec:
     return FaultSpec(text, kind, target, params, start, duration)
 
 
+MAX_FAULTS_PER_RUN = 64  # sim/faults/fault_spec.hpp kMaxFaultsPerRun
+MAX_SCENARIO_BYTES = 1 << 20
+
+
+def check_count(specs: list) -> list:
+    """At most MAX_FAULTS_PER_RUN faults in one run (--fault and --fault-file together), as trunk-sim."""
+    if len(specs) > MAX_FAULTS_PER_RUN:
+        raise FaultSpecError(f"{len(specs)} faults in one run (at most {MAX_FAULTS_PER_RUN})")
+    return specs
+
+
 def read_file(path: Path | str) -> list[FaultSpec]:
     """A JSON scenario {"faults": [SPEC, ...]}; FaultSpecError (one line) if it is anything else."""
     try:
+        if Path(path).stat().st_size > MAX_SCENARIO_BYTES:
+            raise FaultSpecError(f"fault scenario '{path}': larger than {MAX_SCENARIO_BYTES} bytes")
         doc = json.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise FaultSpecError(f"fault scenario '{path}': {e.__class__.__name__}: cannot be read as JSON") from None
@@ -157,4 +172,4 @@ def read_file(path: Path | str) -> list[FaultSpec]:
         raise FaultSpecError(f"fault scenario '{path}': expected JSON {{\"faults\": [\"KIND:TARGET@START\", ...]}}")
     if not all(isinstance(e, str) for e in doc["faults"]):
         raise FaultSpecError(f"fault scenario '{path}': every entry must be a spec string")
-    return [parse(e) for e in doc["faults"]]
+    return check_count([parse(e) for e in doc["faults"]])

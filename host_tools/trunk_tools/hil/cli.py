@@ -30,7 +30,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import build_tree
+from .. import build_tree, outputs
 from . import vm as vm_mod
 from .progress import ConsoleFollower
 from .processes import read_json
@@ -149,7 +149,7 @@ def scenario_from_args(a: argparse.Namespace, out: Path) -> dict:
     sil_args += [x for f in faults for x in ("--fault", f)]
     return {"name": "hil", "out": str(out), "mode": a.mode, "twin_args": twin_args, "fw_args": fw_args,
             "start": {"k_low": k_low, "ts": a.ts, "k_high": a.k_high}, "record": True,
-            "sil_args": None if a.mode == "realtime" or a.no_compare_sil else sil_args,
+            "sil_args": None if a.mode == "realtime" or a.no_compare_sil else sil_args, "run_args": sil_args,
             "timeout_s": max(60.0, a.timeout - 60.0), "faults": faults}
 
 
@@ -157,10 +157,11 @@ def fault_texts(fault: list[str], fault_file: Path | None) -> list[str]:
     """The --fault and --fault-file specs, each checked by the vocabulary (FaultSpecError: one line)."""
     from ..faults import spec as fault_spec
 
+    fault_spec.check_count(fault)
     specs = [fault_spec.parse(s) for s in fault]
     if fault_file is not None:
         specs += fault_spec.read_file(fault_file)
-    return [s.text for s in specs]
+    return [s.text for s in fault_spec.check_count(specs)]
 
 
 @dataclass(frozen=True)
@@ -350,9 +351,13 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if a.time_scale is not None and not 1.0 <= a.time_scale <= 1000.0:
         p.error("--time-scale must be in 1..1000")
-    for f in (a.plot, a.animate, a.trace):
-        if f is not None and not f.resolve().parent.is_dir():
-            p.error(f"folder '{f.parent}' does not exist")
+    if not 60.0 <= a.timeout <= 86400.0:
+        p.error(f"--timeout must be 60..86400 s, got {a.timeout:g}")
+    try:
+        outputs.check([("--plot", a.plot, "plot"), ("--animate", a.animate, "animation"), ("--trace", a.trace, "csv"),
+                       ("--record", a.record, "folder")], inputs=[a.fault_file])
+    except outputs.OutputError as e:
+        p.error(str(e))
     if a.kp is None and (a.model or "").lower() != "rigid":
         p.error("--kp is required for a trunk with joints (K_low in N.m/rad)")
     from ..faults.spec import FaultSpecError
@@ -360,6 +365,15 @@ def main(argv: list[str] | None = None) -> int:
         a.faults = fault_texts(a.fault, a.fault_file)
     except FaultSpecError as e:
         p.error(str(e))
+    # Every value as `sim run` checks it (trunk-sim's own validation), before anything is booted.
+    from ..sim import trunk_sim
+    try:
+        trunk_sim.check(a.build, scenario_from_args(a, Path("unused"))["run_args"])
+    except ValueError as e:
+        p.error(str(e))
+    except trunk_sim.TrunkSimError as e:
+        print(f"trunk hil: error: {e}", file=sys.stderr)
+        return 2
     if a.faults and a.iface:
         p.error("--fault needs the session's own two buses (the gateway joins vcan0 and vcan1): not with --iface")
     try:
@@ -417,7 +431,7 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         res = compose(result, transport, why, session, plan)
         if a.record:
-            (out / "hil.json").write_text(json.dumps(res, indent=1))
+            outputs.write_text(out / "hil.json", json.dumps(res, indent=1))
         if a.plot or a.animate or a.trace:
             from ..sim.run_plots import save_run_animation, save_run_plot
             from .trace import trace_from_lcm_log, write_csv
