@@ -343,6 +343,8 @@ def compose(result: dict, transport: str, why: str, session: dict, plan: BusPlan
         if out.get("hil_ok"):
             out["hil_ok"] = False
             out["hil_failure"] = notes[0]
+    if not out.get("hil_ok"):  # a failed session (exit 1): the --json document says why in `error`
+        out["error"] = out.get("hil_failure") or "the HIL session did not go as planned"
     return out
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 import itertools
 from dataclasses import dataclass, field
-from decimal import Decimal, InvalidOperation
+from decimal import Decimal, DecimalException, InvalidOperation
 
 from trunk_can_protocol import dbc
 
@@ -53,7 +53,11 @@ def _decimal(option: str, text: str) -> Decimal:
         raise SweepError(f"{option}: '{text}' is not a number") from None
     if not d.is_finite():
         raise SweepError(f"{option}: '{text}' is not a finite number")
-    if abs(d) > _DOUBLE_MAX:
+    try:
+        beyond = d.copy_abs() > _DOUBLE_MAX or (d != 0 and float(d) == 0.0)
+    except DecimalException:  # an exponent beyond decimal's own range
+        beyond = True
+    if beyond:
         raise SweepError(f"{option}: '{text}' is beyond the range of a double")
     return d
 
@@ -72,9 +76,13 @@ def parse_range(option: str, text: str, max_points: int = MAX_GRID_POINTS) -> li
             raise SweepError(f"{option}: the step must be > 0, got {parts[2]}")
         if stop < start:
             raise SweepError(f"{option}: start {parts[0]} is above stop {parts[1]} (ranges go upwards)")
-        n = int((stop - start) // step) + 1
+        try:
+            n = int((stop - start) // step) + 1
+        except DecimalException:  # the count itself beyond decimal's precision: far more than any bound
+            n = max_points + 1
         if n > max_points:
-            raise SweepError(f"{option}: {n} values, more than the {max_points} a sweep may have (a coarser step?)")
+            raise SweepError(f"{option}: {'too many' if n == max_points + 1 else n} values, more than the {max_points} a "
+                             "sweep may have (a coarser step?)")
         return [start + k * step for k in range(n)]
     values = [_decimal(option, p) for p in text.split(",")]
     if len(set(values)) != len(values):
