@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import outputs
+from ..outputs import check as check_outputs
+from ..outputs import write_text
 from ..build_tree import build_dir as default_build_dir
 from ..build_tree import trunk_sim as trunk_sim_path
 from ..sim import trunk_sim
@@ -260,7 +261,7 @@ the foot whenever the support carried no load.</p>
 {''.join(sections)}
 </body></html>
 """
-    return outputs.write_text(out / "index.html", page)
+    return write_text(out / "index.html", page)
 
 
 def fault_section(out: Path) -> str:
@@ -295,9 +296,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # Inputs before any work: the database (read only, never changed) and a writable --out folder.
         sweep_db.check_sweep_db(args.db, must_exist=True)
-        outputs.check([("--out", args.out, "folder")], inputs=[args.db])
+        check_outputs([("--out", args.out, "folder")], inputs=[args.db])
         if (args.out / "index.html").exists():
-            outputs.check([("--out", args.out / "index.html", "html")])
+            check_outputs([("--out", args.out / "index.html", "html")])
         index = build(args.db, args.out, default_build_dir(args.build), args.trace,
                       with_traces=not args.no_traces)
     except (ValueError, FileNotFoundError, RuntimeError, sqlite3.Error) as e:

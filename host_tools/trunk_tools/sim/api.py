@@ -14,7 +14,8 @@ import tempfile
 from pathlib import Path
 from typing import Sequence
 
-from .. import outputs
+from ..outputs import check as check_outputs
+from ..outputs import writing
 from . import trunk_sim
 from .run_plots import RunAnimation, default_title, run_animation, run_figure
 from .trace import Trace, read_trace
@@ -103,8 +104,8 @@ def run_args(args: list[str], trace: bool | str | Path = True, build: Path | str
         if trace is True:
             csv = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="trunk-run-"))) / "trace.csv"
         elif trace:  # the one writer: the trace appears only when the run succeeded and wrote it whole
-            outputs.check([("trace", trace, "csv")])
-            csv = stack.enter_context(outputs.writing(trace))
+            check_outputs([("trace", trace, "csv")])
+            csv = stack.enter_context(writing(trace))
         cmd = [str(exe), "run", *args, "--json"] + (["--trace", str(csv)] if csv is not None else [])
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
         if proc.returncode == 2:

@@ -12,7 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .. import outputs
+from ..outputs import OutputError
+from ..outputs import check as check_outputs
 from . import api, trunk_sim
 from .run_plots import default_title, save_run_animation, save_run_plot
 
@@ -44,9 +45,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     fault_files = [rest[i + 1] for i, x in enumerate(rest[:-1]) if x == "--fault-file"]
     try:
-        outputs.check([("--plot", ns.plot, "plot"), ("--animate", ns.animate, "animation"), ("--trace", ns.trace, "csv")],
+        check_outputs([("--plot", ns.plot, "plot"), ("--animate", ns.animate, "animation"), ("--trace", ns.trace, "csv")],
                       inputs=fault_files)
-    except outputs.OutputError as e:
+    except OutputError as e:
         print(f"trunk sim: error: {e}", file=sys.stderr)
         return 2
     # the same call as trunk_tools.run(...): the options as trunk-sim takes them
