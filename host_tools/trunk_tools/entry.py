@@ -137,6 +137,7 @@ def load_main(target: str):
         spec = importlib.util.spec_from_file_location(os.path.basename(target)[:-3], target)
         mod = importlib.util.module_from_spec(spec)
         sys.path.insert(0, os.path.dirname(os.path.abspath(target)))
+        sys.modules[spec.name] = mod  # as an import does: dataclasses and pickle look the module up by name
         spec.loader.exec_module(mod)
     else:
         mod = importlib.import_module(target)
@@ -146,7 +147,7 @@ def load_main(target: str):
 
 
 def run(target: str, argv: list[str], prog: str | None = None) -> int:
-    prog = prog or f"trunk {target.rsplit('.', 1)[-1]}"
+    prog = prog or f"trunk {os.path.basename(target)[:-3] if target.endswith('.py') else target.rsplit('.', 1)[-1]}"
     wants_json = "--json" in argv
     out, err = _Tee(sys.stdout), _Tee(sys.stderr)
     sys.stdout, sys.stderr = out, err
