@@ -2,7 +2,8 @@
 
 check(outputs, inputs) is called by a command before it reads, boots or runs anything: each output path
 (option, path, kind) must not be a folder or another non-regular file, its folder must exist and be
-writable, its suffix must be one its format has (KINDS), it must not be one of the command's inputs (the
+writable (an output folder's or a database's missing folders are made: the nearest existing one must be
+writable), its suffix must be one its format has (KINDS), it must not be one of the command's inputs (the
 same file by resolved path or by inode) nor the same file as another output of the command. A refusal is
 an OutputError (a usage error: one line, exit 2).
 
@@ -67,8 +68,9 @@ def same_file(a: str | Path, b: str | Path) -> bool:
         return False
 
 
-def check_file(option: str, path: str | Path, kind: str) -> Path:
-    """One output file's path (see the module's docstring); returns it as a Path."""
+def _a_file(option: str, path: str | Path) -> tuple[Path, str]:
+    """The path as a Path and how an error names it, refused if it is no file name, a folder or another
+    non-regular file."""
     p = Path(path)
     where = f"{option} {p}" if option else str(p)
     if str(path) == "" or p.name in ("", ".", ".."):
@@ -77,16 +79,35 @@ def check_file(option: str, path: str | Path, kind: str) -> Path:
         raise OutputError(f"{where}: is a folder")
     if p.exists() and not p.is_file():
         raise OutputError(f"{where}: exists and is not a regular file")
+    return p, where
+
+
+def check_file(option: str, path: str | Path, kind: str) -> Path:
+    """One output file's path (see the module's docstring); returns it as a Path."""
+    p, where = _a_file(option, path)
     try:
         format_suffix(p, kind)
     except OutputError as e:
         raise OutputError(f"{option} {e}" if option else str(e)) from None
     parent = p.parent
+    if parent.exists() and not parent.is_dir():
+        raise OutputError(f"{where}: {parent} is not a folder")
     if not parent.is_dir():
         raise OutputError(f"{where}: folder {parent} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise OutputError(f"{where}: folder {parent} is not writable")
     return p
+
+
+def _creatable(where: str, p: Path) -> None:
+    """The folders of p that are missing can be made: its nearest existing ancestor a writable folder."""
+    q = p
+    while not q.exists() and q != q.parent:
+        q = q.parent
+    if not q.is_dir():
+        raise OutputError(f"{where}: {q} is not a folder")
+    if not os.access(q, os.W_OK | os.X_OK):
+        raise OutputError(f"{where}: folder {q} is not writable")
 
 
 def check_folder(option: str, path: str | Path) -> Path:
@@ -95,24 +116,31 @@ def check_folder(option: str, path: str | Path) -> Path:
     where = f"{option} {p}" if option else str(p)
     if p.exists() and not p.is_dir():
         raise OutputError(f"{where}: exists and is not a folder")
-    q = p
-    while not q.exists() and q != q.parent:
-        q = q.parent
-    if not q.is_dir():
-        raise OutputError(f"{where}: {q} is not a folder")
-    if not os.access(q, os.W_OK | os.X_OK):
-        raise OutputError(f"{where}: folder {q} is not writable")
+    _creatable(where, p)
+    return p
+
+
+def check_database(option: str, path: str | Path) -> Path:
+    """A database the command creates or resumes in place (SQLite: its transactions, not a rename, keep it
+    whole): not a folder nor another non-regular file; its missing folders are created (out/), so the
+    nearest existing one must be a writable folder. What is in an existing file is the database's own
+    check (sweep.db.check_sweep_db)."""
+    p, where = _a_file(option, path)
+    _creatable(where, p.parent)
     return p
 
 
 def check(outputs: Iterable[tuple[str, str | Path | None, str]], inputs: Iterable[str | Path | None] = ()) -> None:
     """Every output of a command, before any work: each (option, path, kind) as check_file (kind "folder":
-    check_folder), none of them one of the inputs, no two the same file. None paths are left out."""
+    check_folder, "sqlite": check_database), none of them one of the inputs, no two the same file. None
+    paths are left out."""
     outs = [(o, Path(p), k) for o, p, k in outputs if p is not None]
     ins = [Path(p) for p in inputs if p is not None]
     for option, p, kind in outs:
         if kind == "folder":
             check_folder(option, p)
+        elif kind == "sqlite":
+            check_database(option, p)
         else:
             check_file(option, p, kind)
         for i in ins:

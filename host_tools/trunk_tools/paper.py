@@ -15,6 +15,8 @@ import os
 import sys
 from pathlib import Path
 
+from .outputs import OutputError
+from .outputs import check as check_outputs
 from .report import cli as report
 from .sweep import cli as sweep
 from .sweep import db as sweep_db
@@ -76,6 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.workers is not None and args.workers < 1:
         print(f"{PROG}: error: --workers must be >= 1", file=sys.stderr)
+        return 2
+    try:  # before the studies: hours of sweeps must not end at a report folder that cannot be written
+        check_outputs([("--db", args.db, "sqlite"), ("--out", args.out, "folder")])
+    except OutputError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     try:
         mod = load(module_dir(args.build))

@@ -28,6 +28,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from ..outputs import OutputError
+from ..outputs import check as check_outputs
 from . import db as sweep_db
 from .adaptive import AdaptiveParams, refine_many
 from .grid import (KEY_NAMES, MODELS, SweepError, SweepSpec, check_resolution, native_point, parse_range, point_key,
@@ -376,6 +378,10 @@ def main(argv: list[str] | None = None) -> int:
         return fail("--coarse and --zoom-stride must be >= 1")
     if args.scheduler and args.dask_local:
         return fail("--scheduler and --dask-local exclude each other")
+    try:  # a dry run too: the plan is for the database a real run would write
+        check_outputs([("--db", args.db, "sqlite")])
+    except OutputError as e:
+        return fail(str(e))
     mod_dir = module_dir(args.build)
     try:
         mod = load(mod_dir)
