@@ -66,7 +66,7 @@ def test_convert_onto_its_own_source_is_refused_and_the_recording_kept(tmp_path,
     src = write_log(tmp_path / f"a{suffix}")
     before = folder_state(tmp_path)
     p = tool("trunk_tools.bus.log", "convert", str(src), str(src))
-    assert_one_error_line(p, "can-log", "source itself")
+    assert_one_error_line(p, "can-log", "one of the command's inputs")
     assert folder_state(tmp_path) == before
 
 

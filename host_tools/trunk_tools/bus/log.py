@@ -107,9 +107,7 @@ def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s:
 def convert(src: str | Path, dst: str | Path, strict: bool = True) -> int:
     """Writes every frame of `src` to `dst` (formats from the suffixes); returns the number of frames.
     `src` is read completely first; `dst` is replaced only once the new file is complete."""
-    if outputs.same_file(src, dst):
-        raise LogFileError(f"{dst}: is the source itself; convert to another file")
-    outputs.check([("", dst, "can_log")])
+    outputs.check([("", dst, "can_log")], inputs=[src])
     messages = read_log(src, strict)
     with outputs.writing(dst) as tmp, can.Logger(str(tmp)) as writer:
         for m in messages:

@@ -298,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
         sweep_db.check_sweep_db(args.db, must_exist=True)
         check_outputs([("--out", args.out, "folder")], inputs=[args.db])
         if (args.out / "index.html").exists():
-            check_outputs([("--out", args.out / "index.html", "html")])
+            check_outputs([("--out", args.out / "index.html", "html")], inputs=[args.db])
         index = build(args.db, args.out, default_build_dir(args.build), args.trace,
                       with_traces=not args.no_traces)
     except (ValueError, FileNotFoundError, RuntimeError, sqlite3.Error) as e:
