@@ -28,7 +28,7 @@ def run_sil(build: Path, out: Path) -> dict | None:
     try:
         result = trunk_sim.run(build, CASE, trace=trace_path)
     except trunk_sim.TrunkSimError as e:
-        print(f"trunk demo: {e}", file=sys.stderr)
+        print(f"trunk demo: error: {e}", file=sys.stderr)
         return None
     outputs.write_text(out / "sil_result.json", json.dumps(result, indent=2) + "\n")
     trace = read_trace(trace_path)
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         trunk_sim.executable(args.build)
     except trunk_sim.TrunkSimError as e:
-        print(f"trunk demo: {e}", file=sys.stderr)
+        print(f"trunk demo: error: {e}", file=sys.stderr)
         return 2
     out = args.out.resolve()
     try:
