@@ -12,10 +12,13 @@ from .frame_bits import frame_bits
 
 # A candump -L line, as can-utils' parse_canframe (lib.c) reads it, bounded as the issue of 21 asks:
 #   (SECONDS.FRACTION) IFACE ID#DATA [R|T]      (python-can's writer adds the direction)
+# FRACTION: 6 decimal places (microseconds, as candump writes them) or 9 (nanoseconds), as can-utils'
+# log2asc and canplayer require since 2025 (a float-like "(1.5)" is a hand-made log's, not candump's);
 # ID: 3 hex digits for a standard id (at most 0x7FF: 11 bits), 8 for an extended one (at most 0x1FFFFFFF)
 # or an error frame (CAN_ERR_FLAG 0x20000000 set); DATA: whole bytes (an even number of hex digits, an
 # optional '.' between bytes), at most 8 on classical CAN; `R` or `R<dlc 0..8>` a remote frame;
-# `#<flags nibble><data>` (ID##...) a CAN FD frame of one of FD's lengths (at most 64 bytes).
+# `#<flags nibble><data>` (ID##...) a CAN FD frame of one of FD's lengths (at most 64 bytes), never an
+# error frame.
 MAX_LINE_CHARS = 256  # the longest valid line (an FD frame of 64 bytes on a long name) is under 200
 _LINE = re.compile(r"\((\d{1,12})\.(\d{1,9})\)[ \t]+(\S{1,32})[ \t]+([0-9A-Fa-f]+)#(\S*?)(?:[ \t]+([RT]))?[ \t]*")
 _FD_LENGTHS = frozenset((0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64))
@@ -64,6 +67,8 @@ def parse_line(line: str) -> LoggedFrame:
     if m is None:
         raise CandumpError("not '(seconds) interface id#data'")
     sec, frac, channel, id_text, body, direction = m.groups()
+    if len(frac) not in (6, 9):
+        raise CandumpError(f"a timestamp with {len(frac)} decimal places (candump writes 6, or 9)")
     t_s = float(f"{sec}.{frac}")
     can_id = int(id_text, 16)
     extended = error = False
@@ -88,6 +93,8 @@ def parse_line(line: str) -> LoggedFrame:
         return LoggedFrame(t_s, channel, can_id, b"", extended, True, False, dlc=int(dlc_text or 0),
                            direction=direction)
     if body.startswith("#"):
+        if error:
+            raise CandumpError("an error frame on CAN FD (there is none: can-utils skips the line)")
         if len(body) < 2 or body[1] not in "0123456789abcdefABCDEF":
             raise CandumpError("a CAN FD frame needs its flags digit after '##'")
         data = _hex_bytes(body[2:])
