@@ -99,11 +99,37 @@ def check_sweep_db(path: Path | str, must_exist: bool) -> bool:
             if v is None or v[0] != str(SCHEMA_VERSION):
                 raise SweepDbError(f"{path}: sweep database schema version {v[0] if v else 'missing'}, this tool "
                                    f"reads and writes {SCHEMA_VERSION}")
+            for table in ("runs", "sweeps"):
+                _check_types(con, path, table)
         finally:
             con.close()
     except sqlite3.DatabaseError as e:
         raise SweepDbError(f"{path}: corrupt or truncated database ({e})") from None
     return True
+
+
+# Each declared column type: the SQLite storage classes and the Python types that are of it (SQLite keeps
+# any value in any column; an INTEGER in a REAL column is a number all the same).
+_COLUMN_TYPES = {"REAL": ("'real', 'integer'", (float, int)), "INTEGER": ("'integer'", (int,)),
+                 "TEXT": ("'text'", (str,))}
+
+
+def _check_types(con: sqlite3.Connection, path: Path, table: str) -> None:
+    """SweepDbError naming the first row and column of `table` whose value is not of its column's type."""
+    info = con.execute(f"PRAGMA table_info({table})").fetchall()
+    cols = [(name, decl.upper(), bool(notnull)) for _, name, decl, notnull, _, _ in info if decl.upper() in _COLUMN_TYPES]
+    wrong = " OR ".join(f"typeof({_q(n)}) NOT IN ({_COLUMN_TYPES[d][0]}{'' if nn else ', ' + repr('null')})"
+                        for n, d, nn in cols)
+    names = ", ".join(_q(n) for n, _, _ in cols)
+    row = con.execute(f"SELECT rowid, {names} FROM {table} WHERE {wrong} LIMIT 1").fetchone()
+    if row is None:
+        return
+    for (name, decl, _), v in zip(cols, row[1:]):
+        if not (v is None or isinstance(v, _COLUMN_TYPES[decl][1])):
+            shown = f"{v[:40]!r}" if isinstance(v, (str, bytes)) else repr(v)
+            raise SweepDbError(f"{path}: table {table}, row {row[0]}: column {name} holds {type(v).__name__} {shown}, "
+                               f"not {decl}; it is left untouched")
+    raise SweepDbError(f"{path}: table {table}, row {row[0]}: a value of another type than its column's")
 
 
 def connect(path: Path | str, readonly: bool = False) -> sqlite3.Connection:
