@@ -49,13 +49,28 @@ class Mutant:
     detail: str = field(default="", repr=False)
 
 
+# What a mutant in the list may say, and its JSON type (the rest are Mutant's results).
+FIELD_TYPES = {"id": str, "file": str, "find": str, "replace": str, "tests": list, "quick": bool, "why": str}
+JSON_NAMES = {str: "string", list: "list", bool: "true or false", dict: "object", int: "number", float: "number"}
+
+
 def load(path: Path) -> list[Mutant]:
     try:
         raw = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as e:
         raise BadInput(f"cannot read {path}: {e}") from None
+    if not isinstance(raw, dict) or not isinstance(raw.get("mutants"), list):
+        raise BadInput(f'{path}: not a mutant list (an object with a "mutants" list)')
     out = []
-    for i, m in enumerate(raw.get("mutants", [])):
+    for i, m in enumerate(raw["mutants"]):
+        if not isinstance(m, dict):
+            raise BadInput(f"{path.name}: mutant #{i}: not an object")
+        for key, want in FIELD_TYPES.items():
+            if key in m and not isinstance(m[key], want):
+                raise BadInput(f"{path.name}: mutant #{i}: {key} must be {JSON_NAMES[want]}, not "
+                               f"{JSON_NAMES.get(type(m[key]), 'null')}")
+        if not all(isinstance(t, dict) for t in m.get("tests", [])):
+            raise BadInput(f"{path.name}: mutant #{i}: each of its tests must be an object")
         try:
             out.append(Mutant(**m))
         except TypeError as e:
