@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import sqlite3
 import subprocess
 
 import pytest
@@ -178,6 +179,63 @@ def test_strict_refuses_a_bad_line_and_lenient_skips_and_counts_it(tmp_path, bui
     assert r.returncode == 2 and r.stdout == "" and "mixed.log:2" in r.stderr and "Traceback" not in r.stderr
     r = cli_walk.run(cli_walk.commands()["can-log"], ["convert", "--strict", str(log), str(tmp_path / "o.asc")], build_dir)
     assert r.returncode == 2 and not (tmp_path / "o.asc").exists()
+
+
+def sweep_db_with(tmp, build_dir, column: str, value) -> str:
+    """A sweep database of one run whose `column` holds `value` (SQLite stores any type in any column)."""
+    db = tmp / "typed.sqlite"
+    r = cli_walk.run(cli_walk.commands()["sweep"], ["--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2",
+                                                     "--hold", "0.1", "--db", str(db), "--no-progress"], build_dir)
+    assert r.returncode == 0, r.stderr
+    with sqlite3.connect(db) as con:
+        con.execute(f'UPDATE runs SET "{column}" = ?', (value,))
+    con.close()
+    return str(db)
+
+
+# Files of the wrong shape or type, each given to the commands that read it: (command, argv, the file's
+# name and the words the one error line says).
+BAD_INPUTS = {
+    "report-db-text-in-a-real-column": lambda t, b: (
+        "report", ["--db", sweep_db_with(t, b, "k_low", "abc"), "--out", str(t / "rep"), "--no-traces"],
+        "typed.sqlite", "k_low"),
+    "sweep-db-text-in-a-real-column": lambda t, b: (
+        "sweep", ["--model", "A", "--kp", "200,300", "--ts", "0.15", "--db", sweep_db_with(t, b, "wall_s", "slow"),
+                  "--dry-run"],
+        "typed.sqlite", "wall_s"),
+    "report-db-blob-in-a-text-column": lambda t, b: (
+        "report", ["--db", sweep_db_with(t, b, "outcome", b"\x00"), "--out", str(t / "rep")], "typed.sqlite", "outcome"),
+    "mutate-list-not-an-object": lambda t, b: (
+        "mutate", ["--list", "--mutants", write(t / "m.json", "[1]")], "m.json", "not a mutant list"),
+    "mutate-field-of-another-type": lambda t, b: (
+        "mutate", ["--list", "--mutants", write(t / "m.json", '{"mutants": [{"id": 3}]}')], "m.json",
+        "id must be string"),
+    "sim-fault-file-of-another-shape": lambda t, b: (
+        "sim", ["run", "--model", "A", "--kp", "200", "--ts", "0.15", "--fault-file",
+                write(t / "f.json", '{"faults": 3}')],
+        "f.json", "faults"),
+    "hil-fault-file-cut": lambda t, b: (
+        "hil", ["--model", "A", "--kp", "200", "--ts", "0.15", "--fault-file",
+                write(t / "f.json", '{"faults": ["drop:SYNC:burst=1@0.1"')],
+        "f.json", "JSON"),
+    "export-trace-without-its-header": lambda t, b: (
+        "export", ["--trace", write(t / "t.csv", "a,b\n1,2\n"), "--mcap", str(t / "o.mcap")], "t.csv", "t_s"),
+}
+
+
+def write(path, text: str) -> str:
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS))
+def test_an_input_of_the_wrong_shape_is_one_line_naming_it(case, tmp_path, build_dir):
+    command, argv, name, words = BAD_INPUTS[case](tmp_path, build_dir)
+    r = cli_walk.run(cli_walk.commands()[command], argv, build_dir)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert "error" in last and name in last and words in last, r.stderr
+    assert not (tmp_path / "rep").exists() and not (tmp_path / "o.mcap").exists()  # nothing written
 
 
 def test_a_fault_spec_takes_each_parameter_once_and_a_run_a_bounded_number(tmp_path):
