@@ -9,8 +9,9 @@
   or a failure every process still beneath it, in its own session or not, is ended (SIGTERM, then SIGKILL),
   so a signal to the pid a user or a supervisor knows (`./trunk`'s: the script execs this) ends it all;
 - a failure the command did not report is one line `trunk MODULE: error: ...` (exit 1, never a
-  traceback), and with --json a failure (exit status other than 0 and 2, usage errors) that printed no
-  JSON document prints one with an `error` field.
+  traceback); with --json stdout is held and printed at the end, and after a failure (exit status other
+  than 0 and 2, usage errors) it is one JSON document with an `error` field: the command's own with the
+  field added (its last error line), or {"error", "exit"} where it printed no whole object.
 """
 from __future__ import annotations
 
@@ -105,10 +106,12 @@ def end_descendants(grace_s: float = 3.0) -> None:
 
 
 class _Tee(io.TextIOBase):
-    """Passes writes through and remembers whether anything was written (stdout) and the last line (stderr)."""
+    """Passes writes through (or, hold: keeps them until release()) and remembers whether anything was
+    written (stdout) and the last line (stderr)."""
 
-    def __init__(self, inner):
+    def __init__(self, inner, hold: bool = False):
         self.inner, self.written, self.last = inner, False, ""
+        self.held: list[str] | None = [] if hold else None
 
     def write(self, s):
         if s:
@@ -116,10 +119,21 @@ class _Tee(io.TextIOBase):
             lines = [x for x in s.splitlines() if x.strip()]
             if lines:
                 self.last = lines[-1]
+        if self.held is not None:
+            self.held.append(s)
+            return len(s)
         return self.inner.write(s)
 
+    def text(self) -> str:
+        return "".join(self.held or ())
+
+    def release(self, text: str) -> None:
+        self.held = None
+        self.inner.write(text)
+
     def flush(self):
-        return self.inner.flush()
+        if self.held is None:
+            return self.inner.flush()
 
     def fileno(self):
         return self.inner.fileno()
@@ -130,6 +144,21 @@ class _Tee(io.TextIOBase):
     @property
     def encoding(self):
         return self.inner.encoding
+
+
+def json_failure(text: str, code: int, reason: str) -> str:
+    """What a --json command that failed (exit status other than 0 and 2) prints: its own document with
+    an `error` field (and `exit`) added where it has none, or {"error", "exit"} where it printed no whole
+    JSON object (nothing, or a document cut by a signal)."""
+    try:
+        doc = json.loads(text) if text.strip() else None
+    except ValueError:
+        doc = None
+    if not isinstance(doc, dict):
+        return json.dumps({"error": reason, "exit": code}) + "\n"
+    doc.setdefault("error", reason)
+    doc.setdefault("exit", code)
+    return json.dumps(doc, indent=2 if "\n" in text.strip() else None) + "\n"
 
 
 def load_main(target: str):
@@ -149,7 +178,7 @@ def load_main(target: str):
 def run(target: str, argv: list[str], prog: str | None = None) -> int:
     prog = prog or f"trunk {os.path.basename(target)[:-3] if target.endswith('.py') else target.rsplit('.', 1)[-1]}"
     wants_json = "--json" in argv
-    out, err = _Tee(sys.stdout), _Tee(sys.stderr)
+    out, err = _Tee(sys.stdout, hold=wants_json), _Tee(sys.stderr)  # --json: the document printed at the end
     sys.stdout, sys.stderr = out, err
     code: int
     clean = True
@@ -178,10 +207,13 @@ def run(target: str, argv: list[str], prog: str | None = None) -> int:
             signal.signal(s, signal.SIG_IGN)
     if not clean or children():
         end_descendants()
-    if wants_json and code not in (0, 2) and not out.written:
+    text = out.text()
+    if wants_json and code not in (0, 2):
         reason = {130: "interrupted (SIGINT)", 143: "terminated (SIGTERM)", 129: "hung up (SIGHUP)"}.get(code)
-        print(json.dumps({"error": reason or err.last or f"exit status {code}", "exit": code}), file=out)
+        text = json_failure(text, code, reason or err.last or f"exit status {code}")
     try:
+        if wants_json:
+            out.release(text)
         sys.stdout.flush()
     except (BrokenPipeError, ValueError):
         pass
