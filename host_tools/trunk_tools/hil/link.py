@@ -118,7 +118,7 @@ def dbc_bitrate_bps() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m trunk_tools.hil.link", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="can-link", description=__doc__.split("\n\n")[0])
     p.add_argument("name", help="the interface, e.g. can0 or vcan0")
     p.add_argument("--json", action="store_true", help="print one JSON object (the facts and the refusal)")
     a = p.parse_args(argv)
