@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from . import outputs
 from .faults import matrix, matrix_plot, spec
 from .sim import trunk_sim
 
@@ -56,6 +57,13 @@ def main(argv: list[str] | None = None) -> int:
     if a.readme_table:
         print(matrix.readme_table(doc))
         return 0
+    if not (a.hil or a.no_plot):  # before the runs: the picture and the rows' file, never the reactions read
+        files = [("--out", a.out / "fault_matrix.png", "plot"), ("--out", a.out / "fault_matrix.json", "json")]
+        try:
+            outputs.check([("--out", a.out, "folder")] + (files if a.out.is_dir() else []), inputs=[a.reactions])
+        except outputs.OutputError as e:
+            print(f"trunk faults: error: {e}", file=sys.stderr)
+            return 2
     selected = matrix.cases(doc, a.only, a.onset)
     if not selected:
         print("trunk faults: error: no fault matches --only/--onset", file=sys.stderr)
@@ -80,8 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     if not a.no_plot:
         title = f"fault reactions, {' '.join(doc['transition'])}: {ok}/{len(rows)} rows as specified"
         png = matrix_plot.save(rows, a.out / "fault_matrix.png", title)
-        matrix_plot.write_atomically(a.out / "fault_matrix.json",
-                                     lambda tmp: tmp.write_text(json.dumps(document, indent=1) + "\n"))
+        outputs.write_text(a.out / "fault_matrix.json", json.dumps(document, indent=1) + "\n")
         print(f"trunk faults: wrote {png} and {a.out / 'fault_matrix.json'}", file=sys.stderr)
     if a.json:
         print(json.dumps(document))

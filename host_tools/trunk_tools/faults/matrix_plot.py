@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..outputs import write_with
 from . import matrix
 
 COLOURS = {"upright": "#2e7d32", "four_legs": "#81c784", "controlled_descent": "#fbc02d", "fall": "#d32f2f",
@@ -67,12 +68,7 @@ def _rect(x: float, y: float, colour: str, alpha: float, width: float = 1.0, edg
     return Rectangle((x, y), width, 1, facecolor=colour, alpha=alpha, edgecolor=edge, linewidth=0.8 if edge == "black" else 0.5)
 
 
-def write_atomically(out: Path | str, write) -> Path:
-    from ..sim.run_plots import write_atomically as write_file
-    return write_file(out, write)
-
-
 def save(rows: list[matrix.Row], out: Path | str, title: str) -> Path:
-    """The picture as PNG at `out`, written beside it and renamed when whole."""
+    """The picture as PNG at `out`, through the one writer (beside it, renamed when whole)."""
     fig = figure(rows, title)
-    return write_atomically(out, lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
+    return write_with(out, lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
