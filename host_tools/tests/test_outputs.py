@@ -19,10 +19,12 @@ import pytest
 
 import cli_walk
 from trunk_tools import outputs
+from trunk_tools.faults.matrix import REACTIONS
 
 SIM = ["run", "--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2", "--hold", "0.1"]
 HIL = ["--model", "A", "--kp", "200", "--ts", "0.15", "--transport", "vm"]
 SWEEP = ["--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2", "--hold", "0.1"]
+FAULTS = ["--only", "SYNC", "--onset", "swing", "--no-compare"]
 
 # Each command's output options: (label, kind, argv with {OUT} for the output and {NAME} for fixtures).
 OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
@@ -39,10 +41,11 @@ OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
     "demo": [("--out", "folder", ["--out", "{OUT}", "--sil-only"])],
     "sweep": [("--db", "sqlite", SWEEP + ["--db", "{OUT}", "--dry-run"])],
     "paper": [("--db", "sqlite", ["--db", "{OUT}", "--dry-run"]), ("--out", "folder", ["--out", "{OUT}", "--dry-run"])],
+    "faults": [("--out", "folder", FAULTS + ["--out", "{OUT}"])],
 }
 # Commands that write no file of the user's (stdout only; the build's own files; mutate its mutants into the
 # checkout's sources, restored after each).
-NO_FILES = {"setup", "test", "fuzz", "bus-load", "firmware-size", "pil", "bench", "faults", "can-link", "can-monitor",
+NO_FILES = {"setup", "test", "fuzz", "bus-load", "firmware-size", "pil", "bench", "can-link", "can-monitor",
             "can-command", "sim-control", "lcm-spy", "mutate"}
 SUFFIX = {"plot": ".png", "animation": ".gif", "csv": ".csv", "mcap": ".mcap", "can_log": ".asc", "sqlite": ".sqlite",
           "folder": ""}
@@ -165,6 +168,7 @@ ONTO_INPUTS = {
     "report": lambda fx, t: ["--db", str(fx["DB"]), "--out", str(fx["DB"]), "--no-traces"],
     "report-db-named-index-html": lambda fx, t: ["--db", str(hardlink(fx["DB"], t / "index.html")), "--out", str(t),
                                                  "--no-traces"],
+    "faults": lambda fx, t: FAULTS + ["--reactions", str(copy(REACTIONS, t / "fault_matrix.json")), "--out", str(t)],
     "sim-two-outputs": lambda fx, t: SIM + ["--trace", str(t / "a.csv"), "--plot", str(t / "a.png"),
                                             "--animate", str(hardlink(t / "a.png", t / "a.gif"))],
     "hil-trace-two-outputs": lambda fx, t: [str(fx["LCMLOG"]), "--lcm-types", str(fx["TYPES"]), "--plot",
@@ -203,6 +207,7 @@ REFUSED_RUNS = {
     "paper-workers-0": ("paper", lambda fx, t: ["--workers", "0", "--db", str(copy(fx["DB"], t / "e.sqlite")),
                                                 "--out", str(t)]),
     "report-not-a-database": ("report", lambda fx, t: ["--db", str(t / "bad.csv"), "--out", str(t), "--no-traces"]),
+    "faults-workers-0": ("faults", lambda fx, t: FAULTS + ["--workers", "0", "--out", str(t)]),
     "demo-without-a-build": ("demo", lambda fx, t: ["--out", str(t), "--sil-only", "--build", str(t / "no-build")]),
     "sim-ts-0": ("sim", lambda fx, t: ["run", "--model", "A", "--kp", "200", "--ts", "0", "--trace", str(t / "e.csv"),
                                        "--plot", str(t / "e.png"), "--animate", str(t / "e.gif")]),
@@ -221,7 +226,7 @@ def test_every_command_is_walked_through_a_refused_run():
 
 @pytest.mark.parametrize("case", sorted(REFUSED_RUNS))
 def test_a_refused_run_leaves_existing_files_as_they_were(case, tmp_path, fx, build_dir):
-    for name in ("e.csv", "e.png", "e.gif", "e.mcap", "e.asc", "index.html", "sil_plot.png"):
+    for name in ("e.csv", "e.png", "e.gif", "e.mcap", "e.asc", "index.html", "sil_plot.png", "fault_matrix.png"):
         (tmp_path / name).write_bytes(b"an earlier recording " + name.encode())
     (tmp_path / "bad.lcmlog").write_bytes(os.urandom(3000))
     (tmp_path / "bad.csv").write_text("not,a\ntrace\n")
@@ -247,6 +252,7 @@ MODE_RUNS = {
                                                              "sil_animation.gif"]),
     "report": lambda fx, t: (["--db", str(fx["DB"]), "--out", str(t), "--no-traces"], ["index.html", "map_A_kd10.png"]),
     "sweep": lambda fx, t: (SWEEP + ["--db", str(t / "o.sqlite"), "--no-progress"], ["o.sqlite"]),  # SQLite's own
+    "faults": lambda fx, t: (FAULTS + ["--out", str(t)], ["fault_matrix.png", "fault_matrix.json"]),
 }
 # Commands whose files are another walked command's, or cost a micro-VM boot a run: not run here.
 MODES_ELSEWHERE = {
