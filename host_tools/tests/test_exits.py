@@ -152,8 +152,10 @@ def test_an_unknown_command_is_exit_2(front_door):
 def test_an_unreported_failure_is_one_line_and_json_under_json(tmp_path):
     bad = tmp_path / "boom.py"
     bad.write_text("def main(argv):\n    print('{\"half\": ')\n    raise RuntimeError('the disk went away')\n")
+    env = child_env()
+    env.pop("TRUNK_PROG", None)  # ./trunk test's own: the command is then named by its file
     r = subprocess.run([sys.executable, "-m", "trunk_tools.entry", str(bad), "--json"], capture_output=True, text=True,
-                       env=child_env(), timeout=60)
+                       env=env, timeout=60)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert r.stderr.strip().splitlines() == ["trunk boom: error: RuntimeError: the disk went away"]
     assert json.loads(r.stdout) == {"error": "trunk boom: error: RuntimeError: the disk went away", "exit": 1}
