@@ -67,7 +67,7 @@ def recording(types, tmp_path_factory):
         fb = hip_fb.encode({"Angle": 0.001 * k, "Velocity": 0.5, "Torque": 12.5 * k, "DriveState": 1,
                             "AliveCounter": k})
         lines.append(f"({t:.6f}) vcan0 {hip_fb.frame_id:03X}#{fb.hex().upper()}")
-        cmd = protect(cmd_id, hip_cmd.encode({"Crc": 0, "AliveCounter": 0, "Enable": 1, "TorqueCmd": -3.5 * k}), k)
+        cmd = protect(cmd_id, hip_cmd.encode({"Crc": 0, "AliveCounter": 0, "Enable": 1, "QuickStop": 0, "TorqueCmd": -3.5 * k}), k)
         lines.append(f"({t + 2e-4:.6f}) vcan0 {hip_cmd.frame_id:03X}#{cmd.hex().upper()}")
     for k, state in enumerate(("Idle", "Running")):
         st = fw_status.encode({"State": state, "CmdResult": "Accepted", "FaultFlags": 0, "RxRejected": 0,
