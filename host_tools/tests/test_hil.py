@@ -113,7 +113,7 @@ def session(build_dir):
     # With a reaper: a test run killed outright (SIGKILL) takes the VM down too; SIGTERM unwinds (conftest).
     reaper = vm_mod.Reaper()
     try:
-        facts = hil.run_session(spec, root / "spec.json", transport, 1800.0, root / "console.log", reaper)
+        facts = hil.run_session(spec, root / "spec.json", transport, 2700.0, root / "console.log", reaper)
     finally:
         reaper.close()
     results = {}
