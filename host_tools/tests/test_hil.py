@@ -227,7 +227,7 @@ def test_recorders_produce_readable_logs(session, build_dir, tmp_path):
 
 # ---- faults ------------------------------------------------------------------------------------------------
 
-def test_firmware_stopped_mid_transition_drive_goes_to_zero_torque_and_run_fails_reported(session, build_dir):
+def test_firmware_stopped_mid_transition_drive_falls_back_to_its_damping_and_run_fails_reported(session, build_dir):
     r = session["results"]["fw_stop"]
     twin = r["twin"]
     # Asked for at t = 0.1 s; the host sees the twin's time over LCM, late by a loaded VM's stall: it must
@@ -240,9 +240,10 @@ def test_firmware_stopped_mid_transition_drive_goes_to_zero_torque_and_run_fails
     lag = twin["drive_zero_torque_t_s"] - twin["last_command_t_s"]
     assert 0 < lag <= (DRIVE_TIMEOUT_CYCLES + 1) * PERIOD_S + 1e-9
     tr = trace_from_lcm_log(out_dir(session, "fw_stop") / "lcm.log", 0.15, build_tree.lcm_python_dir(build_dir))
+    # From then on the drive applies no command, only its own quick-stop damping (-D w, at most its 1 400 N.m).
     after = tr["hip_torque_Nm"][tr.t > twin["drive_zero_torque_t_s"] + 1e-9]
-    assert len(after) > 0 and all(x == 0.0 for x in after)
-    # The run went on to its end (the robot without hip torque), it did not hang.
+    assert len(after) > 0 and all(abs(x) <= 1400.0 + 1e-6 for x in after)
+    # The run went on to its end (the robot on the drive's damping), it did not hang.
     assert twin["outcome"] != "running"
 
 
