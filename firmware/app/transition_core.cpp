@@ -95,11 +95,7 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   }
 
   // 1b. Plausibility of this cycle's readings against the previous cycle's commands.
-  // A reaction already under way: does it still control the hip (then its readings are watched)?
-  const float theta_max_rad = trajectory_.config().theta_max_rad;
-  if (state == NodeState::Fault && !reaction_.active()) {
-    reaction_.begin(phase_of_last_cycle(), last_t_us_, last_hip_angle_rad_, theta_max_rad);
-  }
+  // In Fault, a graded reaction that still controls the hip has its readings watched.
   const bool reaction_controls_hip =
       state == NodeState::Fault && reaction_.config().graded && !hip_loop_lost(sm_.fault_flags());
   FaultMonitor::Inputs mi;
@@ -131,7 +127,9 @@ Commands TransitionCore::step(const SensorSnapshot& sensors) {
   // 3. Set-points.
   FaultReaction::Outputs reaction{};
   if (state == NodeState::Fault) {
-    if (!reaction_.active()) reaction_.begin(phase_of_last_cycle(), last_t_us_, last_hip_angle_rad_, theta_max_rad);
+    if (!reaction_.active()) {  // the fault's first cycle (whether it came in an earlier cycle or in this one)
+      reaction_.begin(phase_of_last_cycle(), last_t_us_, last_hip_angle_rad_, trajectory_.config().theta_max_rad);
+    }
     const float hip_error_rad = mo.hip_usable && have_last_ ? mo.hip_angle_rad - last_theta_d_rad_ : FaultReaction::kNoReading;
     reaction = reaction_.step(sm_.fault_flags(), config_.control_period_us, hip_error_rad);
   }
