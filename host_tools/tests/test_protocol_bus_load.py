@@ -38,9 +38,9 @@ def test_project_bus_within_60_percent():
 
 def test_project_bus_load_by_hand():
     # 1 ms: SYNC (65), HIP_FB (135), WINCH_FB (95: 4 bytes with its E2E CRC), HIP_CMD (95), WINCH_CMD (95), HB_FW (65);
-    # 10 ms: POSTURE_1, POSTURE_2 (135 each); 100 ms: 4 EMCY + HOST_CMD (event, minimum interval) + FW_STATUS
-    # (135 each), HB_HIP/WINCH/POSTURE (65 each).
-    per_s = (65 + 135 + 95 + 95 + 95 + 65) * 1000 + 2 * 135 * 100 + 6 * 135 * 10 + 3 * 65 * 10
+    # 10 ms: POSTURE_1, POSTURE_2 (135 each); 100 ms: 4 EMCY + HOST_CMD + HOST_AUTH (events, minimum interval)
+    # + FW_STATUS + FW_AUTH (135 each), HB_HIP/WINCH/POSTURE (65 each).
+    per_s = (65 + 135 + 95 + 95 + 95 + 65) * 1000 + 2 * 135 * 100 + 8 * 135 * 10 + 3 * 65 * 10
     load = bus_load.compute(dbc_mod.load_db())
     assert load.total_bits_per_s == pytest.approx(per_s)
     assert load.total_percent == pytest.approx(per_s / 1e4)
