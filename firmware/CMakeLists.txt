@@ -11,6 +11,7 @@ set(TRUNK_FIRMWARE_FLAGS -fno-exceptions -fno-rtti ${TRUNK_FIRMWARE_FP_FLAGS})
 target_compile_options(trunk_can_codec PRIVATE ${TRUNK_FIRMWARE_FP_FLAGS})
 
 add_subdirectory(controllers)
+add_subdirectory(crypto)  # AES-128-CMAC of the authenticated host commands (mbedTLS's AES)
 add_subdirectory(hal)
 add_subdirectory(app)
 add_subdirectory(linux)  # trunk-fw, the HIL firmware program
@@ -34,8 +35,8 @@ if(TRUNK_BUILD_ARM)
   # The core's sources, from the variables each part exports, checked against the host targets
   # so that the two builds cannot drift apart.
   set(arm_sources ${TRUNK_FW_CONTROLLERS_SOURCES} ${TRUNK_FW_APP_SOURCES} ${TRUNK_CAN_CODEC_SOURCES}
-                  ${TRUNK_CAN_E2E_SOURCES} ${TRUNK_FW_HAL_SLCAN_SOURCES})
-  foreach(tgt trunk_fw_controllers trunk_fw_core trunk_can_codec trunk_can_e2e trunk_fw_hal_slcan)
+                  ${TRUNK_CAN_E2E_SOURCES} ${TRUNK_FW_HAL_SLCAN_SOURCES} ${TRUNK_FW_CRYPTO_SOURCES})
+  foreach(tgt trunk_fw_controllers trunk_fw_core trunk_can_codec trunk_can_e2e trunk_fw_hal_slcan trunk_fw_crypto)
     get_target_property(tgt_sources ${tgt} SOURCES)
     get_target_property(tgt_dir ${tgt} SOURCE_DIR)
     foreach(src IN LISTS tgt_sources)
@@ -48,7 +49,8 @@ if(TRUNK_BUILD_ARM)
       endif()
     endforeach()
   endforeach()
-  set(arm_includes ${CMAKE_CURRENT_SOURCE_DIR} ${TRUNK_CAN_GENERATED_DIR} ${TRUNK_CAN_E2E_INCLUDE_DIR})
+  set(arm_includes ${CMAKE_CURRENT_SOURCE_DIR} ${TRUNK_CAN_GENERATED_DIR} ${TRUNK_CAN_E2E_INCLUDE_DIR}
+                   ${TRUNK_FW_CRYPTO_INCLUDE_DIRS})
   list(JOIN arm_sources "|" arm_sources_arg)
   list(JOIN arm_includes "|" arm_includes_arg)
 

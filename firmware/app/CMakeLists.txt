@@ -14,7 +14,7 @@ set(TRUNK_FW_APP_SOURCES
   CACHE INTERNAL "Sources of the firmware app (absolute), for the ARM cross build")
 
 add_library(trunk_fw_core STATIC ${TRUNK_FW_APP_SOURCES})
-target_link_libraries(trunk_fw_core PUBLIC trunk_fw_hal_api trunk_fw_controllers trunk_can_codec trunk_can_e2e)
+target_link_libraries(trunk_fw_core PUBLIC trunk_fw_hal_api trunk_fw_controllers trunk_fw_crypto trunk_can_codec trunk_can_e2e)
 target_compile_options(trunk_fw_core PRIVATE ${TRUNK_WARNINGS} ${TRUNK_FIRMWARE_FLAGS})
 
 add_executable(trunk_fw_app_test

@@ -37,6 +37,8 @@ add_compile_options(-ffp-contract=off)
 set(warnings -Wall -Wextra)
 add_library(trunk_fw_core_arm STATIC ${TRUNK_ARM_SOURCES})
 target_include_directories(trunk_fw_core_arm PUBLIC ${TRUNK_ARM_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
+# mbedTLS's AES with the firmware's configuration (firmware/crypto/trunk_mbedtls_config.h), as on the host.
+target_compile_definitions(trunk_fw_core_arm PUBLIC "MBEDTLS_CONFIG_FILE=\"trunk_mbedtls_config.h\"")
 # Per-function stack frames (.su files next to the objects), reported by firmware_size.py.
 target_compile_options(trunk_fw_core_arm PRIVATE -fstack-usage $<$<COMPILE_LANGUAGE:CXX>:${warnings}>)
 
