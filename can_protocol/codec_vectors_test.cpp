@@ -65,6 +65,16 @@ double tolerance(const reflect::SignalInfo& sig, double value) {
 
 std::string label(const Json& v) { return text(v, "message") + " / " + text(v, "case"); }
 
+// A signal wider than a float's 24-bit mantissa (HOST_AUTH.Mac, FW_AUTH.BootNonce: opaque integers the code
+// handles raw) cannot go through the float codec: it is set raw.
+void set_value(const reflect::SignalInfo& s, void* msg, double v) {
+  if (s.length > 24) {
+    s.set_raw(msg, std::llround((v - s.offset) / s.scale));
+  } else {
+    s.set_physical(msg, v);
+  }
+}
+
 TEST(CodecVectors, FileIsWellFormedAndCoversEveryMessage) {
   ASSERT_FALSE(vectors().empty());
   for (const reflect::MessageInfo& m : reflect::kMessages) {
@@ -95,7 +105,7 @@ TEST(CodecVectors, PackingThePhysicalValuesGivesTheBytes) {
     for (const auto& kv : v.at("signals").items()) {
       const reflect::SignalInfo* s = reflect::find_signal(*m, kv.key().c_str());
       ASSERT_NE(s, nullptr);
-      s->set_physical(&msg, kv.value().get<double>());
+      set_value(*s, &msg, kv.value().get<double>());
     }
     uint8_t out[8] = {};
     ASSERT_EQ(m->pack(out, &msg, sizeof out), m->meta->dlc);

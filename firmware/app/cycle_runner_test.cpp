@@ -27,7 +27,7 @@ struct Recorder final : CycleRunner::Observer {
 
 class CycleRunnerTest : public ::testing::Test {
  protected:
-  CycleRunnerTest() : clock(kStart_us), node(testing::relaxed_config(), bus.port(0)), robot(bus.port(1)) { node.init(); }
+  CycleRunnerTest() : clock(kStart_us), node(testing::relaxed_config(), bus.port(0)), robot(bus.port(1)) { node.init(testing::kTestBootNonce); }
 
   CycleRunner::Config config(Mode mode) const {
     CycleRunner::Config c;

@@ -17,6 +17,7 @@ const char* to_string(ConfigError error) {
     case ConfigError::TensionLoop: return "TensionLoop";
     case ConfigError::Cadence: return "Cadence";
     case ConfigError::FaultReaction: return "FaultReaction";
+    case ConfigError::Auth: return "Auth";
   }
   return "?";
 }
@@ -40,6 +41,9 @@ ConfigError check_config(const FirmwareConfig& c, CalibrationStatus& calibration
   if (!TensionLoop::config_valid(c.tension_loop)) return ConfigError::TensionLoop;
   if (c.status_period_cycles == 0) return ConfigError::Cadence;
   if (!FaultReaction::config_valid(c.fault_reaction)) return ConfigError::FaultReaction;
+  if (!CommandAuthenticator::config_valid(c.auth) || c.auth_pair_window_cycles == 0 || c.arm_window_cycles == 0) {
+    return ConfigError::Auth;
+  }
   return ConfigError::None;
 }
 

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "app/command_authenticator.hpp"
 #include "app/fault_monitor.hpp"
 #include "app/fault_reaction.hpp"
 #include "app/watchdog.hpp"
@@ -43,6 +44,12 @@ struct FirmwareConfig {
   uint32_t status_period_cycles = 100;  // FW_STATUS: DBC cycle time 100 ms at 1 ms cycles
   uint32_t emcy_inhibit_cycles = 100;   // EMCY_FW: DBC minimum interval 100 ms at 1 ms cycles
   uint32_t host_cmd_min_interval_cycles = 100;  // HOST_CMD: DBC minimum interval 100 ms (0: not checked)
+
+  // Authenticated commands (command_authenticator.hpp, arming.hpp). The key: the target's flash page
+  // (firmware/arm), trunk-fw's --key-file; the default is the published test key, which FW_AUTH reports.
+  CommandAuthenticator::Config auth{};
+  uint32_t auth_pair_window_cycles = 10;  // HOST_AUTH must follow its HOST_CMD within this
+  uint32_t arm_window_cycles = 10000;     // an arming lapses after 10 s at 1 kHz
 };
 
 enum class ConfigError : uint8_t {
@@ -55,6 +62,7 @@ enum class ConfigError : uint8_t {
   TensionLoop,           // TensionLoop::config_valid fails
   Cadence,               // status period 0
   FaultReaction,         // FaultReaction::config_valid fails
+  Auth,                  // no key (all 0x00 / 0xFF: an erased page), or a window or lockout of 0
 };
 
 const char* to_string(ConfigError error);

@@ -25,6 +25,14 @@ static_assert(static_cast<int>(CmdResult::NotFinite) == TRUNK_CAN_FW_STATUS_CMD_
 static_assert(static_cast<int>(CmdResult::WrongState) == TRUNK_CAN_FW_STATUS_CMD_RESULT_WRONG_STATE_CHOICE);
 static_assert(static_cast<int>(CmdResult::UnknownCommand) == TRUNK_CAN_FW_STATUS_CMD_RESULT_UNKNOWN_COMMAND_CHOICE);
 static_assert(static_cast<int>(CmdResult::TooFast) == TRUNK_CAN_FW_STATUS_CMD_RESULT_TOO_FAST_CHOICE);
+static_assert(static_cast<int>(CmdResult::NotArmed) == TRUNK_CAN_FW_STATUS_CMD_RESULT_NOT_ARMED_CHOICE);
+static_assert(static_cast<int>(CmdResult::AuthFailed) == TRUNK_CAN_FW_STATUS_CMD_RESULT_AUTH_FAILED_CHOICE);
+static_assert(static_cast<int>(CmdResult::AuthStale) == TRUNK_CAN_FW_STATUS_CMD_RESULT_AUTH_STALE_CHOICE);
+static_assert(static_cast<int>(CmdResult::AuthMissing) == TRUNK_CAN_FW_STATUS_CMD_RESULT_AUTH_MISSING_CHOICE);
+static_assert(static_cast<int>(CmdResult::AuthLockedOut) == TRUNK_CAN_FW_STATUS_CMD_RESULT_AUTH_LOCKED_OUT_CHOICE);
+// The authenticator's field sizes are HOST_AUTH's signals.
+static_assert(CommandAuthenticator::kFreshnessMax == meta::kHostAuthFreshnessRange.maximum);
+static_assert(meta::kHostAuth.dlc == 8 && meta::kHostCmd.dlc == 8 && meta::kFwAuth.dlc == 8);
 // The default minimum interval of host commands is the DBC's, at the default 1 ms cycle.
 static_assert(meta::kHostCmd.min_interval_ms * 1000 == 100 * kControlPeriod_us);
 // The default cadences are the DBC's timing at the default 1 ms cycle.
@@ -46,6 +54,7 @@ constexpr size_t kHipFbCounterByte = 7;
 // HIP_FB.Angle's raw minimum means "no valid reading" (the DBC's comment on HIP_FB).
 constexpr int32_t kHipAngleInvalidRaw = -(1 << 23);
 constexpr uint8_t kHipFbMaxCounterDelta = 2;
+constexpr uint32_t kAuthRejectedMax = 31;  // FW_AUTH.AuthRejected: 5 bits, saturating
 
 uint16_t saturate16(uint32_t x) { return x > kCounterMax16 ? kCounterMax16 : static_cast<uint16_t>(x); }
 
@@ -53,7 +62,7 @@ float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : 
 
 bool is_sent_by_firmware(uint32_t id) {
   return id == meta::kEmcyFw.frame_id || id == meta::kFwStatus.frame_id || id == meta::kHipCmd.frame_id ||
-         id == meta::kWinchCmd.frame_id || id == meta::kHbFw.frame_id;
+         id == meta::kWinchCmd.frame_id || id == meta::kFwAuth.frame_id || id == meta::kHbFw.frame_id;
 }
 
 CanFrame frame_for(const can::MessageMeta& m) {
@@ -70,14 +79,19 @@ FirmwareNode::FirmwareNode(const FirmwareConfig& config, CanPort& port)
       core_(config),
       host_cmd_e2e_(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta),
       hip_fb_sequence_(kHipFbMaxCounterDelta),
-      winch_fb_e2e_(meta::kWinchFb.e2e_data_id, meta::kWinchFb.dlc, meta::kWinchFb.e2e_max_delta) {
+      winch_fb_e2e_(meta::kWinchFb.e2e_data_id, meta::kWinchFb.dlc, meta::kWinchFb.e2e_max_delta),
+      authenticator_(config.auth),
+      arming_(config.arm_window_cycles) {
   telemetry_.params = core_.params();
 }
 
 FirmwareNode::FirmwareNode(const FirmwareNode& other, CanPort& port) : FirmwareNode(other) { port_ = &port; }
 
-bool FirmwareNode::init() {
+bool FirmwareNode::init(uint32_t boot_nonce) {
   if (core_.initialized()) return core_.state() == NodeState::Idle;
+  authenticator_.set_boot_nonce(boot_nonce);
+  telemetry_.auth.boot_nonce = boot_nonce;
+  telemetry_.auth.test_key = authenticator_.uses_test_key();
   const TransitionCore::InitResult result = core_.init();
   telemetry_.config_error = result.config_error;
   telemetry_.calibration_status = result.calibration_status;
@@ -119,6 +133,8 @@ void FirmwareNode::raise(FaultFlags flags) {
 }
 
 void FirmwareNode::note_fresh_faults(FaultFlags fresh) {
+  // A new fault disarms (a warning is no fault: it leaves the node's state as it is).
+  if ((fresh & ~kWarningHostCmdRate) != 0u) disarm();
   emcy_pending_flags_ = static_cast<FaultFlags>(emcy_pending_flags_ | fresh);
   emcy_reset_pending_ = false;  // the newer news supersedes a pending "reset"
   status_due_ = true;           // and the host sees the new state in FW_STATUS at once
@@ -263,6 +279,10 @@ void FirmwareNode::on_frame(const CanFrame& frame) {
       handle_host_command(frame);
       break;
     }
+    case TRUNK_CAN_HOST_AUTH_FRAME_ID: {
+      handle_host_auth(frame);
+      break;
+    }
     default:
       // A DBC frame neither sent nor received by the firmware: there is none today; if the DBC
       // grows one, it is ignored until the firmware learns it.
@@ -277,63 +297,156 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
   trunk_can_host_cmd_unpack(&c, frame.data, frame.dlc);
   ++telemetry_.host_commands;
   status_due_ = true;
-  // The DBC's minimum interval: a Start or ResetFaults sooner than that after the previous applied
-  // command is not applied (an Abort always is; a None only asks for a status frame).
-  const bool rate_limited =
-      c.command != TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE && c.command != TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE;
+  auth_status_due_ = true;
+  if (c.command == TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE) return;  // a status request: the last result stands
+  if (c.command == TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE) {
+    // Never authenticated, always applied: anyone may stop the robot.
+    if (pending_cmd_) resolve_pending(CmdResult::AuthMissing);
+    disarm();
+    raise(kFaultHostAbort);
+    finish_command(CmdResult::Accepted);
+    return;
+  }
+  const bool authenticated = c.command == TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE ||
+                             c.command == TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE ||
+                             c.command == TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE;
+  if (!authenticated) {
+    finish_command(CmdResult::UnknownCommand);
+    return;
+  }
+  // The DBC's minimum interval: an Arm, Start or ResetFaults sooner than that after the previous one is
+  // not applied.
   const uint32_t min_interval = core_.config().host_cmd_min_interval_cycles;
-  if (rate_limited && min_interval > 0 && have_host_cmd_cycle_ && telemetry_.cycle - last_host_cmd_cycle_ < min_interval) {
+  if (min_interval > 0 && have_host_cmd_cycle_ && telemetry_.cycle - last_host_cmd_cycle_ < min_interval) {
     ++telemetry_.rx.host_cmd_too_fast;
-    telemetry_.last_cmd_result = CmdResult::TooFast;
     if ((warnings_ & kWarningHostCmdRate) == 0u) {
       warnings_ = static_cast<FaultFlags>(warnings_ | kWarningHostCmdRate);
       note_fresh_faults(kWarningHostCmdRate);
     }
-    telemetry_.fault_flags = fault_flags_reported();
+    // Its HOST_AUTH, if it follows, belongs to a command refused already: dropped without a word.
+    refused_cmd_waiting_ = true;
+    refused_cmd_cycle_ = telemetry_.cycle;
+    finish_command(CmdResult::TooFast);
     return;
   }
-  if (rate_limited) {
-    have_host_cmd_cycle_ = true;
-    last_host_cmd_cycle_ = telemetry_.cycle;
+  have_host_cmd_cycle_ = true;
+  last_host_cmd_cycle_ = telemetry_.cycle;
+  // It waits for its HOST_AUTH; one still waiting never got its own.
+  refused_cmd_waiting_ = false;
+  if (pending_cmd_) resolve_pending(CmdResult::AuthMissing);
+  pending_cmd_ = true;
+  pending_cmd_cycle_ = telemetry_.cycle;
+  for (size_t i = 0; i < 8; ++i) pending_cmd_bytes_[i] = frame.data[i];
+}
+
+void FirmwareNode::handle_host_auth(const CanFrame& frame) {
+  status_due_ = true;
+  auth_status_due_ = true;
+  const uint32_t window = core_.config().auth_pair_window_cycles;
+  if (!pending_cmd_ && refused_cmd_waiting_ && telemetry_.cycle - refused_cmd_cycle_ < window) {
+    refused_cmd_waiting_ = false;
+    return;
   }
+  refused_cmd_waiting_ = false;
+  if (!pending_cmd_ || telemetry_.cycle - pending_cmd_cycle_ >= window) {
+    if (pending_cmd_) {
+      resolve_pending(CmdResult::AuthMissing);  // its window had passed: this HOST_AUTH is no longer its
+    } else {
+      authenticator_.note_missing();
+      ++telemetry_.auth.missing;
+      finish_command(CmdResult::AuthMissing);
+    }
+    return;
+  }
+  uint8_t auth[8];
+  for (size_t i = 0; i < 8; ++i) auth[i] = frame.data[i];
+  pending_cmd_ = false;
+  switch (authenticator_.verify(pending_cmd_bytes_, auth, telemetry_.cycle)) {
+    case CommandAuthenticator::Verdict::Ok: break;
+    case CommandAuthenticator::Verdict::Failed: ++telemetry_.auth.failed; finish_command(CmdResult::AuthFailed); return;
+    case CommandAuthenticator::Verdict::Stale: ++telemetry_.auth.stale; finish_command(CmdResult::AuthStale); return;
+    case CommandAuthenticator::Verdict::LockedOut:
+      ++telemetry_.auth.locked_out;
+      finish_command(CmdResult::AuthLockedOut);
+      return;
+  }
+  ++telemetry_.auth.verified;
+  apply_authenticated(pending_cmd_bytes_);
+}
+
+void FirmwareNode::apply_authenticated(const uint8_t (&bytes)[8]) {
+  trunk_can_host_cmd_t c;
+  trunk_can_host_cmd_unpack(&c, bytes, sizeof bytes);
+  const uint64_t cycle = telemetry_.cycle;
   CmdResult result = CmdResult::UnknownCommand;
   switch (c.command) {
-    case TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE:
-      return;  // a status request: the last result stands
+    case TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE:
+      result = arming_.arm(core_.state(), core_.start_pending(), cycle);
+      break;
     case TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE: {
+      if (!arming_.allows(Arming::Armed::Start, cycle)) {
+        result = CmdResult::NotArmed;
+        break;
+      }
       TransitionStateMachine::Params p;
       p.k_low = trunk_can_host_cmd_k_low_decode(c.k_low);
       p.ts_s = trunk_can_host_cmd_ts_decode(c.ts);
       p.k_high = trunk_can_host_cmd_k_high_decode(c.k_high);
       result = core_.start(p);
-      // A start takes effect at the first cycle whose SYNC comes after it.
-      if (result == CmdResult::Accepted) sensors_.sync_after_start = false;
-      break;
-    }
-    case TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE: {
-      result = CmdResult::Accepted;
-      raise(kFaultHostAbort);
+      if (result == CmdResult::Accepted) {
+        arming_.disarm();  // one arming, one run
+        // A start takes effect at the first cycle whose SYNC comes after it.
+        sensors_.sync_after_start = false;
+      }
       break;
     }
     case TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE: {
+      if (!arming_.allows(Arming::Armed::ResetFaults, cycle)) {
+        result = CmdResult::NotArmed;
+        break;
+      }
       const bool was_fault = core_.state() == NodeState::Fault;
       result = core_.reset_faults();
       warnings_ = 0;  // a reset clears the warnings in any state
-      if (result == CmdResult::Accepted && was_fault) {
-        emcy_pending_flags_ = 0;
-        emcy_reset_pending_ = true;
+      if (result == CmdResult::Accepted) {
+        arming_.disarm();
+        if (was_fault) {
+          emcy_pending_flags_ = 0;
+          emcy_reset_pending_ = true;
+        }
       }
       break;
     }
     default:
       break;
   }
+  finish_command(result);
+}
+
+void FirmwareNode::resolve_pending(CmdResult result) {
+  pending_cmd_ = false;
+  authenticator_.note_missing();
+  ++telemetry_.auth.missing;
+  status_due_ = true;
+  auth_status_due_ = true;
+  finish_command(result);
+}
+
+void FirmwareNode::finish_command(CmdResult result) {
   telemetry_.last_cmd_result = result;
   telemetry_.state = core_.state();
   telemetry_.fault_flags = fault_flags_reported();
 }
 
+void FirmwareNode::disarm() {
+  if (arming_.armed(telemetry_.cycle) != Arming::Armed::Nothing) auth_status_due_ = true;
+  arming_.disarm();
+}
+
 void FirmwareNode::step() {
+  if (pending_cmd_ && telemetry_.cycle - pending_cmd_cycle_ >= core_.config().auth_pair_window_cycles) {
+    resolve_pending(CmdResult::AuthMissing);
+  }
   const Commands commands = core_.step(sensors_);
   sensors_.arrived = Watchdog::Inputs{};
   sensors_.sync_after_start = false;
@@ -365,6 +478,13 @@ void FirmwareNode::publish(const Commands& commands) {
   }
   send_hip_cmd(torque_Nm, commands.hip_enable, commands.hip_quick_stop);
   send_winch_cmd(tension_cmd_N, true);
+  // An arming that lapsed is news too.
+  const bool armed = arming_.armed(cycle) != Arming::Armed::Nothing;
+  if (armed != telemetry_.auth.armed) auth_status_due_ = true;
+  telemetry_.auth.armed = armed;
+  if (auth_status_due_ || (config.status_period_cycles > 0 && cycle % config.status_period_cycles == 0)) {
+    send_auth_status();
+  }
   send_heartbeat();
 
   telemetry_.state = core_.state();
@@ -455,6 +575,25 @@ void FirmwareNode::send_status() {
   status_counter_ = static_cast<uint8_t>(status_counter_ + 1u);
   status_due_ = false;
   ++telemetry_.status_frames;
+}
+
+void FirmwareNode::send_auth_status() {
+  const uint64_t cycle = telemetry_.cycle;
+  trunk_can_fw_auth_t a{};
+  a.boot_nonce = authenticator_.boot_nonce();
+  a.freshness = authenticator_.last_freshness();
+  a.armed = arming_.armed(cycle) != Arming::Armed::Nothing ? 1u : 0u;
+  a.locked_out = authenticator_.locked_out(cycle) ? 1u : 0u;
+  a.test_key = authenticator_.uses_test_key() ? 1u : 0u;
+  const uint32_t rejected = authenticator_.rejected();
+  a.auth_rejected = static_cast<uint8_t>(rejected > kAuthRejectedMax ? kAuthRejectedMax : rejected);
+  CanFrame f = frame_for(meta::kFwAuth);
+  trunk_can_fw_auth_pack(f.data, &a, sizeof f.data);
+  send(f);
+  auth_status_due_ = false;
+  telemetry_.auth.freshness = a.freshness;
+  telemetry_.auth.locked_out_now = a.locked_out != 0u;
+  telemetry_.auth.rejected = rejected;
 }
 
 void FirmwareNode::send_heartbeat() {

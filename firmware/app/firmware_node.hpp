@@ -23,15 +23,18 @@
 //   WINCH_FB   tension; WinchState 3 (Fault) -> kFaultWinch.
 //   POSTURE_1/2 link pitches (telemetry; POSTURE_1 is watched).
 //   EMCY_HIP / EMCY_WINCH with a non-zero error code -> kFaultHipDrive / kFaultWinch.
-//   HOST_CMD   1 Start (K_low, Ts, K_high, checked by the state machine), 2 Abort (-> Fault with
-//              kFaultHostAbort, from every state), 3 ResetFaults (also clears the warnings),
-//              a Start or ResetFaults sooner than host_cmd_min_interval_cycles after the previous one
-//              -> TooFast, not applied, kWarningHostCmdRate (reported, no Fault), EMCY_FW 0x8200;
-//              0 None (only asks for a status frame), others -> UnknownCommand. Applied at once;
-//              the result goes out in FW_STATUS at the next step().
+//   HOST_CMD   4 Arm, 1 Start (K_low, Ts, K_high, checked by the state machine), 3 ResetFaults (also
+//              clears the warnings): each waits for its HOST_AUTH (command_authenticator.hpp) and needs
+//              the arming (arming.hpp) — the rules in can_protocol/README.md; an Arm, Start or ResetFaults
+//              sooner than host_cmd_min_interval_cycles after the previous one -> TooFast, not applied,
+//              kWarningHostCmdRate (reported, no Fault), EMCY_FW 0x8200. 2 Abort (-> Fault with
+//              kFaultHostAbort, from every state; never authenticated, disarms), 0 None (only asks for
+//              the status frames), others -> UnknownCommand. The result goes out in FW_STATUS at the
+//              next step().
+//   HOST_AUTH  the authenticator of the HOST_CMD waiting (within auth_pair_window_cycles).
 //
 // Frames out, at step(), in identifier (= arbitration) order: EMCY_FW, FW_STATUS, HIP_CMD,
-// WINCH_CMD, HB_FW.
+// WINCH_CMD, FW_AUTH, HB_FW.
 //   EMCY_FW    when a fault appears (error code of fault_flags.hpp, FaultFlags = all latched,
 //              Detail = the new flags) and 0x0000 after ResetFaults; at most one per
 //              emcy_inhibit_cycles (later news waits, it is not lost).
@@ -40,6 +43,8 @@
 //   WINCH_CMD  the core's tension (clamped to the frame's range), Enable 1 always.
 //   FW_STATUS  every status_period_cycles, and at the first step() after a host command or a new
 //              fault. RxRejected/RxUnknown saturate at 65535 on the wire (telemetry keeps 32 bits).
+//   FW_AUTH    boot nonce, last accepted freshness, armed, locked out, test key, refusals: every
+//              status_period_cycles and at the first step() after an authenticated-path event.
 //   HB_FW      every cycle: NmtState 5 (Operational; 0 BootUp before init()), Fault bit in Fault.
 // HIP_CMD and WINCH_CMD carry E2E protection with their own alive counters (0, 1, ... 15, 0, ...).
 //
@@ -50,6 +55,8 @@
 #include <cstdint>
 
 #include "app/alive_counter_check.hpp"
+#include "app/arming.hpp"
+#include "app/command_authenticator.hpp"
 #include "app/firmware_config.hpp"
 #include "app/firmware_telemetry.hpp"
 #include "app/transition_core.hpp"
@@ -70,8 +77,9 @@ class FirmwareNode {
   FirmwareNode& operator=(const FirmwareNode&) = delete;
 
   // Checks the configuration (check_config): Boot -> Idle, or Fault with kFaultConfigInvalid.
-  // Returns true when Idle. Only the first call has an effect.
-  bool init();
+  // Returns true when Idle. Only the first call has an effect. boot_nonce: this boot's random value
+  // (the target's RNG, getrandom() on Linux), the first half of the authenticated commands' freshness.
+  bool init(uint32_t boot_nonce);
 
   // Takes every frame the port has (at most kMaxFramesPerPoll) into on_frame(); counts the
   // port's BusError and InvalidFrame reports. Returns the number of frames handed to on_frame().
@@ -92,6 +100,12 @@ class FirmwareNode {
 
  private:
   void handle_host_command(const CanFrame& frame);
+  void handle_host_auth(const CanFrame& frame);
+  void apply_authenticated(const uint8_t (&host_cmd)[8]);
+  void resolve_pending(CmdResult result);
+  void finish_command(CmdResult result);
+  void disarm();
+  void send_auth_status();
   void publish(const Commands& commands);
   void raise(FaultFlags flags);
   void note_fresh_faults(FaultFlags fresh);
@@ -129,6 +143,16 @@ class FirmwareNode {
   FaultFlags warnings_ = 0;  // kWarningHostCmdRate: reported, not latched in the core
   bool have_host_cmd_cycle_ = false;
   uint64_t last_host_cmd_cycle_ = 0;
+
+  // Authenticated commands: the HOST_CMD waiting for its HOST_AUTH, the verifier, the arming.
+  CommandAuthenticator authenticator_;
+  Arming arming_;
+  bool pending_cmd_ = false;
+  uint64_t pending_cmd_cycle_ = 0;
+  uint8_t pending_cmd_bytes_[8] = {};
+  bool refused_cmd_waiting_ = false;  // a command refused as TooFast: its HOST_AUTH may still come
+  uint64_t refused_cmd_cycle_ = 0;
+  bool auth_status_due_ = false;
 
   FirmwareTelemetry telemetry_{};
 };

@@ -27,7 +27,7 @@ class FirmwareFaultTest : public ::testing::Test {
     return robot.read_outputs();
   }
   void idle() {
-    ASSERT_TRUE(node.init());
+    ASSERT_TRUE(node.init(testing::kTestBootNonce));
     for (int i = 0; i < 5; ++i) cycle();
     ASSERT_EQ(node.state(), NodeState::Idle);
   }
@@ -171,10 +171,12 @@ TEST_F(FirmwareFaultTest, TheStringLosingItsTensionFaultsAfter100Cycles) {
 
 TEST_F(FirmwareFaultTest, HostCommandsFasterThanTheirMinimumIntervalAreNotAppliedButAbortAlwaysIs) {
   idle();
-  robot.start(200.0, 0.15, 5000.0);
+  robot.arm();
+  for (int k = 0; k < 100; ++k) cycle();  // the Start may follow its Arm after the minimum interval
+  robot.start(200.0, 0.15, 5000.0, /*arm_first=*/false);
   cycle();
   ASSERT_EQ(node.state(), NodeState::Running);
-  robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);  // 1 ms later
+  robot.signed_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);  // 1 ms later
   FirmwareOutputs o = cycle();
   EXPECT_EQ(node.telemetry().last_cmd_result, CmdResult::TooFast);
   EXPECT_EQ(node.telemetry().rx.host_cmd_too_fast, 1u);
@@ -185,9 +187,11 @@ TEST_F(FirmwareFaultTest, HostCommandsFasterThanTheirMinimumIntervalAreNotApplie
   robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE);
   o = cycle();
   expect_hip_kept(o, FaultReactionKind::ReturnToFourLegs);  // an abort in the swing: back to four legs
-  // After the interval the host's reset is applied and clears the fault and the warning.
+  // After the interval the host's arming and reset are applied and clear the fault and the warning.
   for (int k = 0; k < 100; ++k) cycle();
-  robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);
+  robot.arm();
+  for (int k = 0; k < 100; ++k) cycle();
+  robot.signed_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);
   o = cycle();
   EXPECT_EQ(node.state(), NodeState::Idle);
   EXPECT_EQ(node.telemetry().fault_flags, 0u);
@@ -200,7 +204,9 @@ TEST_F(FirmwareFaultTest, AFaultStaysLatchedWhenTheInputsRecoverUntilTheHostRese
   ASSERT_EQ(node.state(), NodeState::Fault);
   robot.hip_angle_invalid = false;
   for (int k = 0; k < 500; ++k) expect_quick_stop(cycle());
-  robot.host_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);
+  robot.arm();
+  for (int k = 0; k < 100; ++k) expect_quick_stop(cycle());  // armed: still latched
+  robot.signed_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE);
   cycle();
   EXPECT_EQ(node.state(), NodeState::Idle);
 }

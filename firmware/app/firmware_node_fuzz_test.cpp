@@ -31,7 +31,7 @@ class NullPort final : public CanPort {
 
 // Frames the DBC says the firmware (node FW) sends.
 bool sent_by_fw(const char* name) {
-  const char* fw[] = {"EMCY_FW", "FW_STATUS", "HIP_CMD", "WINCH_CMD", "HB_FW"};
+  const char* fw[] = {"EMCY_FW", "FW_STATUS", "HIP_CMD", "WINCH_CMD", "FW_AUTH", "HB_FW"};
   for (const char* n : fw) {
     if (std::strcmp(n, name) == 0) return true;
   }
@@ -67,7 +67,7 @@ void expect_sane(const FirmwareNode& node) {
 TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCountedConsistently) {
   NullPort port;
   FirmwareNode node(FirmwareConfig{}, port);
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   // Every E2E-protected frame the firmware receives, with its own receiver as the oracle.
   can::E2EReceiver host_oracle(meta::kHostCmd.e2e_data_id, meta::kHostCmd.dlc, meta::kHostCmd.e2e_max_delta);
   can::E2EReceiver winch_oracle(meta::kWinchFb.e2e_data_id, meta::kWinchFb.dlc, meta::kWinchFb.e2e_max_delta);
@@ -80,7 +80,7 @@ TEST(FirmwareNodeFuzz, EveryIdEveryDlcRandomPayloadsAreJudgedAsSpecifiedAndCount
 
   std::vector<uint32_t> ids;
   for (const can::MessageMeta& m : meta::kAll) ids.push_back(m.frame_id);
-  const uint32_t unknown_ids[] = {0x000, 0x001, 0x07F, 0x085, 0x0A1, 0x180, 0x185, 0x201, 0x204,
+  const uint32_t unknown_ids[] = {0x000, 0x001, 0x07F, 0x085, 0x0A2, 0x180, 0x185, 0x201, 0x204,
                                   0x285, 0x555, 0x700, 0x705, 0x7FF, 0x800, 0x1FFFFFFF, 0xFFFFFFFF};
   for (uint32_t id : unknown_ids) {
     ASSERT_EQ(meta::find(id), nullptr) << std::hex << id;  // really not in the DBC
@@ -140,7 +140,7 @@ TEST(FirmwareNodeFuzz, RandomHostCommandsGetTheResultTheRulesGive) {
   InMemoryBus bus({2, 64, 0});
   testing::FakeRobot robot(bus.port(1));
   FirmwareNode node(testing::relaxed_config(), bus.port(0));
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   robot.send_cycle();
   node.poll();
   node.step();  // the robot has been heard: START is possible
@@ -171,8 +171,10 @@ TEST(FirmwareNodeFuzz, RandomHostCommandsGetTheResultTheRulesGive) {
         expected = CmdResult::Accepted;
       }
     } else if (command == 3) {
-      expected = CmdResult::WrongState;  // Idle: nothing to reset
-    } else if (command >= 4) {
+      expected = CmdResult::NotArmed;  // Idle: an Arm arms a Start, not a reset
+    } else if (command == 4) {
+      expected = CmdResult::Accepted;  // Arm in Idle
+    } else if (command >= 5) {
       expected = CmdResult::UnknownCommand;
     }
     robot.host_command(command, k_low, ts, k_high);

@@ -49,7 +49,7 @@ class FirmwareNodeTest : public ::testing::Test {
   }
   // Idle with the robot heard for a few cycles (START needs live inputs).
   void settle() {
-    ASSERT_TRUE(node.init());
+    ASSERT_TRUE(node.init(testing::kTestBootNonce));
     cycles(5);
     ASSERT_EQ(node.state(), NodeState::Idle);
   }
@@ -61,9 +61,9 @@ class FirmwareNodeTest : public ::testing::Test {
 
 TEST_F(FirmwareNodeTest, InitWithTheDefaultConfigIsIdleAndOperational) {
   EXPECT_EQ(node.state(), NodeState::Boot);
-  EXPECT_TRUE(node.init());
+  EXPECT_TRUE(node.init(testing::kTestBootNonce));
   EXPECT_EQ(node.state(), NodeState::Idle);
-  EXPECT_TRUE(node.init());  // idempotent
+  EXPECT_TRUE(node.init(testing::kTestBootNonce));  // idempotent
   const FirmwareOutputs o = cycle();
   ASSERT_TRUE(o.have_hb);
   EXPECT_EQ(o.hb.nmt_state, TRUNK_CAN_HB_FW_NMT_STATE_OPERATIONAL_CHOICE);
@@ -99,7 +99,7 @@ TEST_F(FirmwareNodeTest, IdleHoldsThetaZeroUnderThePdWithTheTrunkStiff) {
 TEST_F(FirmwareNodeTest, TensionLoopBringsAWinchStartingSlackToTheSetPoint) {
   robot.ideal_winch = false;
   robot.tension_N = 0.0;  // the string is slack at switch-on
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   robot.read_outputs();
   // An ideal but slack winch: it reaches each command one cycle later.
   for (int k = 0; k < 1000; ++k) {
@@ -111,7 +111,7 @@ TEST_F(FirmwareNodeTest, TensionLoopBringsAWinchStartingSlackToTheSetPoint) {
 }
 
 TEST_F(FirmwareNodeTest, HeartbeatEveryCycleStatusEveryHundredAndCommandsInIdOrder) {
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   int status_count = 0;
   for (int k = 0; k < 301; ++k) {
     const FirmwareOutputs o = cycle();
@@ -219,8 +219,8 @@ TEST_F(FirmwareNodeTest, RefusedStartsReportTheirCodeAndChangeNothing) {
   EXPECT_EQ(cycle().status.cmd_result, static_cast<uint8_t>(CmdResult::Accepted));
 }
 
-TEST_F(FirmwareNodeTest, StartOutsideIdleOrBeforeTheRobotIsHeardIsWrongState) {
-  ASSERT_TRUE(node.init());
+TEST_F(FirmwareNodeTest, StartBeforeTheRobotIsHeardIsWrongStateAndOutsideIdleNotArmed) {
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   robot.start(200, 0.15, 5000);  // nothing heard from the robot yet
   node.poll();
   EXPECT_EQ(node.telemetry().last_cmd_result, CmdResult::WrongState);
@@ -228,9 +228,12 @@ TEST_F(FirmwareNodeTest, StartOutsideIdleOrBeforeTheRobotIsHeardIsWrongState) {
   robot.start(200, 0.15, 5000);
   cycle();
   ASSERT_EQ(node.state(), NodeState::Running);
-  robot.start(200, 0.15, 5000);
+  robot.arm();  // no arming while running ...
+  node.poll();
+  EXPECT_EQ(node.telemetry().last_cmd_result, CmdResult::WrongState);
+  robot.start(200, 0.15, 5000, /*arm_first=*/false);  // ... so a second Start is not armed
   const FirmwareOutputs o = cycle();
-  EXPECT_EQ(o.status.cmd_result, static_cast<uint8_t>(CmdResult::WrongState));
+  EXPECT_EQ(o.status.cmd_result, static_cast<uint8_t>(CmdResult::NotArmed));
   EXPECT_EQ(node.state(), NodeState::Running);
 }
 
@@ -355,7 +358,7 @@ TEST_F(FirmwareNodeTest, EachMissingSensorFaultsWithItsFlag) {
     InMemoryBus b({2, 64, 0});
     FakeRobot r(b.port(1));
     FirmwareNode n(testing::relaxed_config(), b.port(0));
-    ASSERT_TRUE(n.init());
+    ASSERT_TRUE(n.init(testing::kTestBootNonce));
     auto one = [&] {
       r.send_cycle();
       n.poll();
@@ -440,7 +443,7 @@ TEST_F(FirmwareNodeTest, DriveAndWinchFaultsFromFeedbackOrEmergencyFrames) {
   InMemoryBus b({2, 64, 0});
   FakeRobot r(b.port(1));
   FirmwareNode n(testing::relaxed_config(), b.port(0));
-  ASSERT_TRUE(n.init());
+  ASSERT_TRUE(n.init(testing::kTestBootNonce));
   trunk_can_emcy_winch_t e{};
   e.error_code = 0x2310;  // e.g. winch motor over-current
   CanFrame f = testing::frame_of(can::meta::kEmcyWinch);
@@ -477,7 +480,7 @@ TEST(FirmwareNodeConfig, AnInvalidCalibrationFaultsAtInitAndCannotBeReset) {
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
   FirmwareNode node(cfg, bus.port(0));
-  EXPECT_FALSE(node.init());
+  EXPECT_FALSE(node.init(testing::kTestBootNonce));
   EXPECT_EQ(node.state(), NodeState::Fault);
   EXPECT_EQ(node.telemetry().config_error, ConfigError::Calibration);
   EXPECT_EQ(node.telemetry().calibration_status, CalibrationStatus::NotMonotonic);
@@ -510,7 +513,7 @@ TEST(FirmwareNodeConfig, StartRangeFollowsTheConfiguredCalibrationTable) {
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
   FirmwareNode node(cfg, bus.port(0));
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   auto one = [&] {
     robot.send_cycle();
     node.poll();
@@ -533,7 +536,7 @@ TEST(FirmwareNodeConfig, TorqueLimitClipsTheHipCommand) {
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
   FirmwareNode node(cfg, bus.port(0));
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   robot.hip_angle_rad = 0.2;  // PD: -200 N·m
   robot.send_cycle();
   node.poll();
@@ -547,7 +550,7 @@ TEST(FirmwareNodeConfig, TorqueBeyondWhatHipCmdCarriesIsClampedAndCounted) {
   InMemoryBus bus({2, 64, 0});
   FakeRobot robot(bus.port(1));
   FirmwareNode node(testing::relaxed_config(), bus.port(0));
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   robot.hip_angle_rad = -80.0;  // PD: +80000 N·m, far beyond the ±3276.7 N·m of the frame
   robot.send_cycle();
   node.poll();
@@ -565,7 +568,7 @@ TEST(FirmwareNodeConfig, TorqueBeyondWhatHipCmdCarriesIsClampedAndCounted) {
 }
 
 TEST_F(FirmwareNodeTest, CycleReadyNeedsSyncThenBothFeedbacksAfterIt) {
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   EXPECT_FALSE(node.cycle_ready());
   robot.send_sync = false;
   robot.send_cycle();  // feedback without SYNC
@@ -591,7 +594,7 @@ TEST_F(FirmwareNodeTest, CycleReadyNeedsSyncThenBothFeedbacksAfterIt) {
 }
 
 TEST_F(FirmwareNodeTest, LockstepLoopAnswersEverySyncWithOneSetOfCommands) {
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   robot.send_cycle();
   node.poll();
   ASSERT_TRUE(node.cycle_ready());
@@ -645,7 +648,7 @@ TEST(FirmwareNodePort, PollCountsBusErrorsAndInvalidFramesAndStopsWhenClosed) {
   port.script[4] = CanStatus::Ok;  // never reached
   port.length = 5;
   FirmwareNode node(testing::relaxed_config(), port);
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   EXPECT_EQ(node.poll(), 1u);
   EXPECT_EQ(node.telemetry().rx.bus_errors, 1u);
   EXPECT_EQ(node.telemetry().rx.rejected_invalid, 1u);
@@ -665,7 +668,7 @@ TEST(FirmwareNodePort, PollIsBoundedOnAPortThatNeverRunsDry) {
     }
   } endless;
   FirmwareNode node(testing::relaxed_config(), endless);
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   EXPECT_EQ(node.poll(), FirmwareNode::kMaxFramesPerPoll);
   EXPECT_EQ(endless.calls, static_cast<int>(FirmwareNode::kMaxFramesPerPoll));
 }
@@ -674,9 +677,9 @@ TEST(FirmwareNodePort, SendFailuresAreCountedNotFatal) {
   ScriptedPort port;
   port.send_status = CanStatus::WouldBlock;
   FirmwareNode node(testing::relaxed_config(), port);
-  ASSERT_TRUE(node.init());
+  ASSERT_TRUE(node.init(testing::kTestBootNonce));
   node.step();
-  EXPECT_EQ(node.telemetry().tx.failed, 4u);  // HIP_CMD, WINCH_CMD, FW_STATUS, HB_FW
+  EXPECT_EQ(node.telemetry().tx.failed, 5u);  // FW_STATUS, HIP_CMD, WINCH_CMD, FW_AUTH, HB_FW
   EXPECT_EQ(node.telemetry().tx.last_failure, CanStatus::WouldBlock);
   EXPECT_EQ(node.telemetry().tx.frames, 0u);
 }

@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "app/command_authenticator.hpp"
 #include "app/firmware_config.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/in_memory_bus.hpp"
@@ -19,6 +20,9 @@
 namespace trunk::fw::testing {
 
 namespace meta = can::meta;
+
+// The boot nonce the tests give FirmwareNode::init() (the FakeRobot's host signs under it).
+inline constexpr uint32_t kTestBootNonce = 0x5EED0001u;
 
 // The default configuration with the hip reading's plausibility checks opened up (no bound, no jump
 // limit, no stuck check), the torque check off and no minimum interval between host commands: for tests of the
@@ -51,6 +55,8 @@ struct FirmwareOutputs {
   trunk_can_hb_fw_t hb{};
   trunk_can_fw_status_t status{};
   trunk_can_emcy_fw_t emcy{};
+  bool have_auth = false;
+  trunk_can_fw_auth_t auth{};
   std::vector<uint32_t> ids;  // in arrival order
 };
 
@@ -117,10 +123,48 @@ class FakeRobot {
   float decoded_angle() const { return trunk_can_hip_fb_angle_decode(last_angle_raw); }
   float decoded_velocity() const { return trunk_can_hip_fb_velocity_decode(last_velocity_raw); }
 
-  // A host command with valid E2E protection (counter of the host's own stream).
+  // The host plays an operator who means it: a Start or ResetFaults goes out after an Arm, and every
+  // Arm, Start and ResetFaults with its HOST_AUTH (signed with `key` under `boot_nonce`), back to back
+  // (a configuration with a minimum interval between commands refuses the second as TooFast).
+  // `authenticate = false` sends the bare HOST_CMD, as a host without the key would.
+  bool authenticate = true;
+  uint32_t boot_nonce = kTestBootNonce;
+  crypto::AesKey key = kTestKey;
+  std::vector<CanFrame>* host_log = nullptr;  // when set, every host frame sent (a recording of the session)
+
+  // A host command with valid E2E protection (counter of the host's own stream); a Start or ResetFaults
+  // after an Arm, both signed (see above).
   void host_command(uint8_t command, uint16_t k_low_raw = 0, uint16_t ts_raw = 0, uint16_t k_high_raw = 0) {
-    ASSERT_EQ(port_.send(host_frame(command, k_low_raw, ts_raw, k_high_raw)), CanStatus::Ok);
+    const bool needs_arm = command == TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE ||
+                           command == TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE;
+    if (authenticate && needs_arm) arm();
+    if (authenticate && (needs_arm || command == TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE)) {
+      signed_command(command, k_low_raw, ts_raw, k_high_raw);
+    } else {
+      send_host(host_frame(command, k_low_raw, ts_raw, k_high_raw));
+    }
   }
+  void arm() { signed_command(TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE); }
+  // The HOST_CMD and its HOST_AUTH, without an Arm before it.
+  void signed_command(uint8_t command, uint16_t k_low_raw = 0, uint16_t ts_raw = 0, uint16_t k_high_raw = 0) {
+    const CanFrame cmd = host_frame(command, k_low_raw, ts_raw, k_high_raw);
+    send_host(cmd);
+    send_host(host_auth_frame(cmd, ++freshness_));
+  }
+  void send_host(const CanFrame& f) {
+    if (host_log != nullptr) host_log->push_back(f);
+    ASSERT_EQ(port_.send(f), CanStatus::Ok);
+  }
+  // A host that (re)starts, or shares the robot with another, continues from the firmware's counter.
+  void resync(const trunk_can_fw_auth_t& auth) {
+    boot_nonce = auth.boot_nonce;
+    if (auth.freshness > freshness_) freshness_ = auth.freshness;
+  }
+  // HOST_AUTH for `cmd` with the given counter, as the host makes it.
+  CanFrame host_auth_frame(const CanFrame& cmd, uint32_t freshness) const {
+    return testing::host_auth_frame(cmd, key, boot_nonce, freshness);
+  }
+  uint32_t freshness() const { return freshness_; }
   CanFrame host_frame(uint8_t command, uint16_t k_low_raw, uint16_t ts_raw, uint16_t k_high_raw) {
     trunk_can_host_cmd_t c{};
     c.command = command;
@@ -131,9 +175,17 @@ class FakeRobot {
     host_counter_ = static_cast<uint8_t>((host_counter_ + 1) & 0xF);
     return host_cmd_frame(c);
   }
-  void start(double k_low, double ts_s, double k_high) {
-    host_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, static_cast<uint16_t>(std::lround(k_low * 10)),
-                 static_cast<uint16_t>(std::lround(ts_s * 1000)), static_cast<uint16_t>(std::lround(k_high * 10)));
+  // A Start after an Arm (arm_first), or the signed Start alone (the Arm sent earlier, as a configuration
+  // with a minimum interval between commands needs).
+  void start(double k_low, double ts_s, double k_high, bool arm_first = true) {
+    const auto k_low_raw = static_cast<uint16_t>(std::lround(k_low * 10));
+    const auto ts_raw = static_cast<uint16_t>(std::lround(ts_s * 1000));
+    const auto k_high_raw = static_cast<uint16_t>(std::lround(k_high * 10));
+    if (arm_first) {
+      host_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, k_low_raw, ts_raw, k_high_raw);
+    } else {
+      signed_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, k_low_raw, ts_raw, k_high_raw);
+    }
   }
 
   // Reads everything the firmware sent since the last call.
@@ -175,6 +227,10 @@ class FakeRobot {
         EXPECT_EQ(f.dlc, meta::kEmcyFw.dlc);
         trunk_can_emcy_fw_unpack(&o.emcy, f.data, f.dlc);
         o.have_emcy = true;
+      } else if (f.id == meta::kFwAuth.frame_id) {
+        EXPECT_EQ(f.dlc, meta::kFwAuth.dlc);
+        trunk_can_fw_auth_unpack(&o.auth, f.data, f.dlc);
+        o.have_auth = true;
       } else {
         ADD_FAILURE() << "unexpected frame id 0x" << std::hex << f.id;
       }
@@ -190,6 +246,7 @@ class FakeRobot {
   uint32_t hip_alive_ = 0;
   uint32_t winch_alive_ = 0;
   uint8_t host_counter_ = 0;
+  uint32_t freshness_ = 0;
   uint64_t cycle_ = 0;
   double last_hip_torque_cmd_Nm_ = 0.0;
   double last_tension_cmd_N_ = 2000.0;  // the robot starts stiff (K_high), as the twin does

@@ -25,6 +25,20 @@ struct RxCounters {
   uint32_t host_cmd_too_fast = 0; // HOST_CMD sooner than its minimum interval: not applied
 };
 
+struct AuthCounters {
+  uint32_t boot_nonce = 0;
+  bool test_key = false;   // the firmware carries the published test key
+  uint32_t verified = 0;   // HOST_AUTH frames that verified
+  uint32_t failed = 0;     // wrong MAC
+  uint32_t stale = 0;      // freshness not above the last accepted (replay)
+  uint32_t missing = 0;    // command without HOST_AUTH in its window, or HOST_AUTH without command
+  uint32_t locked_out = 0; // refused unverified during a lockout
+  uint32_t rejected = 0;   // as in the last FW_AUTH: all of the above but `verified`
+  uint32_t freshness = 0;  // last accepted counter (FW_AUTH)
+  bool armed = false;      // at the last step()
+  bool locked_out_now = false;
+};
+
 struct TxCounters {
   uint32_t frames = 0;  // send() returned Ok
   uint32_t failed = 0;  // send() returned anything else
@@ -76,6 +90,7 @@ struct FirmwareTelemetry {
 
   RxCounters rx{};
   TxCounters tx{};
+  AuthCounters auth{};
   uint32_t status_frames = 0;  // FW_STATUS sent
   uint32_t emcy_frames = 0;    // EMCY_FW sent
   uint16_t last_emcy_code = 0;

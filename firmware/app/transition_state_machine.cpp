@@ -50,6 +50,11 @@ const char* to_string(CmdResult result) {
     case CmdResult::WrongState: return "WrongState";
     case CmdResult::UnknownCommand: return "UnknownCommand";
     case CmdResult::TooFast: return "TooFast";
+    case CmdResult::NotArmed: return "NotArmed";
+    case CmdResult::AuthFailed: return "AuthFailed";
+    case CmdResult::AuthStale: return "AuthStale";
+    case CmdResult::AuthMissing: return "AuthMissing";
+    case CmdResult::AuthLockedOut: return "AuthLockedOut";
   }
   return "?";
 }

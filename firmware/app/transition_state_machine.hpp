@@ -37,6 +37,11 @@ enum class CmdResult : uint8_t {
   WrongState = 5,
   UnknownCommand = 6,
   TooFast = 7,  // sooner than HOST_CMD's minimum interval: not applied
+  NotArmed = 8,       // Start / ResetFaults without the matching Arm (arming.hpp)
+  AuthFailed = 9,     // HOST_AUTH's MAC wrong (command_authenticator.hpp)
+  AuthStale = 10,     // HOST_AUTH's freshness not above the last accepted: a replay
+  AuthMissing = 11,   // no HOST_AUTH within the pairing window, or one with no command waiting
+  AuthLockedOut = 12, // a burst of failures: refused unverified for a while
 };
 
 const char* to_string(NodeState state);

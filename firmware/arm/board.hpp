@@ -60,6 +60,19 @@ inline void semihost_write(const char* text) { semihost_call(0x04u, text); }  //
   }
 }
 
+// ---- The boot nonce of the authenticated commands (app/command_authenticator.hpp) ----
+// The physical board (STM32F4) draws it from its true RNG (stm32f4_rng.hpp). The emulated AN386 has no
+// RNG: the nonce there is the host's time through semihosting (SYS_TIME, seconds) mixed with SysTick —
+// different at every PIL boot, not unpredictable, which is all PIL needs (it uses the test key anyway).
+inline uint32_t emulated_boot_nonce() {
+  const uint32_t seconds = semihost_call(0x11u, nullptr);  // SYS_TIME
+  return (seconds * 2654435761u) ^ systick_now();
+}
+
+// ---- The robot's key: a flash page of its own (cortex_m4f.ld, .robot_key), written at flashing ----
+// The image carries the published test key there; flashing a robot replaces the page (README).
+extern const uint8_t robot_key_page[16];
+
 // ---- The stack, painted at reset (startup.cpp) ----
 inline constexpr uint32_t kStackPaint = 0xC0FFEE11u;
 // Bytes of the stack region ever written since reset (the high-water mark), and the region's size.

@@ -5,7 +5,8 @@
    (painted at reset to measure its high-water mark). No heap. */
 MEMORY
 {
-  FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 1024K
+  FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 1023K
+  KEYPAGE (r) : ORIGIN = 0x000FFC00, LENGTH = 1K  /* the robot's key (.robot_key), written at flashing */
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
@@ -15,6 +16,8 @@ _estack = ORIGIN(RAM) + LENGTH(RAM);
 SECTIONS
 {
   .isr_vector : { KEEP(*(.isr_vector)) } > FLASH
+
+  .robot_key : { KEEP(*(.robot_key)) } > KEYPAGE
 
   .text :
   {

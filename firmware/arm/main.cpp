@@ -16,6 +16,13 @@
 #include "decimal_text.hpp"
 #include "hal/slcan_port.hpp"
 
+// The key page (cortex_m4f.ld): the published test key in the image as built; a robot's flashing writes
+// its own (README, "Keys").
+namespace trunk::board {
+__attribute__((section(".robot_key"), used)) const uint8_t robot_key_page[16] = {
+    0x2b, 0x7e, 0x15, 0x16, 0x28, 0xae, 0xd2, 0xa6, 0xab, 0xf7, 0x15, 0x88, 0x09, 0xcf, 0x4f, 0x3c};
+}
+
 namespace {
 
 using trunk::fw::FirmwareConfig;
@@ -122,8 +129,10 @@ int main() {
   board::uart0_start();
   Uart0Link* link = new (g_link_storage) Uart0Link();
   SlcanPort* port = new (g_port_storage) SlcanPort(*link, SlcanPort::Role::Adapter);
-  FirmwareNode* node = new (g_node_storage) FirmwareNode(FirmwareConfig{}, *port);
-  node->init();
+  FirmwareConfig config;
+  for (size_t i = 0; i < config.auth.key.size(); ++i) config.auth.key[i] = board::robot_key_page[i];
+  FirmwareNode* node = new (g_node_storage) FirmwareNode(config, *port);
+  node->init(board::emulated_boot_nonce());
 
   uint64_t now = 0;  // SysTick counts since start-up
   uint64_t last_step = 0;

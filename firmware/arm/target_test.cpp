@@ -119,6 +119,42 @@ void systick_counts_instructions() {
 }
 #endif
 
+// The authenticated command's check on the target: RFC 4493's example 2 as a known answer, then one
+// HOST_AUTH verified and one refused, timed (the README's figure: "instructions verify_host_auth N").
+void authenticated_command_verifies() {
+  const crypto::AesKey key = kTestKey;
+  const uint8_t msg[16] = {0x6b, 0xc1, 0xbe, 0xe2, 0x2e, 0x40, 0x9f, 0x96, 0xe9, 0x3d, 0x7e, 0x11, 0x73, 0x93, 0x17, 0x2a};
+  const uint8_t want[16] = {0x07, 0x0a, 0x16, 0xb4, 0x6b, 0x4d, 0x41, 0x44, 0xf7, 0x9b, 0xdd, 0x9d, 0xd0, 0x4a, 0x28, 0x7c};
+  uint8_t mac[crypto::kCmacBytes];
+  check(crypto::aes_cmac(key, msg, sizeof msg, mac) && crypto::constant_time_equal(mac, want, 16),
+        "AES-CMAC differs from RFC 4493 example 2");
+  for (uint8_t b : mac) fold(static_cast<uint32_t>(b));
+  trunk_can_host_cmd_t c{};
+  c.command = TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE;
+  const CanFrame cmd = testing::host_cmd_frame(c);
+  const CanFrame auth = testing::host_auth_frame(cmd, key, 0xA5A5A5A5u, 7);
+  uint8_t cmd_bytes[8], auth_bytes[8];
+  std::memcpy(cmd_bytes, cmd.data, 8);
+  std::memcpy(auth_bytes, auth.data, 8);
+  CommandAuthenticator verifier{CommandAuthenticator::Config{}};
+  verifier.set_boot_nonce(0xA5A5A5A5u);
+#if defined(__arm__)
+  trunk::board::systick_start();
+  const uint32_t t0 = trunk::board::systick_now();
+#endif
+  const CommandAuthenticator::Verdict ok = verifier.verify(cmd_bytes, auth_bytes, 0);
+#if defined(__arm__)
+  const uint32_t counts = trunk::board::systick_elapsed(t0, trunk::board::systick_now());
+  out("instructions verify_host_auth ");
+  out_uint(static_cast<uint64_t>(counts) * trunk::board::kInstructionsPerSysTick);
+  out("\n");
+#endif
+  check(ok == CommandAuthenticator::Verdict::Ok, "a good HOST_AUTH did not verify");
+  auth_bytes[7] ^= 0x80;
+  auth_bytes[0] = 8;
+  check(verifier.verify(cmd_bytes, auth_bytes, 1) == CommandAuthenticator::Verdict::Failed, "a forged MAC verified");
+}
+
 void trig_against_the_law() {
   // sin²+cos² = 1, sin(π/2 - x) = cos x, odd/even symmetry, over a sweep of [-8π, 8π].
   double worst = 0.0;
@@ -278,8 +314,11 @@ void node_over_slcan() {
   alignas(FirmwareNode) static unsigned char node_mem[sizeof(FirmwareNode)];
   SlcanPort& node_port = *new (node_port_mem) SlcanPort(node_link, SlcanPort::Role::Adapter);
   SlcanPort& host = *new (host_port_mem) SlcanPort(host_link, SlcanPort::Role::Host);
-  FirmwareNode& node = *new (node_mem) FirmwareNode(FirmwareConfig{}, node_port);
-  check(node.init(), "node init failed");
+  FirmwareConfig config;
+  config.host_cmd_min_interval_cycles = 0;  // the Arm and the Start back to back
+  FirmwareNode& node = *new (node_mem) FirmwareNode(config, node_port);
+  constexpr uint32_t kNonce = 0x5EED0001u;
+  check(node.init(kNonce), "node init failed");
   auto pump = [&] {
     for (int i = 0; i < 64 && (host.service() | node_port.service()); ++i) {
     }
@@ -319,12 +358,20 @@ void node_over_slcan() {
   }
   check(node.state() == NodeState::Idle, "not Idle after a robot cycle");
 
+  trunk_can_host_cmd_t arm{};
+  arm.command = TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE;
+  const CanFrame arm_frame = testing::host_cmd_frame(arm);  // with its E2E, alive counter 0
+  send_or_fail(host, arm_frame);
+  send_or_fail(host, testing::host_auth_frame(arm_frame, kTestKey, kNonce, 1));
   trunk_can_host_cmd_t cmd{};
-  cmd.command = 1;  // Start
+  cmd.command = TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE;
+  cmd.alive_counter = 1;
   cmd.k_low = trunk_can_host_cmd_k_low_encode(200.0f);
   cmd.ts = trunk_can_host_cmd_ts_encode(0.15f);
   cmd.k_high = trunk_can_host_cmd_k_high_encode(5000.0f);
-  send_or_fail(host, testing::host_cmd_frame(cmd));  // with its E2E, alive counter 0
+  const CanFrame start_frame = testing::host_cmd_frame(cmd);
+  send_or_fail(host, start_frame);
+  send_or_fail(host, testing::host_auth_frame(start_frame, kTestKey, kNonce, 2));
   robot_cycle();
   check(node.state() == NodeState::Running, "START over SLCAN did not start the transition");
   bool hip_cmd = false, winch_cmd = false, hb = false, status = false;
@@ -343,6 +390,7 @@ void node_over_slcan() {
     status = status || f.id == trunk::can::meta::kFwStatus.frame_id;
   }
   check(hip_cmd && winch_cmd && hb && status, "a frame of the node's cycle did not come back");
+  check(node.telemetry().auth.verified == 2, "the Arm and the Start did not both verify");
   check(host.send_command("H"), "cannot queue H");
   pump();
   check(node_port.halt_requested(), "H did not reach the adapter");
@@ -355,6 +403,7 @@ int main() {
   run("systick_counts_instructions", systick_counts_instructions);
 #endif
   run("trig_against_the_law", trig_against_the_law);
+  run("authenticated_command_verifies", authenticated_command_verifies);
   run("hip_trajectory_closed_form", hip_trajectory_closed_form);
   run("stiffness_schedule_blend", stiffness_schedule_blend);
   run("hip_pd_law", hip_pd_law);

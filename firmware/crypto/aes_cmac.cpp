@@ -22,8 +22,7 @@ void gf_double(const uint8_t (&in)[kBlock], uint8_t (&out)[kBlock]) {
 
 }  // namespace
 
-bool aes_cmac(const uint8_t (&key)[kAesKeyBytes], const uint8_t* message, size_t length,
-              uint8_t (&mac)[kCmacBytes]) {
+bool aes_cmac(const AesKey& key, const uint8_t* message, size_t length, uint8_t (&mac)[kCmacBytes]) {
   mbedtls_aes_context aes;
   mbedtls_aes_init(&aes);
   uint8_t l[kBlock] = {};
@@ -31,7 +30,7 @@ bool aes_cmac(const uint8_t (&key)[kAesKeyBytes], const uint8_t* message, size_t
   uint8_t k2[kBlock];
   uint8_t x[kBlock] = {};
   uint8_t last[kBlock];
-  bool ok = mbedtls_aes_setkey_enc(&aes, key, 128) == 0 && mbedtls_aes_crypt_ecb(&aes, MBEDTLS_AES_ENCRYPT, l, l) == 0;
+  bool ok = mbedtls_aes_setkey_enc(&aes, key.data(), 128) == 0 && mbedtls_aes_crypt_ecb(&aes, MBEDTLS_AES_ENCRYPT, l, l) == 0;
   if (ok) {
     gf_double(l, k1);
     gf_double(k1, k2);

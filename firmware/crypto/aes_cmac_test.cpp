@@ -29,9 +29,9 @@ std::string hex(const uint8_t* p, size_t n) {
 }
 
 std::string mac_hex(const std::string& key_hex, const std::vector<uint8_t>& msg) {
-  uint8_t key[kAesKeyBytes];
+  AesKey key{};
   const std::vector<uint8_t> k = hex(key_hex);
-  std::copy(k.begin(), k.end(), key);
+  std::copy(k.begin(), k.end(), key.begin());
   uint8_t mac[kCmacBytes];
   EXPECT_TRUE(aes_cmac(key, msg.data(), msg.size(), mac));
   return hex(mac, sizeof mac);
@@ -65,7 +65,7 @@ TEST(AesCmac, EqualsTheHostLibraryAtEveryLengthUpTo64) {
 }
 
 TEST(AesCmac, AnyFlippedBitOfKeyOrMessageChangesTheTag) {
-  uint8_t key[kAesKeyBytes] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  AesKey key = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
   uint8_t msg[17] = {0x00, 0xA0, 1, 2, 3, 4, 5, 6, 7, 8, 0xDE, 0xAD, 0xBE, 0xEF, 0, 0, 1};
   uint8_t ref[kCmacBytes], mac[kCmacBytes];
   ASSERT_TRUE(aes_cmac(key, msg, sizeof msg, ref));
@@ -75,7 +75,7 @@ TEST(AesCmac, AnyFlippedBitOfKeyOrMessageChangesTheTag) {
     EXPECT_FALSE(constant_time_equal(ref, mac, sizeof mac)) << "message bit " << bit;
     msg[bit / 8] ^= static_cast<uint8_t>(1u << (bit % 8));
   }
-  for (size_t bit = 0; bit < 8 * sizeof key; ++bit) {
+  for (size_t bit = 0; bit < 8 * key.size(); ++bit) {
     key[bit / 8] ^= static_cast<uint8_t>(1u << (bit % 8));
     ASSERT_TRUE(aes_cmac(key, msg, sizeof msg, mac));
     EXPECT_FALSE(constant_time_equal(ref, mac, sizeof mac)) << "key bit " << bit;

@@ -15,7 +15,12 @@
 //   - receive counters consistent (frames = accepted + rejected + unknown + ignored, rejected = its parts),
 //     telemetry's cycle +1 per step
 // and after every operation: a Fault is left only by a host command that passed E2E (ResetFaults), and
-// Boot only for Fault (a host Abort, the watchdogs) until init().
+// Boot only for Fault (a host Abort, the watchdogs) until init(). The authenticated path
+// (command_authenticator.hpp, arming.hpp): the operations also send the operator's signed commands (the right
+// key, fresh counters), replays of them, HOST_AUTH frames with arbitrary bytes and commands signed with
+// another key; a HOST_AUTH verifies only in an operation that sent the operator's, a run starts (Idle ->
+// Running) no more often than the operator sent signed Starts, and a Fault is left for Idle no more often
+// than the operator sent signed ResetFaults.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -97,7 +102,7 @@ class Harness {
   void posture() {
     port_.rx.push_back(testing::posture_1_frame(trunk_can_posture_1_t{}));
   }
-  void host_command(uint8_t command, uint16_t k_low_raw, uint16_t ts_raw, uint16_t k_high_raw) {
+  CanFrame host_command(uint8_t command, uint16_t k_low_raw, uint16_t ts_raw, uint16_t k_high_raw) {
     trunk_can_host_cmd_t c{};
     c.command = command;
     c.k_low = k_low_raw;
@@ -105,7 +110,21 @@ class Harness {
     c.k_high = k_high_raw;
     c.alive_counter = host_counter_;
     host_counter_ = static_cast<uint8_t>((host_counter_ + 1u) & 0xFu);
-    port_.rx.push_back(testing::host_cmd_frame(c));
+    const CanFrame f = testing::host_cmd_frame(c);
+    port_.rx.push_back(f);
+    return f;
+  }
+  // The operator's command with its HOST_AUTH (the right key, the next counter), remembered for replays.
+  void signed_command(uint8_t command, uint16_t k_low_raw, uint16_t ts_raw, uint16_t k_high_raw) {
+    const CanFrame cmd = host_command(command, k_low_raw, ts_raw, k_high_raw);
+    const CanFrame auth = testing::host_auth_frame(cmd, config_.auth.key, kNonce, ++freshness_);
+    port_.rx.push_back(auth);
+    last_signed_[0] = cmd;
+    last_signed_[1] = auth;
+    have_signed_ = true;
+    if (command == TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE) ++operator_starts_;
+    if (command == TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE) ++operator_resets_;
+    sent_operator_auth_ = true;
   }
 
   // One valid cycle of a robot that follows the trajectory exactly and a winch that gives the
@@ -236,7 +255,7 @@ class Harness {
   // Drives the node into `target` with valid traffic only; false if it did not get there.
   bool reach(NodeState target, FuzzInput& in) {
     if (target == NodeState::Boot) return node_.state() == NodeState::Boot;
-    if (!node_.init()) return false;
+    if (!node_.init(kNonce)) return false;
     good_cycle();
     if (target == NodeState::Idle) return node_.state() == NodeState::Idle;
     if (target == NodeState::Fault) {
@@ -256,7 +275,9 @@ class Harness {
     const uint16_t k_low_raw = static_cast<uint16_t>(in.range(1000, 50000));
     const uint16_t ts_raw = static_cast<uint16_t>(in.range(60, 120));
     const uint16_t k_high_raw = static_cast<uint16_t>(in.range(1000, 50000));
-    host_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, k_low_raw, ts_raw, k_high_raw);
+    signed_command(TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE, 0, 0, 0);
+    for (uint32_t i = 0; i < config_.host_cmd_min_interval_cycles; ++i) good_cycle();  // then the Start may follow
+    signed_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, k_low_raw, ts_raw, k_high_raw);
     const uint64_t bound = 8u * 120u + 2000u + 100u;  // cycles: 8·Ts + hold + margin
     for (uint64_t i = 0; i < bound && node_.state() != target; ++i) {
       good_cycle();
@@ -269,8 +290,10 @@ class Harness {
   void operate(FuzzInput& in) {
     const NodeState before = node_.state();
     const uint32_t host_commands_before = node_.telemetry().host_commands;
+    const uint32_t verified_before = node_.telemetry().auth.verified;
+    sent_operator_auth_ = false;
     const uint8_t op = in.u8();
-    switch (op % 9) {
+    switch (op % 12) {
       case 0:
       case 1: {  // an arbitrary frame: an id of the DBC, or any id; any DLC; any payload
         CanFrame f;
@@ -314,6 +337,40 @@ class Harness {
       case 7:  // a control step whether or not a cycle was assembled (real-time loop)
         step();
         break;
+      case 9: {  // the operator: an Arm, a Start of valid values, or a ResetFaults, signed
+        const uint8_t which = in.u8() % 3;
+        if (which == 0) {
+          signed_command(TRUNK_CAN_HOST_CMD_COMMAND_ARM_CHOICE, 0, 0, 0);
+        } else if (which == 1) {
+          signed_command(TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE, static_cast<uint16_t>(in.range(1000, 50000)),
+                         static_cast<uint16_t>(in.range(60, 120)), static_cast<uint16_t>(in.range(1000, 50000)));
+        } else {
+          signed_command(TRUNK_CAN_HOST_CMD_COMMAND_RESET_FAULTS_CHOICE, 0, 0, 0);
+        }
+        node_.poll();
+        break;
+      }
+      case 10: {  // an attacker: the operator's last signed pair again, or a command signed with another key
+        if (have_signed_ && in.u8() % 2 == 0) {
+          port_.rx.push_back(last_signed_[0]);
+          port_.rx.push_back(last_signed_[1]);
+        } else {
+          crypto::AesKey other = config_.auth.key;
+          other[in.u8() % other.size()] ^= static_cast<uint8_t>(1u + in.u8() % 255u);
+          const CanFrame cmd = host_command(static_cast<uint8_t>(in.u8() % 5), in.u16(), in.u16(), in.u16());
+          port_.rx.push_back(testing::host_auth_frame(cmd, other, in.u8() % 2 ? kNonce : in.u32(), in.u32() & 0xFFFFFFu));
+        }
+        node_.poll();
+        break;
+      }
+      case 11: {  // a HOST_AUTH of arbitrary bytes, after a command or alone
+        if (in.u8() % 2) host_command(static_cast<uint8_t>(in.u8() % 5), in.u16(), in.u16(), in.u16());
+        CanFrame f = testing::frame_of(meta::kHostAuth);
+        for (uint8_t i = 0; i < f.dlc; ++i) f.data[i] = in.u8();
+        port_.rx.push_back(f);
+        node_.poll();
+        break;
+      }
       default:  // several silent steps: the watchdogs
         for (uint8_t i = 0, n = static_cast<uint8_t>(in.u8() % 16); i < n; ++i) step();
         break;
@@ -324,14 +381,26 @@ class Harness {
         !(after == NodeState::Idle && node_.telemetry().host_commands > host_commands_before)) {
       violated("left Fault without a host ResetFaults", after, cycle_);
     }
+    if (node_.telemetry().auth.verified != verified_before && !sent_operator_auth_) {
+      violated("a HOST_AUTH verified that the operator did not sign", after, cycle_);
+    }
+    if (before == NodeState::Idle && after == NodeState::Running && ++runs_started_ > operator_starts_) {
+      violated("a run started without the operator's signed Start", after, cycle_);
+    }
+    if (before == NodeState::Fault && after == NodeState::Idle && ++fault_resets_ > operator_resets_) {
+      violated("a Fault left without the operator's signed ResetFaults", after, cycle_);
+    }
     if (before == NodeState::Boot && after != NodeState::Boot && after != NodeState::Fault) {
       violated("left Boot for a state other than Fault without init()", after, cycle_);
     }
   }
 
   FirmwareNode& node() { return node_; }
+  // The program's own count starts after the valid prefix (whose signed Start reach() sent).
+  void begin_program() { operator_starts_ = operator_resets_ = runs_started_ = fault_resets_ = 0; }
 
  private:
+  static constexpr uint32_t kNonce = 0xF0220001u;
   FirmwareConfig config_;
   FuzzPort port_;
   FirmwareNode node_;
@@ -344,6 +413,11 @@ class Harness {
   can::E2EReceiver hip_rx_{meta::kHipCmd.e2e_data_id, meta::kHipCmd.dlc, 1};
   can::E2EReceiver winch_rx_{meta::kWinchCmd.e2e_data_id, meta::kWinchCmd.dlc, 1};
   bool hip_seen_ = false, winch_seen_ = false;
+  // The authenticated path: the operator's counter and last signed pair, and what it asked for.
+  uint32_t freshness_ = 0;
+  CanFrame last_signed_[2] = {};
+  bool have_signed_ = false, sent_operator_auth_ = false;
+  uint32_t operator_starts_ = 0, operator_resets_ = 0, runs_started_ = 0, fault_resets_ = 0;
 };
 
 constexpr NodeState kStates[] = {NodeState::Boot, NodeState::Idle,  NodeState::Running,
@@ -368,6 +442,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                  static_cast<unsigned>(h.node().telemetry().fault_flags));
     std::abort();
   }
+  h.begin_program();
   for (size_t i = 0; i < kMaxOperations && !in.empty(); ++i) h.operate(in);
   return 0;
 }

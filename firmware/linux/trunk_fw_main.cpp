@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 #include <sys/ioctl.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
@@ -44,6 +45,7 @@
 
 #include "app/cycle_runner.hpp"
 #include "app/firmware_config.hpp"
+#include "linux/key_file.hpp"
 #include "app/firmware_node.hpp"
 #include "can_link.hpp"
 #include "hal/linux_clock.hpp"
@@ -143,6 +145,9 @@ struct Options {
   double time_scale = 1.0;       // wall µs per firmware µs of the timer
   std::string status_file;       // empty: none
   double max_runtime_s = 0.0;
+  std::string key_file;          // the robot's key, or:
+  bool test_key = false;         // the published test key (SIL/HIL twins only)
+  double arm_window_s = 10.0;
 };
 
 // A finite number satisfying `ok`, else the option's error `what`.
@@ -184,6 +189,13 @@ Options parse(int argc, char** argv) {
   app.add_option("--status-file", o.status_file, "write the summary JSON there at exit");
   app.add_option("--max-runtime-s", o.max_runtime_s, "exit by itself after S seconds (0: run until signalled)")
       ->check(number_check([](double v) { return v >= 0.0; }, "must be >= 0"));
+  auto* key_file = app.add_option("--key-file", o.key_file,
+                                  "the robot's 128-bit key: one line of 32 hex digits, mode 600 (./trunk keygen)");
+  auto* test_key = app.add_flag("--test-key", o.test_key,
+                                "the published test key (for the twin in HIL; never a robot's): FW_AUTH says so");
+  key_file->excludes(test_key);
+  app.add_option("--arm-window-s", o.arm_window_s, "an arming lapses after S seconds without its command")
+      ->check(number_check([](double v) { return v > 0.0 && v <= 600.0; }, "must be in (0, 600]"));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -194,6 +206,9 @@ Options parse(int argc, char** argv) {
   }
   if (o.lockstep_turns) o.lockstep = true;
   if (o.lockstep == o.realtime) fail("give exactly one of --lockstep, --lockstep-turns and --realtime");
+  if (o.key_file.empty() && !o.test_key) {
+    fail("no key: give --key-file FILE (the robot's, from ./trunk keygen) or --test-key (a simulated robot)");
+  }
   const double period_us = 1e6 / o.control_hz;
   if (std::fabs(period_us - std::round(period_us)) > 1e-9) fail("--control-hz: must give a whole number of us");
   return o;
@@ -246,6 +261,11 @@ void write_status(const Options& o, const FirmwareNode& node, const CycleRunner:
   j["status_frames"] = t.status_frames;
   j["emcy_frames"] = t.emcy_frames;
   j["last_emcy_code"] = t.last_emcy_code;
+  j["auth"] = {{"test_key", t.auth.test_key},   {"armed", t.auth.armed},
+               {"freshness", t.auth.freshness}, {"verified", t.auth.verified},
+               {"failed", t.auth.failed},       {"stale", t.auth.stale},
+               {"missing", t.auth.missing},     {"locked_out", t.auth.locked_out},
+               {"rejected", t.auth.rejected}};
   j["rx"] = {{"frames", t.rx.frames},         {"accepted", t.rx.accepted},
              {"rejected", t.rx.rejected},     {"rejected_dlc", t.rx.rejected_dlc},
              {"rejected_e2e", t.rx.rejected_e2e}, {"unknown", t.rx.unknown},
@@ -326,6 +346,18 @@ int main(int argc, char** argv) {
       o.lockstep ? 0u
                  : static_cast<uint32_t>(trunk::can::meta::kHostCmd.min_interval_ms * 1000 / config.control_period_us);
 
+  // The arming window in cycles of the firmware's time (in lockstep it stands still while the twin waits,
+  // as the interval above does; silent steps after --silence-ms move it on).
+  config.arm_window_cycles = static_cast<uint32_t>(std::max<long long>(
+      1, std::llround(o.arm_window_s * 1e6 / static_cast<double>(config.control_period_us))));
+  if (!o.key_file.empty()) {
+    std::string error;
+    if (!trunk::fw::read_key_file(o.key_file, config.auth.key, error)) {
+      std::fprintf(stderr, "trunk-fw: error: %s\n", error.c_str());
+      return 2;
+    }
+  }
+
   static SocketCanPort port;
   const SocketCanOpenStatus open_status = port.open(o.iface.c_str());
   if (open_status != SocketCanOpenStatus::Ok) {
@@ -348,7 +380,15 @@ int main(int argc, char** argv) {
   }
   static TurnPort turn_port(port);
   static FirmwareNode node(config, o.lockstep_turns ? static_cast<trunk::fw::CanPort&>(turn_port) : port);
-  if (!node.init()) {
+  uint32_t boot_nonce = 0;
+  if (!trunk::fw::os_boot_nonce(boot_nonce)) {
+    std::fprintf(stderr, "trunk-fw: error: the OS gave no random boot nonce (getrandom: %s)\n", std::strerror(errno));
+    return 2;
+  }
+  if (o.test_key) {
+    std::fputs("trunk-fw: note: the published test key is in use (a simulated robot only)\n", stderr);
+  }
+  if (!node.init(boot_nonce)) {
     std::fprintf(stderr, "trunk-fw: the configuration is invalid (%s): the node stays in Fault\n",
                  trunk::fw::to_string(node.telemetry().config_error));
   }

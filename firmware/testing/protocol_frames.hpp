@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "app/command_authenticator.hpp"
+#include "crypto/aes_cmac.hpp"
 #include "e2e/e2e.hpp"
 #include "hal/can_frame.hpp"
 #include "trunk_can.h"
@@ -46,6 +48,15 @@ inline CanFrame winch_fb_frame(const trunk_can_winch_fb_t& w) {
 inline CanFrame host_cmd_frame(const trunk_can_host_cmd_t& c) {
   CanFrame f = packed_frame(can::meta::kHostCmd, trunk_can_host_cmd_pack, c);
   can::e2e_protect(can::meta::kHostCmd.e2e_data_id, f.data, f.dlc, c.alive_counter);
+  return f;
+}
+
+// The HOST_AUTH a host sends after `cmd` (can_protocol/README.md): freshness, then the truncated MAC.
+inline CanFrame host_auth_frame(const CanFrame& cmd, const crypto::AesKey& key, uint32_t nonce, uint32_t freshness) {
+  uint8_t bytes[8];
+  for (size_t i = 0; i < 8; ++i) bytes[i] = cmd.data[i];
+  CanFrame f = frame_of(can::meta::kHostAuth);
+  CommandAuthenticator::sign(key, bytes, nonce, freshness, f.data);
   return f;
 }
 

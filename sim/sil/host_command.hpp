@@ -8,7 +8,7 @@
 
 namespace trunk::sim {
 
-enum class HostCommand : uint8_t { None = 0, Start = 1, Abort = 2, ResetFaults = 3 };
+enum class HostCommand : uint8_t { None = 0, Start = 1, Abort = 2, ResetFaults = 3, Arm = 4 };
 
 struct HostCommandArgs {
   HostCommand command = HostCommand::None;

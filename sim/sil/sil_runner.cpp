@@ -26,8 +26,15 @@ RobotNodesConfig sil_nodes_config(const SilConfig& c) {
   return n;
 }
 
+int64_t arm_lead_cycles(const SilConfig& c) { return static_cast<int64_t>(c.firmware.host_cmd_min_interval_cycles) + 10; }
+
 void validate_sil_config(const SilConfig& c) {
   c.twin.validate();
+  if (c.twin.settle_cycles() <= arm_lead_cycles(c)) {
+    throw std::invalid_argument("settle " + std::to_string(c.twin.settle_s) + " s is too short for the host to arm " +
+                                "before the START (more than " + std::to_string(arm_lead_cycles(c)) +
+                                " cycles: the Arm precedes the Start by HOST_CMD's minimum interval)");
+  }
   if (!std::isfinite(c.k_low_Nm_rad) || !std::isfinite(c.k_high_Nm_rad)) {
     throw std::invalid_argument("K_low and K_high must be finite numbers");
   }

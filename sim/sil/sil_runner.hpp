@@ -3,7 +3,9 @@
 // bus, in the SYNC-driven cycle of architecture.md:
 //
 //   for each control cycle k (t_k = (k - settle_cycles) * period):
-//     host:     at k = settle_cycles (t = 0), HOST_CMD Start(K_low, Ts, K_high) before the SYNC
+//     host:     at k = settle_cycles - arm_lead_cycles, HOST_CMD Arm with its HOST_AUTH (the firmware's
+//               FW_AUTH heard since its first cycle); at k = settle_cycles (t = 0), HOST_CMD
+//               Start(K_low, Ts, K_high) with its HOST_AUTH, before the SYNC
 //     twin:     SYNC, HIP_FB, WINCH_FB, POSTURE (sampled at t_k)           -> bus
 //     firmware: poll; step() once the cycle's frames are in                 -> HIP_CMD, WINCH_CMD, HB, ...
 //     twin:     poll the commands; zero-order hold over [t_k, t_k+1); physics at dt between cycles
@@ -37,7 +39,13 @@ struct SilConfig {
   // Faults to inject (faults/fault_spec.hpp): bus faults in front of the firmware's port, plant faults in
   // the robot's nodes. With faults, a START the firmware refuses is a result, not an error.
   std::vector<faults::FaultSpec> faults{};
+  // The host's key (the firmware's: firmware.auth.key). SIL's hosts use the published test key.
+  fw::crypto::AesKey host_key = fw::kTestKey;
 };
+
+// How long before the START the SIL's host arms: HOST_CMD's minimum interval (the firmware's) and 10
+// cycles; the settling must be longer.
+int64_t arm_lead_cycles(const SilConfig& config);
 
 // A change of the firmware's latched faults, as the run saw it (cycle by cycle).
 struct FirmwareFaultEvent {

@@ -10,6 +10,7 @@
 #include "app/firmware_node.hpp"
 #include "faults/bus_fault_injector.hpp"
 #include "hal/in_memory_bus.hpp"
+#include "sil/host_authenticator.hpp"
 #include "sil/host_command.hpp"
 #include "sil/twin_cycle.hpp"
 
@@ -19,6 +20,18 @@ namespace {
 constexpr size_t kFirmwarePort = 0;
 constexpr size_t kRobotPort = 1;
 constexpr size_t kHostPort = 2;
+constexpr uint32_t kSilBootNonce = 0x511B0075u;
+
+// The host's command with its HOST_AUTH; the E2E alive counter is the host's stream's.
+void send_signed(fw::InMemoryBus::Port& host, HostAuthenticator& auth, const HostCommandArgs& args, uint8_t counter) {
+  fw::CanFrame cmd{}, tag{};
+  if (!make_host_command(args, counter, cmd)) {
+    throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
+  }
+  if (!auth.sign(cmd, tag)) throw std::logic_error("SIL host: no FW_AUTH heard before the Arm");
+  host.send(cmd);
+  host.send(tag);
+}
 
 fw::InMemoryBus::Config bus_config() { return fw::InMemoryBus::Config{3, 64, 0}; }
 
@@ -29,7 +42,8 @@ struct SilSession::Parts {
       : bus(bus_config()),
         injector(bus.port(kFirmwarePort), c.faults, c.twin.control_period_s),
         firmware(c.firmware, injector),
-        robot(c.twin, sil_nodes_config(c), bus.port(kRobotPort)) {
+        robot(c.twin, sil_nodes_config(c), bus.port(kRobotPort)),
+        host_auth(c.host_key) {
     robot.set_plant_faults(c.faults);
   }
   Parts(const Parts& settled, const SilConfig& c)
@@ -37,12 +51,14 @@ struct SilSession::Parts {
         injector(settled.injector, bus.port(kFirmwarePort)),
         firmware(settled.firmware, injector),
         robot(settled.robot, c.twin, bus.port(kRobotPort)),
+        host_auth(settled.host_auth),
         cycles_not_ready(settled.cycles_not_ready) {}
 
   fw::InMemoryBus bus;
   faults::BusFaultInjector injector;  // between the firmware and the bus; without faults a pass-through
   fw::FirmwareNode firmware;
   TwinCycle robot;
+  HostAuthenticator host_auth;  // the host's side of the authenticated commands
   uint64_t cycles_not_ready = 0;
   std::vector<FirmwareFaultEvent> fault_events;
   std::string start_result;
@@ -53,7 +69,9 @@ SilSession::SilSession(const SilConfig& config) : config_(config) {
   validate_sil_config(config_);
   const auto t0 = std::chrono::steady_clock::now();
   parts_ = std::make_unique<Parts>(config_);
-  if (!parts_->firmware.init()) {
+  // A fixed boot nonce: SIL is deterministic to the bit, its CAN log included (a boot of trunk-fw or of
+  // the target draws its own).
+  if (!parts_->firmware.init(kSilBootNonce)) {
     throw std::invalid_argument(std::string("the firmware refused its configuration: ") +
                                 fw::to_string(parts_->firmware.telemetry().config_error));
   }
@@ -84,13 +102,12 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
   const bool starting = p.robot.cycle() == start_cycle;
   const bool with_faults = !config_.faults.empty();
   if (with_faults) p.injector.begin_cycle(static_cast<double>(p.robot.cycle() - start_cycle) * config_.twin.control_period_s);
+  if (p.robot.cycle() == start_cycle - arm_lead_cycles(config_)) {
+    send_signed(host, p.host_auth, HostCommandArgs{HostCommand::Arm}, 0);
+  }
   if (starting) {
-    HostCommandArgs start{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad};
-    fw::CanFrame frame{};
-    if (!make_host_command(start, 0, frame)) {
-      throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
-    }
-    host.send(frame);
+    send_signed(host, p.host_auth,
+                HostCommandArgs{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad}, 1);
   }
   p.robot.send_cycle_frames();
 
@@ -121,9 +138,8 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
   }
 
   p.robot.poll();
-  fw::CanFrame discard{};
-  while (host.receive(discard) == fw::CanStatus::Ok) {
-  }
+  fw::CanFrame heard{};
+  while (host.receive(heard) == fw::CanStatus::Ok) p.host_auth.observe(heard);
   const RobotCommands& applied = p.robot.step();
   if (on_cycle) on_cycle(SilCycleView{p.robot.twin(), p.firmware.telemetry(), applied});
 }
