@@ -138,20 +138,30 @@ void authenticated_command_verifies() {
   std::memcpy(auth_bytes, auth.data, 8);
   CommandAuthenticator verifier{CommandAuthenticator::Config{}};
   verifier.set_boot_nonce(0xA5A5A5A5u);
+  CommandAuthenticator::Verdict ok = CommandAuthenticator::Verdict::Failed;
 #if defined(__arm__)
+  // Eight verifications of eight counters: the SysTick's 40-instruction grain is small against their sum.
+  uint8_t later[8][8];
+  for (uint32_t k = 0; k < 8; ++k) {
+    const CanFrame a = testing::host_auth_frame(cmd, key, 0xA5A5A5A5u, 8 + k);
+    std::memcpy(later[k], a.data, 8);
+  }
   trunk::board::systick_start();
   const uint32_t t0 = trunk::board::systick_now();
-#endif
-  const CommandAuthenticator::Verdict ok = verifier.verify(cmd_bytes, auth_bytes, 0);
-#if defined(__arm__)
+  ok = verifier.verify(cmd_bytes, auth_bytes, 0);
+  bool all = true;
+  for (uint32_t k = 0; k < 7; ++k) all = verifier.verify(cmd_bytes, later[k], 1 + k) == CommandAuthenticator::Verdict::Ok && all;
   const uint32_t counts = trunk::board::systick_elapsed(t0, trunk::board::systick_now());
+  check(all, "a later counter did not verify");
   out("instructions verify_host_auth ");
-  out_uint(static_cast<uint64_t>(counts) * trunk::board::kInstructionsPerSysTick);
+  out_uint(static_cast<uint64_t>(counts) * trunk::board::kInstructionsPerSysTick / 8u);
   out("\n");
+#else
+  ok = verifier.verify(cmd_bytes, auth_bytes, 0);
 #endif
   check(ok == CommandAuthenticator::Verdict::Ok, "a good HOST_AUTH did not verify");
   auth_bytes[7] ^= 0x80;
-  auth_bytes[0] = 8;
+  auth_bytes[0] = 100;  // a fresh counter, the MAC wrong
   check(verifier.verify(cmd_bytes, auth_bytes, 1) == CommandAuthenticator::Verdict::Failed, "a forged MAC verified");
 }
 

@@ -44,7 +44,7 @@ BITRATE_BPS = 1_000_000  # the DBC's Baudrate (the tests read it from the DBC an
 # beside it starve the machine's two CPUs.
 START = {"k_low": 200.0, "ts": 0.05, "k_high": 5000.0}
 RUN = {"name": "ecosystem_run", "mode": "lockstep", "record": True, "timeout_s": 300, "start": START,
-       "twin_args": ["--model", "A", "--ts", "0.05", "--settle", "0.1", "--hold", "0.05",
+       "twin_args": ["--model", "A", "--ts", "0.05", "--settle", "0.2", "--hold", "0.05",
                      "--wait-ms", str(EMULATED_LOCKSTEP_WAIT_MS)],
        "fw_args": ["--silence-ms", "10000"]}
 MONITOR_SIZE = (100, 160)  # rows, columns: every message of the run fits on the screen, a signal a line

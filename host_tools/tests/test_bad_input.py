@@ -313,7 +313,7 @@ def test_the_twin_refuses_runs_without_bound_at_once(trunk_sim, args, words):
 
 
 def test_explicit_contacts_above_their_stable_step_are_said_on_stderr(trunk_sim):
-    base = [str(trunk_sim), "run", "--model", "A", "--kp", "200", "--ts", "0.15", "--hold", "0.05", "--settle", "0.1",
+    base = [str(trunk_sim), "run", "--model", "A", "--kp", "200", "--ts", "0.15", "--hold", "0.05", "--settle", "0.2",
             "--contact-integration", "explicit", "--json"]
     p = subprocess.run(base + ["--dt-support", "0.000125", "--dt", "0.000125"], capture_output=True, text=True,
                        timeout=120)

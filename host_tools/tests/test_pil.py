@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 HOST_TOOLS = Path(__file__).resolve().parents[1]
-SHORT = ["--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.1", "--hold", "0.05"]
+SHORT = ["--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2", "--hold", "0.05"]
 
 
 def pil(build_dir: Path, *args: str) -> subprocess.CompletedProcess:

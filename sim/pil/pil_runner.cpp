@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hal/slcan_port.hpp"
+#include "sil/host_authenticator.hpp"
 #include "sil/host_command.hpp"
 #include "sil/twin_cycle.hpp"
 #include "trunk_can.h"
@@ -203,7 +204,9 @@ class ListenSocket {
 struct FirmwareView {
   bool status_seen = false;
   uint8_t state = 0, cmd_result = 0;
+  HostAuthenticator* auth = nullptr;  // hears FW_AUTH (the target's boot nonce and counter)
   void on_frame(const fw::CanFrame& f) {
+    if (auth != nullptr) auth->observe(f);
     if (f.id != can::meta::kFwStatus.frame_id || f.dlc != can::meta::kFwStatus.dlc) return;
     trunk_can_fw_status_t s{};
     trunk_can_fw_status_unpack(&s, f.data, f.dlc);
@@ -265,13 +268,14 @@ PilTargetReport parse_report(const std::string& output) {
 void pil_request_stop() { g_stop = true; }
 
 PilResult run_pil(const PilConfig& config) {
-  validate_sil_config(config.sil);
-  if (config.image.empty() || ::access(config.image.c_str(), R_OK) != 0) {
-    throw std::invalid_argument("the firmware image '" + config.image + "' cannot be read (build first)");
-  }
+  // The image's own configuration first: a rate it does not run makes every other check moot.
   if (config.sil.firmware.control_period_us != fw::FirmwareConfig{}.control_period_us ||
       config.sil.firmware.hip_pd.torque_limit_Nm != fw::FirmwareConfig{}.hip_pd.torque_limit_Nm) {
     throw std::invalid_argument("PIL runs the image's own firmware configuration (1 kHz, no torque limit)");
+  }
+  validate_sil_config(config.sil);
+  if (config.image.empty() || ::access(config.image.c_str(), R_OK) != 0) {
+    throw std::invalid_argument("the firmware image '" + config.image + "' cannot be read (build first)");
   }
   const auto t0 = std::chrono::steady_clock::now();
   PilResult out;
@@ -281,7 +285,9 @@ PilResult run_pil(const PilConfig& config) {
   const int fd = listener.accept_within(qemu, 30.0);
   SocketLink link(fd);
   fw::SlcanPort slcan(link, fw::SlcanPort::Role::Host);
+  HostAuthenticator host_auth(config.sil.host_key);
   FirmwareView view;
+  view.auth = &host_auth;
   WatchedPort port(slcan, view);
   slcan.send_command("O");
 
@@ -291,14 +297,19 @@ PilResult run_pil(const PilConfig& config) {
   while (!robot.finished()) {
     if (g_stop) fail("PIL: stopped by a signal");
     const bool starting = robot.cycle() == start_cycle;
-    if (starting) {
-      HostCommandArgs start{HostCommand::Start, config.sil.k_low_Nm_rad, config.sil.twin.ts_s,
-                            config.sil.k_high_Nm_rad};
-      fw::CanFrame frame{};
-      if (!make_host_command(start, 0, frame)) {
+    // As the SIL host does: the Arm ahead of the Start by the minimum interval, each with its HOST_AUTH.
+    const bool arming = robot.cycle() == start_cycle - arm_lead_cycles(config.sil);
+    if (arming || starting) {
+      const HostCommandArgs args = arming ? HostCommandArgs{HostCommand::Arm}
+                                          : HostCommandArgs{HostCommand::Start, config.sil.k_low_Nm_rad,
+                                                            config.sil.twin.ts_s, config.sil.k_high_Nm_rad};
+      fw::CanFrame frame{}, tag{};
+      if (!make_host_command(args, arming ? 0 : 1, frame)) {
         throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
       }
+      if (!host_auth.sign(frame, tag)) fail("PIL: no FW_AUTH heard from the target before the Arm");
       slcan.send(frame);
+      slcan.send(tag);
       view.status_seen = false;
     }
     robot.send_cycle_frames();
