@@ -39,7 +39,7 @@ from trunk_tools.hil.vcan import candump_buffer_args  # noqa: E402
 
 DBC = HERE.parents[1] / "can_protocol" / "trunk.dbc"
 BITRATE_BPS = 1_000_000  # the DBC's Baudrate (the tests read it from the DBC and compare)
-# A short run (550 cycles: settle 0.1 s, 8·Ts = 0.4 s, hold 0.05 s); the firmware ends it in Hold. The twin
+# A short run (650 cycles: settle 0.2 s, 8·Ts = 0.4 s, hold 0.05 s); the firmware ends it in Hold. The twin
 # waits as long as under emulation for the commands of a cycle, in the micro-VM or not: the python tools
 # beside it starve the machine's two CPUs.
 START = {"k_low": 200.0, "ts": 0.05, "k_high": 5000.0}

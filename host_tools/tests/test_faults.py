@@ -28,6 +28,9 @@ SPECS = [
     ("stuck:hip_drive@0", False), ("silent:ROBOT@0", False), ("babble:all@0", False), ("drop:SYNC@x", False),
     ("drop:SYNC@0+0", False), ("drop:SYNC@nan", False), ("noise:hip_encoder@0", False),
     ("corrupt:HIP_CMD:bits=65@0", False), ("drop:SYNC:ms=3@0", False), ("saturate:hip_drive:Nm=-5@0", False),
+    ("attack:no-auth@-0.5", True), ("attack:wrong-key@0.9", True), ("attack:replay-same-boot@0.05", True),
+    ("attack:replay-same-boot@0", False), ("attack:forged-mac@0+1", False), ("attack:guess@0", False),
+    ("attack:no-arm:p=1@0", False),
 ]
 
 
@@ -46,7 +49,7 @@ def test_python_and_cpp_parsers_agree(text, valid):
         with pytest.raises(spec.FaultSpecError) as e:
             spec.parse(text)
         assert "\n" not in str(e.value) and str(e.value).startswith("fault '")
-    proc = subprocess.run([str(trunk_sim()), "run", "--model", "rigid", "--ts", "0.05", "--settle", "0.01",
+    proc = subprocess.run([str(trunk_sim()), "run", "--model", "rigid", "--ts", "0.05", "--settle", "0.2",
                            "--hold", "0", "--fault", text, "--json"], capture_output=True, text=True)
     if valid:
         assert proc.returncode == 0, proc.stderr
@@ -234,3 +237,31 @@ def test_the_hil_table_prints_rows_without_a_result_or_a_detection_time():
     assert "hip_drive, 2" in lines[2] and lines[2].endswith("yes")
     assert "hip_drive, ?" in lines[3]
     assert lines[4].endswith("NO") and " - " in lines[4]
+
+
+@pytest.mark.parametrize("attack,result", [("no-auth", "AuthMissing"), ("no-arm", "NotArmed"),
+                                           ("replay-other-boot", "AuthFailed"), ("forged-mac", "AuthFailed"),
+                                           ("wrong-key", "AuthFailed")])
+def test_an_attack_in_idle_is_refused_and_the_operators_run_is_the_fault_free_one(attack, result):
+    # Before the operator's own Arm and Start (idle, t = -0.5 s): refused with its CmdResult, nothing applied,
+    # and the operator's run afterwards is bit for bit the run without the attack.
+    free = sim_run()
+    attacked = sim_run("--fault", f"attack:{attack}@-0.5")
+    assert [a["result"] for a in attacked["attacks"]] == [result]
+    assert attacked["trajectory_sha256"] == free["trajectory_sha256"]
+    assert attacked["firmware_fault_events"] == [] and attacked["outcome"] == "success"
+
+
+def test_a_replay_of_this_boot_is_stale_and_the_judge_sees_an_applied_command():
+    free = sim_run()
+    replayed = sim_run("--fault", "attack:replay-same-boot@2")
+    assert [a["result"] for a in replayed["attacks"]] == ["AuthStale"]
+    assert replayed["trajectory_sha256"] == free["trajectory_sha256"]
+    case = next(c for c in matrix.cases(matrix.load(), only="attack:replay-same-boot") if c.onset == "hold")
+    assert matrix.judge(case, replayed, free).as_specified
+    # Had anything been applied, the trajectory would differ: the judge says so.
+    applied = {**replayed, "trajectory_sha256": "0" * 64}
+    row = matrix.judge(case, applied, free)
+    assert not row.as_specified and "something was applied" in row.why
+    answered = {**replayed, "attacks": [{"spec": "x", "t_s": 2.0, "result": "Accepted"}]}
+    assert "answered Accepted, not AuthStale" in matrix.judge(case, answered, free).why

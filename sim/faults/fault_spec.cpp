@@ -43,6 +43,12 @@ constexpr KindName kKinds[] = {
     {"jam", "winch", FaultKind::WinchJam},
     {"snap", "string", FaultKind::StringSnap},
     {"stuck", "posture", FaultKind::PostureStuck},
+    {"attack", "no-auth", FaultKind::AttackNoAuth},
+    {"attack", "no-arm", FaultKind::AttackNoArm},
+    {"attack", "replay-same-boot", FaultKind::AttackReplaySameBoot},
+    {"attack", "replay-other-boot", FaultKind::AttackReplayOtherBoot},
+    {"attack", "forged-mac", FaultKind::AttackForgedMac},
+    {"attack", "wrong-key", FaultKind::AttackWrongKey},
 };
 
 [[noreturn]] void bad(const std::string& text, const std::string& why) {
@@ -133,7 +139,7 @@ bool node_sends(Node node, uint32_t id) {
   switch (node) {
     case Node::Fw:
       return id == meta::kEmcyFw.frame_id || id == meta::kFwStatus.frame_id || id == meta::kHipCmd.frame_id ||
-             id == meta::kWinchCmd.frame_id || id == meta::kHbFw.frame_id;
+             id == meta::kWinchCmd.frame_id || id == meta::kFwAuth.frame_id || id == meta::kHbFw.frame_id;
     case Node::Hip:
       return id == meta::kSync.frame_id || id == meta::kEmcyHip.frame_id || id == meta::kHipFb.frame_id ||
              id == meta::kHbHip.frame_id;
@@ -143,7 +149,7 @@ bool node_sends(Node node, uint32_t id) {
       return id == meta::kEmcyPosture.frame_id || id == meta::kPosture1.frame_id || id == meta::kPosture2.frame_id ||
              id == meta::kHbPosture.frame_id;
     case Node::Host:
-      return id == meta::kHostCmd.frame_id;
+      return id == meta::kHostCmd.frame_id || id == meta::kHostAuth.frame_id;
     case Node::None: break;
   }
   return false;
@@ -189,7 +195,7 @@ FaultSpec parse_fault_spec(const std::string& raw) {
   if (!kind_known) {
     bad(text, "unknown kind '" + kind +
                   "' (bus: drop delay duplicate reorder corrupt replay dlc babble busoff silent; plant: stuck offset "
-                  "noise nan saturate fault drift dropout jam snap)");
+                  "noise nan saturate fault drift dropout jam snap; attack)");
   }
   if (!found) bad(text, "'" + kind + "' has no target '" + f.target + "'");
   if (f.kind == FaultKind::BusOff || f.kind == FaultKind::Silent) {
@@ -257,6 +263,10 @@ FaultSpec parse_fault_spec(const std::string& raw) {
     }
   }
   if (have_p && f.burst > 0) bad(text, "drop takes p or burst, not both");
+  if (f.is_attack() && std::isfinite(f.duration_s)) bad(text, "an attack is one burst of frames: no +DURATION");
+  if (f.kind == FaultKind::AttackReplaySameBoot && !(f.start_s > 0.0)) {
+    bad(text, "a replay of this boot needs START > 0 (after the operator's Arm and Start)");
+  }
   const bool needs_value = f.kind == FaultKind::EncoderOffset || f.kind == FaultKind::EncoderNoise ||
                            f.kind == FaultKind::DriveSaturation || f.kind == FaultKind::TensionDrift;
   if (f.kind == FaultKind::Delay && f.delay_ms <= 0.0) bad(text, "delay needs ms=M");

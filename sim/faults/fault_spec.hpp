@@ -24,6 +24,15 @@
 //   saturate:hip_drive:Nm=T   fault:hip_drive
 //   stuck:tension  drift:tension:N_per_s=D  dropout:tension (reads 0 N)
 //   jam:winch (the tension cannot change)  snap:string (the tension drops to 0)  stuck:posture
+// Attacks on the authenticated commands (played by the SIL host, once, at START; no DURATION, no PARAMS; the
+// attacker's frames continue the host's E2E stream, the worst case: E2E lets them through to the
+// authentication):
+//   attack:no-auth            a valid START with no HOST_AUTH (a script without the key)
+//   attack:no-arm             a START signed with the right key and a fresh counter, no Arm before it
+//   attack:replay-same-boot   the operator's Arm and Start of this boot sent again (START > 0: after them)
+//   attack:replay-other-boot  an Arm and Start signed with the right key under another boot's nonce
+//   attack:forged-mac         an Arm and Start with fresh counters and a made-up MAC
+//   attack:wrong-key          a second host: an Arm and Start signed with another key
 //
 // A scenario file is JSON: {"faults": ["drop:SYNC:burst=1@0.1", ...]} (every entry one spec string).
 #pragma once
@@ -45,6 +54,8 @@ enum class FaultKind : uint8_t {
   // plant
   EncoderStuck, EncoderOffset, EncoderNoise, EncoderNan, DriveSaturation, DriveFault,
   TensionStuck, TensionDrift, TensionDropout, WinchJam, StringSnap, PostureStuck,
+  // attacks on the authenticated commands (the SIL host plays them)
+  AttackNoAuth, AttackNoArm, AttackReplaySameBoot, AttackReplayOtherBoot, AttackForgedMac, AttackWrongKey,
 };
 
 enum class Node : uint8_t { None, Fw, Hip, Winch, Posture, Host };
@@ -69,6 +80,7 @@ struct FaultSpec {
   uint64_t seed = 1;
 
   bool is_bus() const { return kind <= FaultKind::Silent; }
+  bool is_attack() const { return kind >= FaultKind::AttackNoAuth; }
   // In whole microseconds, so that a window of cycles is exact: [start, start + duration).
   bool active_at(double t_s) const {
     const double t_us = std::round(t_s * 1e6), start_us = std::round(start_s * 1e6);

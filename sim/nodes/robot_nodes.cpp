@@ -240,7 +240,7 @@ void RobotNodes::set_plant_faults(const std::vector<faults::FaultSpec>& faults) 
   uint64_t index = 0;
   for (const faults::FaultSpec& f : faults) {
     ++index;
-    if (f.is_bus()) continue;
+    if (f.is_bus() || f.is_attack()) continue;  // the bus's and the host's, not the plant's
     PlantFault p;
     p.spec = f;
     p.record.spec = f.text;

@@ -38,6 +38,11 @@ nlohmann::ordered_json sil_run_json(const SilResult& r, const SilConfig& config)
     j["firmware_rx_host_cmd_too_fast"] = r.firmware_rx.host_cmd_too_fast;
     j["firmware_hip_held_cycles"] = r.hip_held_cycles;
     j["fault_reaction"] = r.fault_reaction;
+    if (!r.attacks.empty()) {
+      nlohmann::ordered_json attacks = nlohmann::ordered_json::array();
+      for (const AttackRecord& a : r.attacks) attacks.push_back({{"spec", a.spec}, {"t_s", a.t_s}, {"result", a.result}});
+      j["attacks"] = attacks;
+    }
     add_end_posture_json(j, r.run, r.drive_state);
     j["firmware_monitor"] = {{"hip_rejected", r.monitor.hip_rejected},
                              {"hip_stuck", r.monitor.hip_stuck},

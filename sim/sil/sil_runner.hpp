@@ -55,6 +55,13 @@ struct FirmwareFaultEvent {
   std::string state;        // the firmware's state after the cycle
 };
 
+// An attack on the authenticated commands (faults::FaultKind::Attack*) and what the firmware answered.
+struct AttackRecord {
+  std::string spec;
+  double t_s = 0.0;    // when its frames went out
+  std::string result;  // the firmware's CmdResult once they were judged (the pairing window after)
+};
+
 // Everything one cycle produced, for traces (called after the cycle's physics).
 struct SilCycleView {
   const Twin& twin;
@@ -80,6 +87,7 @@ struct SilResult {
   double peak_hip_torque_cmd_Nm = 0.0;  // largest |torque| the firmware commanded (after t = 0)
   uint32_t hip_held_cycles = 0;    // cycles the firmware held its torque (no usable hip reading)
   fw::FaultMonitor::Counters monitor{};
+  std::vector<AttackRecord> attacks{};
 };
 
 // The robot's nodes as `config` configures them (the drive's timeout and fallback).

@@ -13,6 +13,7 @@
 #include "sil/host_authenticator.hpp"
 #include "sil/host_command.hpp"
 #include "sil/twin_cycle.hpp"
+#include "trunk_can_meta.hpp"
 
 namespace trunk::sim {
 namespace {
@@ -22,15 +23,25 @@ constexpr size_t kRobotPort = 1;
 constexpr size_t kHostPort = 2;
 constexpr uint32_t kSilBootNonce = 0x511B0075u;
 
-// The host's command with its HOST_AUTH; the E2E alive counter is the host's stream's.
-void send_signed(fw::InMemoryBus::Port& host, HostAuthenticator& auth, const HostCommandArgs& args, uint8_t counter) {
-  fw::CanFrame cmd{}, tag{};
+fw::CanFrame host_cmd(const HostCommandArgs& args, uint8_t counter) {
+  fw::CanFrame cmd{};
   if (!make_host_command(args, counter, cmd)) {
     throw std::invalid_argument("K_low, Ts or K_high cannot be encoded in HOST_CMD (see the DBC's ranges)");
   }
+  return cmd;
+}
+
+// The host's command with its HOST_AUTH.
+void send_signed(fw::InMemoryBus::Port& host, HostAuthenticator& auth, const fw::CanFrame& cmd,
+                 std::vector<fw::CanFrame>* record = nullptr) {
+  fw::CanFrame tag{};
   if (!auth.sign(cmd, tag)) throw std::logic_error("SIL host: no FW_AUTH heard before the Arm");
   host.send(cmd);
   host.send(tag);
+  if (record != nullptr) {
+    record->push_back(cmd);
+    record->push_back(tag);
+  }
 }
 
 fw::InMemoryBus::Config bus_config() { return fw::InMemoryBus::Config{3, 64, 0}; }
@@ -52,6 +63,8 @@ struct SilSession::Parts {
         firmware(settled.firmware, injector),
         robot(settled.robot, c.twin, bus.port(kRobotPort)),
         host_auth(settled.host_auth),
+        host_e2e_counter(settled.host_e2e_counter),
+        operator_frames(settled.operator_frames),
         cycles_not_ready(settled.cycles_not_ready) {}
 
   fw::InMemoryBus bus;
@@ -59,6 +72,10 @@ struct SilSession::Parts {
   fw::FirmwareNode firmware;
   TwinCycle robot;
   HostAuthenticator host_auth;  // the host's side of the authenticated commands
+  uint8_t host_e2e_counter = 0;  // the host's HOST_CMD stream (the attacks continue it)
+  std::vector<fw::CanFrame> operator_frames;  // the operator's signed frames of this boot (for a replay)
+  std::vector<AttackRecord> attacks;
+  std::vector<int64_t> attack_judged_cycle;  // when each attack's result is read
   uint64_t cycles_not_ready = 0;
   std::vector<FirmwareFaultEvent> fault_events;
   std::string start_result;
@@ -102,12 +119,13 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
   const bool starting = p.robot.cycle() == start_cycle;
   const bool with_faults = !config_.faults.empty();
   if (with_faults) p.injector.begin_cycle(static_cast<double>(p.robot.cycle() - start_cycle) * config_.twin.control_period_s);
+  if (with_faults) play_attacks(host);
   if (p.robot.cycle() == start_cycle - arm_lead_cycles(config_)) {
-    send_signed(host, p.host_auth, HostCommandArgs{HostCommand::Arm}, 0);
+    send_signed(host, p.host_auth, host_cmd(HostCommandArgs{HostCommand::Arm}, p.host_e2e_counter++), &p.operator_frames);
   }
   if (starting) {
-    send_signed(host, p.host_auth,
-                HostCommandArgs{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad}, 1);
+    const HostCommandArgs start{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad};
+    send_signed(host, p.host_auth, host_cmd(start, p.host_e2e_counter++), &p.operator_frames);
   }
   p.robot.send_cycle_frames();
 
@@ -137,11 +155,77 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
     }
   }
 
+  for (size_t i = 0; i < p.attack_judged_cycle.size(); ++i) {
+    if (p.attack_judged_cycle[i] == p.robot.cycle()) p.attacks[i].result = fw::to_string(p.firmware.telemetry().last_cmd_result);
+  }
   p.robot.poll();
   fw::CanFrame heard{};
   while (host.receive(heard) == fw::CanStatus::Ok) p.host_auth.observe(heard);
   const RobotCommands& applied = p.robot.step();
   if (on_cycle) on_cycle(SilCycleView{p.robot.twin(), p.firmware.telemetry(), applied});
+}
+
+void SilSession::play_attacks(fw::InMemoryBus::Port& host) {
+  Parts& p = *parts_;
+  const int64_t start_cycle = config_.twin.settle_cycles();
+  const int64_t cycle = p.robot.cycle();
+  const double t_s = static_cast<double>(cycle - start_cycle) * config_.twin.control_period_s;
+  // An attacker that knows the protocol sends its Arm, waits out the minimum interval as the operator does,
+  // then its Start: part 0 at the onset, part 1 arm_lead_cycles later.
+  const int64_t lead = arm_lead_cycles(config_);
+  const HostCommandArgs arm{HostCommand::Arm};
+  const HostCommandArgs start{HostCommand::Start, config_.k_low_Nm_rad, config_.twin.ts_s, config_.k_high_Nm_rad};
+  auto send_with_tag = [&](const fw::CanFrame& cmd, const fw::crypto::AesKey& key, uint32_t nonce, uint32_t freshness,
+                           bool forge) {
+    fw::CanFrame tag{};
+    tag.id = can::meta::kHostAuth.frame_id;
+    tag.dlc = can::meta::kHostAuth.dlc;
+    uint8_t bytes[8];
+    std::copy(cmd.data, cmd.data + 8, bytes);
+    fw::CommandAuthenticator::sign(key, bytes, nonce, freshness, tag.data);
+    if (forge) {
+      for (int i = 3; i < 8; ++i) tag.data[i] = static_cast<uint8_t>(tag.data[i] ^ (0xA5 + i));  // a made-up MAC
+    }
+    host.send(cmd);
+    host.send(tag);
+  };
+  for (const faults::FaultSpec& f : config_.faults) {
+    if (!f.is_attack()) continue;
+    const int64_t onset =
+        std::max<int64_t>(static_cast<int64_t>(std::ceil(f.start_s / config_.twin.control_period_s - 1e-9)) + start_cycle, 1);
+    const bool one_part = f.kind == faults::FaultKind::AttackNoAuth || f.kind == faults::FaultKind::AttackNoArm;
+    const int part = cycle == onset ? 0 : (!one_part && cycle == onset + lead) ? 1 : -1;
+    if (part < 0) continue;
+    const HostCommandArgs& what = one_part || part == 1 ? start : arm;
+    const uint32_t nonce = p.host_auth.boot_nonce();
+    const uint32_t fresh = p.firmware.telemetry().auth.freshness + 1;  // what FW_AUTH announced, + 1
+    fw::crypto::AesKey other_key = config_.host_key;
+    other_key[0] ^= 0x5A;
+    switch (f.kind) {
+      case faults::FaultKind::AttackNoAuth: host.send(host_cmd(start, p.host_e2e_counter++)); break;
+      case faults::FaultKind::AttackNoArm:
+        send_with_tag(host_cmd(start, p.host_e2e_counter++), config_.host_key, nonce, fresh, false);
+        break;
+      case faults::FaultKind::AttackReplaySameBoot:  // the operator's Arm, then its Start, verbatim
+        for (size_t i = 0; i < 2 && 2 * part + i < p.operator_frames.size(); ++i) host.send(p.operator_frames[2 * part + i]);
+        break;
+      case faults::FaultKind::AttackReplayOtherBoot:
+        send_with_tag(host_cmd(what, p.host_e2e_counter++), config_.host_key, nonce ^ 0x9E3779B9u, fresh, false);
+        break;
+      case faults::FaultKind::AttackForgedMac:
+        send_with_tag(host_cmd(what, p.host_e2e_counter++), config_.host_key, nonce, fresh, true);
+        break;
+      case faults::FaultKind::AttackWrongKey:
+        send_with_tag(host_cmd(what, p.host_e2e_counter++), other_key, nonce, fresh, false);
+        break;
+      default: break;
+    }
+    if (part == 0) {
+      p.attacks.push_back(AttackRecord{f.text, t_s, ""});
+      p.attack_judged_cycle.push_back(onset + (one_part ? 0 : lead) +
+                                      static_cast<int64_t>(config_.firmware.auth_pair_window_cycles) + 1);
+    }
+  }
 }
 
 void SilSession::settle(const std::function<void(const SilCycleView&)>& on_cycle) {
@@ -166,6 +250,14 @@ SilResult SilSession::run(const std::function<void(const SilCycleView&)>& on_cyc
   if (!config_.faults.empty()) {
     out.faults_injected = p.injector.records();
     for (const faults::InjectionRecord& r : p.robot.nodes().plant_fault_records()) out.faults_injected.push_back(r);
+    for (const faults::FaultSpec& f : config_.faults) {  // the host's attacks: when their frames went out
+      if (!f.is_attack()) continue;
+      faults::InjectionRecord r{f.text, faults::kind_name(f.kind), f.target, f.start_s, f.duration_s};
+      for (const AttackRecord& a : p.attacks) {
+        if (a.spec == f.text) faults::note_applied(r, a.t_s);
+      }
+      out.faults_injected.push_back(r);
+    }
     out.fault_events = p.fault_events;
     out.start_result = p.start_result;
     out.peak_hip_torque_cmd_Nm = p.peak_hip_torque_cmd_Nm;
@@ -173,6 +265,7 @@ SilResult SilSession::run(const std::function<void(const SilCycleView&)>& on_cyc
     out.monitor = p.firmware.telemetry().monitor;
     out.fault_reaction = fw::to_string(p.firmware.telemetry().reaction);
     out.drive_state = drive_state_name(p.robot.nodes().hip_state());
+    out.attacks = p.attacks;
   }
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.wall_s = wall_s_;

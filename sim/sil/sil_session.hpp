@@ -12,6 +12,7 @@
 #include <functional>
 #include <memory>
 
+#include "hal/in_memory_bus.hpp"
 #include "sil/sil_runner.hpp"
 
 namespace trunk::sim {
@@ -38,6 +39,8 @@ class SilSession {
  private:
   struct Parts;
   void cycle(const std::function<void(const SilCycleView&)>& on_cycle);
+  // The host's attacks of config_.faults (fault_spec.hpp: attack:*), each once, at its onset.
+  void play_attacks(fw::InMemoryBus::Port& host);
 
   SilConfig config_;
   std::unique_ptr<Parts> parts_;

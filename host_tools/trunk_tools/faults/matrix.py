@@ -23,7 +23,7 @@ from ..sim import trunk_sim
 from . import spec as spec_mod
 
 REACTIONS = Path(__file__).with_name("reactions.json")
-REACTION_NAMES = ("ride_through", "degrade", "safe_state")
+REACTION_NAMES = ("ride_through", "degrade", "safe_state", "refused")
 # What a safe_state fault leaves (fault_flags.hpp's kFaultsHipLoopLost decides it in the firmware).
 CLASS_NAMES = ("hip_intact", "hip_lost", "firmware_lost")
 POSTURES = ("upright", "four_legs", "controlled_descent", "fall", "diverged")
@@ -54,6 +54,7 @@ class Case:
     max_detect_ms: float | None
     from_start: bool    # detection time counted from t = 0 (the fault only shows once the robot moves)
     fault_class: str | None = None  # safe_state: hip_intact | hip_lost | firmware_lost
+    result: str | None = None       # refused: the firmware's CmdResult for the attack's commands
 
 
 @dataclass
@@ -94,10 +95,12 @@ def load(path: Path = REACTIONS) -> dict:
         for r in [entry.get("reaction")] + [o.get("reaction") for o in entry.get("onsets", {}).values()]:
             if r is not None and r not in REACTION_NAMES:
                 raise MatrixError(f"{path}: {entry.get('fault')}: reaction '{r}' is not one of {REACTION_NAMES}")
-        spec_mod.parse(f"{entry['fault']}@0")  # the vocabulary's own check
+        spec_mod.parse(f"{entry['fault']}@1")  # the vocabulary's own check (an onset any fault may have)
         reactions = {entry["reaction"]} | {o.get("reaction", entry["reaction"]) for o in entry.get("onsets", {}).values()}
         if "safe_state" in reactions and entry.get("class") not in CLASS_NAMES:
             raise MatrixError(f"{path}: {entry['fault']}: a safe_state fault needs 'class', one of {CLASS_NAMES}")
+        if "refused" in reactions and not isinstance(entry.get("result"), str):
+            raise MatrixError(f"{path}: {entry['fault']}: a refused attack needs 'result' (the firmware's CmdResult)")
     classes = doc.get("classes")
     if not isinstance(classes, dict) or set(classes) != set(CLASS_NAMES) or \
             not all(isinstance(c, dict) and {"reaction", "protects", "why"} <= set(c) for c in classes.values()):
@@ -114,9 +117,11 @@ def cases(doc: dict, only: str | None = None, onsets: list[str] | None = None) -
             if onsets and name not in onsets:
                 continue
             e = {**entry, **entry.get("onsets", {}).get(name, {})}
+            if e.get("skip"):  # an onset where the fault cannot be (a replay of frames not yet sent)
+                continue
             text = f"{entry['fault']}@{t:g}" + (f"+{entry['duration_s']:g}" if "duration_s" in entry else "")
             out.append(Case(entry["fault"], name, float(t), text, e["reaction"], tuple(e.get("flags", ())),
-                            e.get("max_detect_ms"), e.get("from") == "start", e.get("class")))
+                            e.get("max_detect_ms"), e.get("from") == "start", e.get("class"), e.get("result")))
     return out
 
 
@@ -206,6 +211,19 @@ def judge(case: Case, result: dict, baseline: dict, zero_torque: dict | None = N
             ok, why = False, f"detected after {detected_ms:g} ms > {case.max_detect_ms:g} ms"
         elif (why := _check_class(case, result, faults)):
             ok = False
+    elif case.reaction == "refused":
+        # Refused with its CmdResult, and nothing applied: the run is the fault-free one, bit for bit.
+        results = [a["result"] for a in result.get("attacks", [])]
+        ok = observed != "safe_state" and results == [case.result] and \
+            result["trajectory_sha256"] == baseline["trajectory_sha256"]
+        if observed == "safe_state":
+            why = f"a fault latched: {'+'.join(first['flags']) if first else result['firmware_state']}"
+        elif results != [case.result]:
+            why = f"answered {'/'.join(results) or 'nothing'}, not {case.result}"
+        elif not ok:
+            why = "the trajectory differs from the fault-free run's: something was applied"
+        else:
+            observed = "refused"
     else:
         ok = observed != "safe_state" and result["outcome"] == baseline["outcome"]
         if observed == "safe_state":
@@ -332,11 +350,13 @@ def readme_table(doc: dict) -> str:
         within = f"{e['max_detect_ms']:g} ms" if e.get("max_detect_ms") is not None else ""
         notes = [e["note"]] if e.get("note") else []
         for name, o in e.get("onsets", {}).items():
-            parts = [f"{k} {v:g} ms" if k == "max_detect_ms" else (f"{v}" if k == "reaction" else "from t = 0" if k == "from" else "")
+            parts = [f"{k} {v:g} ms" if k == "max_detect_ms" else (f"{v}" if k in ("reaction", "result") else
+                     "from t = 0" if k == "from" else "not run" if k == "skip" else "")
                      for k, v in o.items() if k != "note"]
             parts = [p for p in parts if p]
             notes.append(f"{name}: {', '.join(parts)}" + (f" ({o['note']})" if o.get("note") else ""))
-        reaction = e["reaction"].replace("_", " ") + (f": {e['class'].replace('_', ' ')}" if e.get("class") else "")
+        reaction = e["reaction"].replace("_", " ") + (f": {e['class'].replace('_', ' ')}" if e.get("class") else "") + \
+            (f" ({e['result']})" if e.get("result") else "")
         lines.append(f"| `{fault}` | {e['what']} | {reaction} | "
                      f"{', '.join(e.get('flags', [])) or '-'} | {within} | {'; '.join(notes)} |")
     return "\n".join(lines)

@@ -28,6 +28,8 @@ PLANT = {  # kind -> the parts it has
     "snap": ("string",),
 }
 NODES = ("FW", "HIP", "WINCH", "POSTURE", "HOST")
+# Attacks on the authenticated commands, played by the SIL host (sim/faults/fault_spec.hpp).
+ATTACKS = ("no-auth", "no-arm", "replay-same-boot", "replay-other-boot", "forged-mac", "wrong-key")
 # key -> (kinds that take it, check, what it must be)
 _KEYS = {
     "seed": (("drop", "duplicate", "corrupt", "noise"), lambda v: _uint(v) is not None, "an unsigned integer"),
@@ -62,6 +64,10 @@ class FaultSpec:
     @property
     def is_bus(self) -> bool:
         return self.kind in BUS_KINDS
+
+    @property
+    def is_attack(self) -> bool:
+        return self.kind == "attack"
 
 
 def _num(s: str) -> float | None:
@@ -110,10 +116,10 @@ def parse(raw: str) -> FaultSpec:
     if len(parts) not in (2, 3) or not parts[0] or not parts[1]:
         raise _bad(text, "expected KIND:TARGET")
     kind, target = parts[0], parts[1]
-    if kind not in BUS_KINDS and kind not in PLANT:
+    if kind not in BUS_KINDS and kind not in PLANT and kind != "attack":
         raise _bad(text, f"unknown kind '{kind}' (bus: {' '.join(BUS_KINDS)}; plant: stuck offset noise nan "
-                         "saturate fault drift dropout jam snap)")
-    if kind in PLANT and target not in PLANT[kind]:
+                         "saturate fault drift dropout jam snap; attack)")
+    if (kind in PLANT and target not in PLANT[kind]) or (kind == "attack" and target not in ATTACKS):
         raise _bad(text, f"'{kind}' has no target '{target}'")
     if kind in ("busoff", "silent"):
         if target not in NODES:
@@ -142,6 +148,10 @@ def parse(raw: str) -> FaultSpec:
             params[key] = val
     if "p" in params and "burst" in params:
         raise _bad(text, "drop takes p or burst, not both")
+    if kind == "attack" and duration is not None:
+        raise _bad(text, "an attack is one burst of frames: no +DURATION")
+    if kind == "attack" and target == "replay-same-boot" and not start > 0:
+        raise _bad(text, "a replay of this boot needs START > 0 (after the operator's Arm and Start)")
     if kind == "delay" and "ms" not in params:
         raise _bad(text, "delay needs ms=M")
     if kind in _VALUE_KEY and not _num(params.get(_VALUE_KEY[kind], "0")):
