@@ -63,14 +63,15 @@ def obey_modes() -> None:
 
 
 def run(cmd: Command, args: list[str], build_dir: Path, umask: int | None = None, timeout: float = 300,
-        modes_bind_root: bool = False, **kw) -> subprocess.CompletedProcess:
+        modes_bind_root: bool = False, env_extra: dict[str, str] | None = None, **kw) -> subprocess.CompletedProcess:
     """The command as ./trunk runs it (through trunk_tools.entry), without the set-up check; under `umask`,
-    and with modes_bind_root a root process obeys folder modes (obey_modes)."""
+    with modes_bind_root a root process obeys folder modes (obey_modes); env_extra added to its environment."""
     argv = [sys.executable, "-m", "trunk_tools.entry", cmd.target]
     if cmd.takes_build:
         argv += ["--build", str(build_dir)]
     env = child_env()
     env["TRUNK_PROG"] = f"trunk {cmd.name}"
+    env.update(env_extra or {})
 
     def pre():
         if umask is not None:

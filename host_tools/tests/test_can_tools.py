@@ -19,6 +19,9 @@ from trunk_can_protocol.e2e import E2EStatus, Receiver, protect
 from trunk_tools.protocol.frame_bits import crc15, frame_bits, stuff_bits
 from trunk_tools.bus.host_command import HostCommandError, HostCommander, encode_host_cmd
 from trunk_tools.bus import command as can_command, log as can_log, monitor as can_monitor
+from trunk_tools.keys import published_test_key
+
+from fake_firmware import FakeFirmware
 
 DB = dbc_mod.load_db()
 HOST_CMD = DB.get_message_by_name("HOST_CMD")
@@ -33,48 +36,6 @@ def channel() -> str:
 def hip_cmd(counter: int, torque: float) -> bytes:
     payload = HIP_CMD.encode({"Crc": 0, "AliveCounter": counter, "Enable": 1, "QuickStop": 0, "TorqueCmd": torque})
     return protect(dbc_mod.e2e_config(DB, HIP_CMD).data_id, payload, counter)
-
-
-class FakeFirmware(threading.Thread):
-    """Answers HOST_CMD as the firmware does: E2E receiver (the DBC's data id and tolerance), then a FW_STATUS
-    with the command's effect. `last_counter` presets the receiver as if another tool had sent before."""
-
-    def __init__(self, chan: str, last_counter: int | None = None):
-        super().__init__(daemon=True)
-        self.bus = can.Bus(interface="virtual", channel=chan)
-        cfg = dbc_mod.e2e_config(DB, HOST_CMD)
-        self.rx = Receiver(cfg.data_id, HOST_CMD.length, cfg.max_delta)
-        if last_counter is not None:
-            self.rx.check(encode_host_cmd(DB, "none", last_counter))
-        self.state, self.result, self.rejected = "Idle", "Accepted", 0
-        self.verdicts: list[E2EStatus] = []
-        self.stop = threading.Event()
-
-    def run(self):
-        while not self.stop.is_set():
-            m = self.bus.recv(timeout=0.05)
-            if m is None or m.arbitration_id != HOST_CMD.frame_id:
-                continue
-            verdict = self.rx.check(m.data)
-            self.verdicts.append(verdict)
-            if not verdict.accepted:
-                self.rejected += 1
-                continue
-            d = HOST_CMD.decode(m.data, decode_choices=False)
-            if d["Command"] == 1:
-                ok = 0.01 <= d["Ts"] <= 60.0
-                self.result = "Accepted" if ok else "TsOutOfRange"
-                self.state = "Running" if ok else self.state
-            elif d["Command"] == 2:
-                self.state, self.result = "Fault", "Accepted"
-            data = FW_STATUS.encode({"State": self.state, "CmdResult": self.result, "FaultFlags": 0,
-                                     "RxRejected": self.rejected, "RxUnknown": 0, "StatusCounter": 0})
-            self.bus.send(can.Message(arbitration_id=FW_STATUS.frame_id, is_extended_id=False, data=data))
-
-    def close(self):
-        self.stop.set()
-        self.join(2)
-        self.bus.shutdown()
 
 
 # ---- decoding ---------------------------------------------------------------------------------------------
@@ -130,7 +91,8 @@ def test_handshake_puts_the_command_in_sequence_whatever_the_firmware_heard_last
     fw.start()
     bus = can.Bus(interface="virtual", channel=chan)
     try:
-        answer = HostCommander(bus, DB).request("start", timeout_s=2.0, k_low=200.0, ts=0.15, k_high=5000.0)
+        answer = HostCommander(bus, DB, key=published_test_key()).request("start", timeout_s=2.0, k_low=200.0,
+                                                                          ts=0.15, k_high=5000.0)
         assert answer is not None and answer.state == "Running" and answer.cmd_result == "Accepted"
         assert fw.verdicts[-1].accepted  # the START itself passed E2E
         again = HostCommander(bus, DB, counter=None)  # a second tool process: handshake again
@@ -145,9 +107,10 @@ def test_can_command_cli_prints_the_answer_and_sets_its_exit_status(capsys):
     fw = FakeFirmware(chan)
     fw.start()
     try:
-        assert can_command.main(["-i", "virtual", "-c", chan, "start", "--kp", "200", "--ts", "0.15"]) == 0
+        assert can_command.main(["-i", "virtual", "-c", chan, "--test-key", "start", "--kp", "200", "--ts", "0.15"]) == 0
         assert "start: accepted; firmware state Running" in capsys.readouterr().out
-        assert can_command.main(["-i", "virtual", "-c", chan, "--timeout", "0.2", "start", "--kp", "200",
+        fw.state = "Idle"
+        assert can_command.main(["-i", "virtual", "-c", chan, "--timeout", "0.5", "--test-key", "start", "--kp", "200",
                                  "--ts", "0.005"]) == 1  # the (stand-in) firmware refuses Ts < 0.01 s
         assert "refused: TsOutOfRange" in capsys.readouterr().out
     finally:

@@ -42,13 +42,14 @@ OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
     "sweep": [("--db", "sqlite", SWEEP + ["--db", "{OUT}", "--dry-run"])],
     "paper": [("--db", "sqlite", ["--db", "{OUT}", "--dry-run"]), ("--out", "folder", ["--out", "{OUT}", "--dry-run"])],
     "faults": [("--out", "folder", FAULTS + ["--out", "{OUT}"])],
+    "keygen": [("--out", "key", ["--out", "{OUT}"])],
 }
 # Commands that write no file of the user's (stdout only; the build's own files; mutate its mutants into the
 # checkout's sources, restored after each).
 NO_FILES = {"setup", "test", "fuzz", "bus-load", "firmware-size", "pil", "bench", "can-link", "can-monitor",
             "can-command", "sim-control", "lcm-spy", "mutate"}
 SUFFIX = {"plot": ".png", "animation": ".gif", "csv": ".csv", "mcap": ".mcap", "can_log": ".asc", "sqlite": ".sqlite",
-          "folder": ""}
+          "folder": "", "key": ".key"}
 MAKES_ITS_FOLDERS = {"folder", "sqlite"}  # an output folder, a database: missing folders are made (out/)
 FIXTURES = ("{LCMLOG}", "{TYPES}", "{CSV}", "{CANLOG}", "{DB}", "{FAULTS}")
 
@@ -217,6 +218,7 @@ REFUSED_RUNS = {
                                                       "--ts", "0.15", "--csv", str(t / "e.csv")]),
     "export-bad-trace": ("export", lambda fx, t: ["--trace", str(t / "bad.csv"), "--mcap", str(t / "e.mcap")]),
     "can-log-bad-log": ("can-log", lambda fx, t: ["convert", str(t / "bad.log"), str(t / "e.asc")]),
+    "keygen-onto-an-existing-file": ("keygen", lambda fx, t: ["--out", str(t / "e.csv")]),  # no --force
 }
 
 
@@ -259,6 +261,7 @@ MODES_ELSEWHERE = {
     "hil": "its --plot/--animate/--trace are written by hil-trace's code, its --record folder's files by the session "
            "through outputs.writing; a run boots the micro-VM",
     "paper": "its database is sweep's, its report report's (it runs them)",
+    "keygen": "a key file is 0600 whatever the umask, new or replaced (test_keys.py)",
 }
 
 

@@ -38,6 +38,7 @@ KINDS: dict[str, tuple[str, ...]] = {
     "lcm_log": ("",),
     "sqlite": ("",),
     "can_log": CAN_LOG_SUFFIXES + tuple(s + ".gz" for s in (".asc", ".log", ".csv")),
+    "key": ("",),
 }
 
 
@@ -186,9 +187,11 @@ def _fsync_dir(d: Path) -> None:
 
 
 @contextlib.contextmanager
-def writing(path: str | Path) -> Iterator[Path]:
+def writing(path: str | Path, mode: int | None = None, replace: bool = True) -> Iterator[Path]:
     """A temporary path beside `path` for the block to write (any way: a library given the path, an open);
-    on success it is fsynced, given mode_for(path) and renamed over `path`; on any exception, removed."""
+    on success it is fsynced, given mode_for(path) (or `mode`: a key file's 0600, which the temporary file
+    has from its creation on) and renamed over `path`; on any exception, removed. replace=False: the new
+    file is linked in under its name only if there is none (OutputError if one appeared meanwhile)."""
     dst = Path(path)
     if dst.is_dir():
         raise OutputError(f"{dst}: is a folder")
@@ -203,8 +206,15 @@ def writing(path: str | Path) -> Iterator[Path]:
         yield tmp
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
-        os.chmod(tmp, mode_for(dst))
-        os.replace(tmp, dst)
+        os.chmod(tmp, mode_for(dst) if mode is None else mode)
+        if replace:
+            os.replace(tmp, dst)
+        else:
+            try:
+                os.link(tmp, dst)  # atomic, and never over an existing file
+            except FileExistsError:
+                raise OutputError(f"{dst}: exists (it appeared while the new file was written)") from None
+            tmp.unlink()
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()

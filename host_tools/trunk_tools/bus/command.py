@@ -1,11 +1,17 @@
-"""Command tool: start or abort a transition, reset faults, or ask for the status, on a live bus.
+"""Command tool: arm, start or abort a transition, reset faults, or ask for the status, on a live bus.
 
-    python -m trunk_tools.bus.command [python-can's bus options] start --kp 200 --ts 0.15 [--k-high 5000]
-    python -m trunk_tools.bus.command abort | reset | status
+    python -m trunk_tools.bus.command [python-can's bus options] [--key-file FILE | --test-key] start --kp 200 --ts 0.15
+    python -m trunk_tools.bus.command [--key-file FILE | --test-key] arm | reset
+    python -m trunk_tools.bus.command abort | status
 
 It sends HOST_CMD (E2E protected, see host_command.py for the alive counter) and prints the firmware's
-answer from FW_STATUS. Exit status: 0 accepted, 1 refused (the CmdResult is printed), 3 no answer within
---timeout, 2 bad parameters or no bus.
+answer from FW_STATUS. Arm, Start and ResetFaults are authenticated (a HOST_AUTH after each, with the
+robot's key: --key-file, else $TRUNK_KEY_FILE, else ~/.config/trunk/robot.key; --test-key for a simulated
+robot): start is what an operator does, Arm, the firmware's Accepted, the 100 ms minimum interval, Start;
+reset is Arm then ResetFaults; arm alone arms the firmware for one command within its 10 s window. Abort
+and status need no key: anyone may stop the robot. Exit status: 0 accepted, 1 refused (the CmdResult is
+printed, with what an authentication refusal means), 3 no answer within --timeout, 2 bad parameters, a
+key that cannot be used, or no bus.
 """
 from __future__ import annotations
 
@@ -16,10 +22,11 @@ import sys
 
 from trunk_can_protocol import dbc as dbc_mod
 
+from .. import keys
 from .args import CONFIG_EPILOG, BusOpenError, add_bus_arguments, open_bus, parse_args
-from .host_command import HostCommandError, HostCommander, encode_host_cmd
+from .host_command import AUTHENTICATED, HostCommandError, HostCommander, encode_host_cmd, explain
 
-COMMAND_NAMES = {"start": "start", "abort": "abort", "reset": "reset", "status": "none"}
+COMMAND_NAMES = {"arm": "arm", "start": "start", "abort": "abort", "reset": "reset", "status": "none"}
 # HOST_CMD's signal for each start parameter (their scale is the resolution the firmware gets).
 START_SIGNALS = {"k_low": ("KLow", "--kp"), "ts": ("Ts", "--ts"), "k_high": ("KHigh", "--k-high")}
 
@@ -47,13 +54,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--timeout", type=float, default=1.0, help="wait this long for FW_STATUS (default 1 s)")
     p.add_argument("--counter", type=int, help="alive counter of the command (default: status-request handshake)")
     p.add_argument("--json", action="store_true", help="print the answer as one JSON object")
+    keys.add_key_arguments(p)
     sub = p.add_subparsers(dest="command", required=True)
-    st = sub.add_parser("start", help="start a transition with K_low, Ts, K_high")
+    sub.add_parser("arm", help="arm the firmware (authenticated) for one Start or ResetFaults within 10 s")
+    st = sub.add_parser("start", help="start a transition with K_low, Ts, K_high: Arm, then Start (authenticated)")
     st.add_argument("--kp", type=float, required=True, help="K_low, trunk stiffness during the transition [N·m/rad]")
     st.add_argument("--ts", type=float, required=True, help="transition time Ts [s]")
     st.add_argument("--k-high", type=float, default=5000.0, help="stiffness before and after [N·m/rad] (default 5000)")
     sub.add_parser("abort", help="abort: the firmware goes to Fault (safe state)")
-    sub.add_parser("reset", help="reset faults (Fault or Done -> Idle)")
+    sub.add_parser("reset", help="reset faults (Fault or Done -> Idle): Arm, then ResetFaults (authenticated)")
     sub.add_parser("status", help="ask for a FW_STATUS")
     a = parse_args(p, argv)
     if a.counter is not None and not 0 <= a.counter <= 15:
@@ -69,22 +78,34 @@ def main(argv: list[str] | None = None) -> int:
     except HostCommandError as e:
         print(f"can-command: error: {e}", file=sys.stderr)
         return 2
+    key = None
     try:
+        if command in AUTHENTICATED or a.key_file or a.test_key:
+            key = keys.key_from_args(a, "can-command")
         bus = open_bus(a)
-    except BusOpenError as e:
+    except (BusOpenError, keys.KeyFileError) as e:
         print(f"can-command: error: {e}", file=sys.stderr)
         return 2
     try:
-        answer = HostCommander(bus, db, counter=a.counter).request(command, timeout_s=a.timeout, **params)
+        commander = HostCommander(bus, db, counter=a.counter, key=key,
+                                  warn=lambda line: print(f"can-command: {line}", file=sys.stderr))
+        answer = commander.request(command, timeout_s=a.timeout, **params)
+    except HostCommandError as e:  # no FW_AUTH: nothing authenticated could be sent
+        print(f"can-command: error: {e}", file=sys.stderr)
+        return 3
     finally:
         bus.shutdown()
     if answer is None:
-        print(f"can-command: no FW_STATUS from the firmware within {a.timeout:g} s", file=sys.stderr)
+        what = "FW_STATUS" if command not in AUTHENTICATED else "answer (FW_STATUS and FW_AUTH)"
+        print(f"can-command: no {what} from the firmware within {a.timeout:g} s", file=sys.stderr)
         return 3
     if a.json:
-        print(json.dumps(answer.__dict__))
+        print(json.dumps({**answer.__dict__, "answered_command": commander.answered_command}))
     else:
-        verdict = "accepted" if answer.cmd_result == "Accepted" else f"refused: {answer.cmd_result}"
+        verdict = "accepted" if answer.cmd_result == "Accepted" else f"refused: {explain(answer.cmd_result)}"
+        step = commander.answered_command
+        if step not in (None, command):
+            verdict += f" (its {step})"
         print(f"{a.command}: {verdict}; firmware state {answer.state}, faults 0x{answer.fault_flags:04x}, "
               f"rx rejected {answer.rx_rejected}")
     return 0 if answer.cmd_result == "Accepted" else 1
