@@ -144,7 +144,7 @@ class HostCommander:
         self._key_warned = False
         self.min_interval_s = min_interval_s(self.db)
         self.answered_command: str | None = None  # the command request()'s answer belongs to (the Arm's refusal)
-        self.sent_monotonic = 0.0                  # when the last command() was sent (time.monotonic)
+        self.sent_monotonic = -1e9                 # when the last authenticated command was sent (monotonic)
 
     # ---- receiving ----------------------------------------------------------------------------------------
 
@@ -187,6 +187,11 @@ class HostCommander:
             if got is None or (after is not None and m.timestamp < after):
                 continue
             yield got
+
+    def drain(self) -> None:
+        """Hears every frame already received (FW_AUTH, FW_STATUS), without waiting."""
+        while (m := self.bus.recv(timeout=0)) is not None:
+            self._observe(m)
 
     def wait_status(self, timeout_s: float, after: float | None = None) -> FirmwareStatus | None:
         """The next FW_STATUS (received after `after`, a python-can timestamp), or None on timeout; the
@@ -275,12 +280,18 @@ class HostCommander:
         """Sends one command as it is (an authenticated one with its HOST_AUTH, after a FW_AUTH was heard)
         and returns the firmware's answer (see _answer)."""
         if command in AUTHENTICATED:
+            self.drain()  # the latest FW_AUTH (another host's command may have moved the counter on)
             self.synchronise(timeout_s)
+            # The firmware refuses a command sooner than its minimum interval after the last (TooFast).
+            wait = self.sent_monotonic + self.min_interval_s * self.time_scale * 1.05 - time.monotonic()
+            if wait > 0:
+                time.sleep(wait)
         rejected_before = self.auth.auth_rejected if self.auth is not None else 0
         self.answered_command = command
         t_sent = time.time()
         self.send(command, **params)
-        self.sent_monotonic = time.monotonic()
+        if command in AUTHENTICATED:
+            self.sent_monotonic = time.monotonic()
         return self._answer(command, t_sent, rejected_before, timeout_s)
 
     def request(self, command: str, timeout_s: float = 1.0, **params: float) -> FirmwareStatus | None:
@@ -293,10 +304,7 @@ class HostCommander:
         armed = self.command("arm", timeout_s)
         if armed is None or armed.cmd_result != "Accepted" or not (self.auth and self.auth.armed):
             return armed
-        wait = self.sent_monotonic + self.min_interval_s * self.time_scale * 1.05 - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)  # the firmware refuses a command sooner than this after the Arm (TooFast)
-        return self.command(command, timeout_s, **params)
+        return self.command(command, timeout_s, **params)  # the minimum interval after the Arm waited out
 
 
 def answered(command: str, st: FirmwareStatus) -> bool:
