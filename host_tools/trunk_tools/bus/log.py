@@ -12,6 +12,14 @@ plays X times as fast. A file written (record, convert) appears under its name o
 Replayed command frames keep their recorded E2E counters: a firmware that heard them once rejects them
 as repeated, as it should.
 
+A recording's host frames (the DBC's frames the HOST sends: HOST_CMD, HOST_AUTH) are not replayed onto a
+bus where the robot is, unless --allow-commands: before sending anything, replay listens for --listen-ms
+(default 250 ms: 2.5 periods of the nodes' 100 ms heartbeats) and refuses (exit 2, one line) when it hears
+a frame a robot node sends (the firmware's, the hip drive's, the winch's, the posture sensors': SYNC, HB_*,
+HIP_FB, FW_STATUS, ...), as trunk-twin refuses a bus that already has the robot on it. The firmware would
+refuse a replayed Arm/Start anyway (its freshness is not newer, or another boot's), but a replay that
+commands a robot is never what a recording is for. can-utils' canplayer replays without any check.
+
 Files are read strictly (protocol/can_log_file.py: a truncated, foreign or garbled log is an error, exit 2,
 never a shorter recording) and written to a temporary file beside the destination that is renamed over it
 only when complete: a failed conversion leaves an existing destination as it was, and converting a file
@@ -27,9 +35,11 @@ from pathlib import Path
 import can
 from can.util import channel2int
 
+from trunk_can_protocol import dbc as dbc_mod
+
 from .. import outputs
 from ..protocol.can_log_file import LogFileError, read_can_log
-from .args import CONFIG_EPILOG, BusOpenError, add_bus_arguments, open_bus, parse_args
+from .args import CONFIG_EPILOG, BusOpenError, add_bus_arguments, describe, open_bus, parse_args
 
 
 def record(bus: can.BusABC, path: str | Path, duration_s: float | None = None, count: int | None = None) -> int:
@@ -67,6 +77,56 @@ def read_log(path: str | Path, strict: bool = True) -> list[can.Message]:
         print(f"can-log: {path}: {len(skipped)} bad lines skipped (first: line {skipped[0][0]}: {skipped[0][1]}; "
               "--strict refuses them)", file=sys.stderr)
     return messages
+
+
+NODE_PHRASES = {"FW": "firmware", "HIP": "hip drive", "WINCH": "winch", "POSTURE": "posture sensors"}
+DEFAULT_LISTEN_MS = 250.0  # 2.5 periods of the robot nodes' heartbeats (GenMsgCycleTime 100 ms), as trunk-twin's
+
+
+def host_frame_ids(db) -> dict[int, str]:
+    """The ids of the frames the host sends (the DBC's senders), and their names."""
+    return {m.frame_id: m.name for m in db.messages if "HOST" in m.senders}
+
+
+def robot_frame_ids(db) -> dict[int, tuple[str, str]]:
+    """The ids of the frames the robot's nodes send: id -> (name, the node as a phrase)."""
+    return {m.frame_id: (m.name, NODE_PHRASES.get(m.senders[0], m.senders[0]))
+            for m in db.messages if m.senders and "HOST" not in m.senders}
+
+
+def listen_for_robot(bus: can.BusABC, db, window_s: float) -> tuple[str, int, str] | None:
+    """Receives for window_s (sends nothing); the first robot frame heard as (name, id, node), else None."""
+    robot = robot_frame_ids(db)
+    end = time.monotonic() + window_s
+    while (left := end - time.monotonic()) > 0:
+        m = bus.recv(timeout=left)
+        if m is not None and not m.is_error_frame and not m.is_extended_id and m.arbitration_id in robot:
+            name, node = robot[m.arbitration_id]
+            return name, m.arbitration_id, node
+    return None
+
+
+class RobotOnBus(RuntimeError):
+    """A replay that would send host command frames onto a bus where the robot is (one line)."""
+
+
+def check_no_robot(bus: can.BusABC, messages: list[can.Message], where: str, path: str | Path,
+                   listen_ms: float, start_s: float = 0.0) -> None:
+    """RobotOnBus when the frames to be replayed hold host frames and a robot node is heard within listen_ms."""
+    db = dbc_mod.load_db()
+    host = host_frame_ids(db)
+    t0 = messages[0].timestamp if messages else 0.0
+    ours = [m for m in messages if m.arbitration_id in host and not m.is_extended_id and m.timestamp - t0 >= start_s]
+    if not ours or listen_ms <= 0:
+        return
+    heard = listen_for_robot(bus, db, listen_ms / 1000.0)
+    if heard is None:
+        return
+    name, frame_id, node = heard
+    kinds = ", ".join(sorted({host[m.arbitration_id] for m in ours}))
+    raise RobotOnBus(f"{name} heard on {where} (id 0x{frame_id:03x}, the {node}'s): this bus has the robot on it, "
+                     f"and {path} holds {len(ours)} host command frames ({kinds}) that would command it; they are "
+                     "not replayed (--allow-commands sends them; --listen-ms 0 skips this check)")
 
 
 def replay(bus: can.BusABC, path: str | Path, speed: float | None = 1.0, skip_s: float = 86400.0,
@@ -135,6 +195,12 @@ def main(argv: list[str] | None = None) -> int:
     pl.add_argument("--start", type=float, default=0.0, help="begin S seconds into the file (default 0)")
     pl.add_argument("--error-frames", action="store_true", help="also send the file's error frames (as can_player)")
     pl.add_argument("--strict", action="store_true", help="a bad candump line is an error (default: skipped and counted)")
+    pl.add_argument("--allow-commands", action="store_true",
+                    help="send the recording's host frames (HOST_CMD, HOST_AUTH) even onto a bus where the robot's "
+                         "nodes are heard (default: refused, exit 2)")
+    pl.add_argument("--listen-ms", type=float, default=DEFAULT_LISTEN_MS,
+                    help=f"listen this long for the robot's nodes before replaying host frames (default "
+                         f"{DEFAULT_LISTEN_MS:g}; 0: no check)")
     add_bus_arguments(pl, filter_arg=False)
     c = sub.add_parser("convert", help="convert between log formats (by the files' suffixes)")
     c.add_argument("src", help="the log to read")
@@ -153,7 +219,9 @@ def main(argv: list[str] | None = None) -> int:
                 p.error("--speed must be > 0")
             if not (a.skip > 0 and 0 <= a.start < float("inf")):
                 p.error("--skip must be > 0 and --start >= 0")
-            read_log(a.file, a.strict)  # a bad file is refused before the bus is opened
+            if not 0 <= a.listen_ms < float("inf"):
+                p.error(f"--listen-ms must be a number of milliseconds >= 0, got {a.listen_ms}")
+            messages = read_log(a.file, a.strict)  # a bad file is refused before the bus is opened
         if a.command == "convert":
             if not Path(a.src).is_file():
                 print(f"can-log: error: {a.src} does not exist", file=sys.stderr)
@@ -165,6 +233,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"can-log: error: {e}", file=sys.stderr)
         return 2
     except (OSError, ValueError) as e:
+        print(f"can-log: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        if a.command == "replay" and not a.allow_commands:
+            check_no_robot(bus, messages, describe(a), a.file, a.listen_ms, a.start)
+    except RobotOnBus as e:
+        bus.shutdown()
         print(f"can-log: error: {e}", file=sys.stderr)
         return 2
     try:
