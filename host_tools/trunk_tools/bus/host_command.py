@@ -148,7 +148,7 @@ class HostCommander:
 
     # ---- receiving ----------------------------------------------------------------------------------------
 
-    def _observe(self, m: can.Message) -> FirmwareStatus | FirmwareAuth | None:
+    def observe(self, m: can.Message) -> FirmwareStatus | FirmwareAuth | None:
         """A received frame: FW_AUTH resynchronises the freshness; returns what it decoded (None: another)."""
         if m.is_error_frame or len(m.data) != 8:
             return None
@@ -183,7 +183,7 @@ class HostCommander:
             m = self.bus.recv(timeout=left)
             if m is None:
                 continue
-            got = self._observe(m)
+            got = self.observe(m)
             if got is None or (after is not None and m.timestamp < after):
                 continue
             yield got
@@ -191,7 +191,7 @@ class HostCommander:
     def drain(self) -> None:
         """Hears every frame already received (FW_AUTH, FW_STATUS), without waiting."""
         while (m := self.bus.recv(timeout=0)) is not None:
-            self._observe(m)
+            self.observe(m)
 
     def wait_status(self, timeout_s: float, after: float | None = None) -> FirmwareStatus | None:
         """The next FW_STATUS (received after `after`, a python-can timestamp), or None on timeout; the

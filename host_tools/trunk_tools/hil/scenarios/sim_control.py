@@ -47,11 +47,13 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     def mark() -> None:
         seen["from"] = len(host.status_seen)  # what came before is no answer to what is sent next
 
-    def await_status(what: str, pred):
+    def await_status(what: str, pred, each=None):
         end = time.monotonic() + timeout_s
         while time.monotonic() < end and twin.alive():
             host.pump(10)
             host.read_fw_frames()
+            if each is not None:
+                each()
             while seen["from"] < len(host.status_seen):
                 st = host.status_seen[seen["from"]]
                 seen["from"] += 1
@@ -65,13 +67,30 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     def one_run(stop_at_t_s: float | None) -> bool:
         mark()
         publish("start")
-        if not await_status("waiting_start", lambda st: st.state == "waiting_start"):
+        first = not result["runs"]
+        # The first run: armed while the twin settles (HostScript.arm_if_ready), the START at t = 0.
+        if not await_status("waiting_start", lambda st: st.state == "waiting_start",
+                            each=host.arm_if_ready if first else None):
             return False
-        if result["runs"]:  # the firmware ended the last run in Hold, Done or Fault: back to Idle first
-            for command in ("abort", "reset"):
+        if first:
+            end = time.monotonic() + timeout_s
+            while not host.start_ready() and time.monotonic() < end:
+                host.pump(10)
+                host.read_fw_frames()
+                host.arm_if_ready()
+            if not host.start_ready():
+                notes.append("the firmware never armed (FW_AUTH.Armed after the host's ARM)")
+                return False
+            host.send_start(start)
+        else:
+            # The firmware ended the last run in Hold, Done or Fault: back to Idle first. The twin waits at
+            # t = 0 (no SYNC: a lockstep firmware does not step), so the firmware takes these in one step,
+            # in order: Abort, Arm (in Fault: for a ResetFaults), ResetFaults, Arm (in Idle), Start, each
+            # authenticated one with its HOST_AUTH (its freshness the next of this boot's).
+            for command in ("abort", "arm", "reset", "arm"):
                 host.commander.send(command)
                 time.sleep(0.05)
-        host.commander.send("start", k_low=start["k_low"], ts=start["ts"], k_high=start["k_high"])
+            host.send_start(start)
         if stop_at_t_s is not None:
             if not await_status(f"t >= {stop_at_t_s}", lambda st: st.state == "running" and st.t_s >= stop_at_t_s):
                 return False

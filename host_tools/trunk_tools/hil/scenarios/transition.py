@@ -77,7 +77,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
             # Not lcm-logger: its 30-message queue drops a backlog silently (tests/test_lcm_record.py).
             procs.append(Proc("lcm-record", [str(bins["lcm_record"]), str(out / "lcm.log")], out))
         t_host = time.monotonic()
-        host = HostScript(twin_iface, build, want_t=kill is not None)
+        host = HostScript(twin_iface, build, want_t=kill is not None, time_scale=time_scale_of(sc.get("fw_args", [])))
         result["host_init_s"] = time.monotonic() - t_host
         turns = ["--lockstep-turns"] if faults and mode == "lockstep" else []
         twin_turn_args = list(turns)
@@ -110,12 +110,13 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                 break
             host.pump(10)
             host.read_fw_frames()
+            if not started:
+                host.arm_if_ready()  # while the twin settles: the START's time stays the twin's t = 0
             st = host.latest_status
             reporter.update(st)
-            if not started and st is not None and st.state == "waiting_start":
-                answer_t = time.time()
-                host.commander.send("start", k_low=start["k_low"], ts=start["ts"], k_high=start["k_high"])
-                result["host_start_sent_unix_s"] = answer_t
+            if not started and st is not None and st.state == "waiting_start" and host.start_ready():
+                result["host_arm_sent_unix_s"] = host.arm_sent_unix_s
+                result["host_start_sent_unix_s"] = host.send_start(start)
                 started = True
                 say(f"{result['scenario']}: START sent over CAN (K_low {start['k_low']:g}, Ts {start['ts']:g} s)")
             if kill and killed_at is None and host.twin_t_s is not None and host.twin_t_s >= kill["at_t_s"]:
@@ -139,7 +140,9 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         host.read_fw_frames()
         result["fw_exit"] = fw.stop(signal.SIGTERM) if fw.alive() else fw.p.returncode
         if not started:
-            notes.append("the twin never reported waiting_start: no START was sent")
+            notes.append("no START was sent: " + ("the firmware never armed (FW_AUTH.Armed after the host's ARM)"
+                                                  if st is not None and st.state == "waiting_start" else
+                                                  "the twin never reported waiting_start"))
     finally:
         if host is not None:
             host.close()
@@ -171,6 +174,11 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         result["bus"] = bus_figures(out / "candump.log", result["twin"])
     outputs.write_text(out / "result.json", json.dumps(result, indent=1))
     return result
+
+
+def time_scale_of(fw_args: list[str]) -> float:
+    """The firmware's --time-scale (a real-time run in the emulated machine), else 1."""
+    return float(fw_args[fw_args.index("--time-scale") + 1]) if "--time-scale" in fw_args else 1.0
 
 
 def gateway_args(twin_args: list[str]) -> list[str]:
