@@ -14,7 +14,42 @@ import threading
 import time
 from typing import Callable, Iterable, Iterator
 
+from .grid import SweepError
 from .native import run_chunk
+
+# Where a secured cluster's certificates go in dask's configuration (~/.config/dask/*.yaml, or the
+# DASK_DISTRIBUTED__COMM__TLS__* environment variables): README "Sweeps on a secured Dask cluster".
+TLS_KEYS = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert", "distributed.comm.tls.client.key")
+TLS_FIX = ("give the client its certificates in dask's configuration: distributed.comm.tls.ca-file, "
+           "distributed.comm.tls.client.cert and distributed.comm.tls.client.key (e.g. "
+           "DASK_DISTRIBUTED__COMM__TLS__CA_FILE=ca.pem ...; README: a secured Dask cluster)")
+
+
+def tls_configured() -> bool:
+    """Whether dask's configuration gives this client a CA and a certificate for TLS."""
+    import dask.config
+    return all(dask.config.get(k, None) for k in (TLS_KEYS[0], TLS_KEYS[1]))
+
+
+def connect(scheduler: str):
+    """A distributed Client of the scheduler, with the security dask's configuration gives; SweepError (one
+    line) where TLS is required and the client has no certificates, or the connection fails."""
+    from distributed import Client
+    from distributed.security import Security
+    if scheduler.startswith("tls://") and not tls_configured():
+        raise SweepError(f"the scheduler {scheduler} requires TLS and this client has no certificates: {TLS_FIX}")
+    try:
+        return Client(scheduler, timeout="20s", security=Security() if scheduler.startswith("tls://") else None)
+    except TypeError as e:  # dask's own words for missing certificates: "TLS expects a `ssl_context` ..."
+        if "ssl_context" in str(e):
+            raise SweepError(f"the scheduler {scheduler} requires TLS and this client has no certificates: "
+                             f"{TLS_FIX}") from None
+        raise
+    except (OSError, ValueError) as e:
+        hint = ("; a secured scheduler's address is tls://HOST:PORT, with certificates (README: a secured Dask "
+                "cluster)" if scheduler.startswith("tcp://") else "")
+        first = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise SweepError(f"cannot connect to the Dask scheduler {scheduler}: {first}{hint}") from None
 
 
 def _exit_with_parent(parent_pid: int) -> None:
@@ -65,7 +100,7 @@ class DaskPool:
         self._cluster = None
         if scheduler:
             self.name = f"Dask scheduler {scheduler}"
-            self._client = Client(scheduler, timeout="20s")
+            self._client = connect(scheduler)
         else:
             self.name = "Dask LocalCluster"
             # The dashboard on Dask's usual port (another free one if taken), its address on stderr.
