@@ -4,9 +4,9 @@ real trunk-twin answers it in the HIL suite's sim-control scenario)."""
 from __future__ import annotations
 
 import json
-
 import math
 import threading
+from pathlib import Path
 
 import lcm
 import pytest
@@ -117,3 +117,14 @@ def test_cli_reports_the_twins_answer(capsys, build_dir, types):
     finally:
         done.set()
         t.join()
+
+
+def test_the_sessions_lcm_stays_on_the_host():
+    """Issue 20: sim control answers only on the host: LCM's multicast with ttl 0 (its datagrams are not
+    routed off the machine), as the README says."""
+    from urllib.parse import parse_qs, urlparse
+    from trunk_tools.hil.lcm_link import SESSION_URL
+    url = urlparse(SESSION_URL)
+    assert url.scheme == "udpm" and parse_qs(url.query)["ttl"] == ["0"]
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert "udpm://239.255.76.67:7667?ttl=0" in readme and SESSION_URL.startswith("udpm://239.255.76.67:7667?ttl=0")
