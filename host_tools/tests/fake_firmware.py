@@ -14,7 +14,7 @@ import time
 import can
 
 from trunk_can_protocol import dbc as dbc_mod, secoc
-from trunk_can_protocol.e2e import E2EStatus, Receiver, protect  # noqa: F401  (protect: for the tests)
+from trunk_can_protocol.e2e import E2EStatus, Receiver
 from trunk_tools.bus.host_command import encode_host_cmd
 
 DB = dbc_mod.load_db()

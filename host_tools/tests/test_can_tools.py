@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 import random
-import threading
+import time
 import uuid
 
 import can
@@ -110,6 +110,7 @@ def test_can_command_cli_prints_the_answer_and_sets_its_exit_status(capsys):
         assert can_command.main(["-i", "virtual", "-c", chan, "--test-key", "start", "--kp", "200", "--ts", "0.15"]) == 0
         assert "start: accepted; firmware state Running" in capsys.readouterr().out
         fw.state = "Idle"
+        time.sleep(0.15)  # another process: the firmware's minimum interval since the last start is its to keep
         assert can_command.main(["-i", "virtual", "-c", chan, "--timeout", "0.5", "--test-key", "start", "--kp", "200",
                                  "--ts", "0.005"]) == 1  # the (stand-in) firmware refuses Ts < 0.01 s
         assert "refused: TsOutOfRange" in capsys.readouterr().out
