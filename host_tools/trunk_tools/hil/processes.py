@@ -107,3 +107,10 @@ def read_json(path: Path) -> dict | None:
     except (OSError, ValueError):
         return None
 
+
+
+def fw_key_args(sc: dict) -> list[str]:
+    """trunk-fw's key: the published test key (a simulated robot; HostScript signs with it), unless the
+    scenario gives its own --key-file / --test-key in fw_args."""
+    given = sc.get("fw_args", [])
+    return [] if "--key-file" in given or "--test-key" in given else ["--test-key"]

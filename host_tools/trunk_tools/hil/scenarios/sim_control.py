@@ -16,7 +16,7 @@ from ... import outputs
 from .. import sim_control
 from ..host_script import HostScript
 from ..lcm_link import CONTROL_CHANNEL
-from ..processes import Proc, binaries, read_json
+from ..processes import Proc, binaries, fw_key_args, read_json
 from .transition import run_sil
 
 
@@ -109,7 +109,7 @@ def run_sim_control_scenario(sc: dict, build: Path, iface: str) -> dict:
     try:
         host = HostScript(iface, build, want_t=False)
         fw = Proc("trunk-fw", [str(bins["fw"]), "--iface", iface, "--lockstep", "--status-file",
-                               str(out / "fw_status.json"), *sc.get("fw_args", [])], out)
+                               str(out / "fw_status.json"), *fw_key_args(sc), *sc.get("fw_args", [])], out)
         procs.append(fw)
         time.sleep(0.2)
         twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", iface, "--lockstep", "--wait-sim-control",

@@ -29,7 +29,7 @@ from ... import outputs
 from ...protocol.candump_log import CandumpError, measured_load, read_candump
 from ...sim import trunk_sim
 from ..host_script import HostScript, session_db
-from ..processes import Proc, binaries, read_json, udp_counters, wait_drained
+from ..processes import Proc, binaries, fw_key_args, read_json, udp_counters, wait_drained
 from ..progress import StatusReporter, say
 from ..vcan import candump_buffer_args
 from ..vm import EMULATED_ENV
@@ -93,7 +93,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                                                    *gateway_args(sc.get("twin_args", [])), *fault_args], out)
             procs.append(gateway)
         fw = Proc("trunk-fw", [str(bins["fw"]), "--iface", fw_iface, *(turns or [f"--{mode}"]), "--status-file",
-                               str(out / "fw_status.json"), *sc.get("fw_args", [])], out)
+                               str(out / "fw_status.json"), *fw_key_args(sc), *sc.get("fw_args", [])], out)
         procs.append(fw)
         time.sleep(0.2)  # recorders, the gateway and the firmware up before the robot
         twin = Proc("trunk-twin", [str(bins["twin"]), "--iface", twin_iface, f"--{mode}", *twin_turn_args, "--result",
