@@ -20,12 +20,20 @@ void BusObserver::on_frame(const fw::CanFrame& f, int64_t now_us) {
     }
     trunk_can_host_cmd_t c{};
     trunk_can_host_cmd_unpack(&c, f.data, f.dlc);
+    start_awaits_auth_ = false;
     if (c.command == TRUNK_CAN_HOST_CMD_COMMAND_START_CHOICE) {
-      start_seen_ = true;
-      status_after_start_ = false;
+      start_awaits_auth_ = true;
       start_.k_low_Nm_rad = static_cast<double>(trunk_can_host_cmd_k_low_decode(c.k_low));
       start_.ts_s = static_cast<double>(trunk_can_host_cmd_ts_decode(c.ts));
       start_.k_high_Nm_rad = static_cast<double>(trunk_can_host_cmd_k_high_decode(c.k_high));
+    }
+  } else if (f.id == meta::kHostAuth.frame_id && f.dlc == meta::kHostAuth.dlc) {
+    // The START counts once its authenticator is on the bus, as the firmware applies it (the twin holds no
+    // key: the firmware's FW_STATUS tells whether it verified).
+    if (start_awaits_auth_) {
+      start_awaits_auth_ = false;
+      start_seen_ = true;
+      status_after_start_ = false;
     }
   } else if (f.id == meta::kFwStatus.frame_id && f.dlc == meta::kFwStatus.dlc) {
     trunk_can_fw_status_t s{};

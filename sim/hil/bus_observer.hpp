@@ -1,5 +1,5 @@
 // What the HIL twin learns from the bus as a participant, besides its own commands: the host's
-// HOST_CMD (a START is the lockstep trigger of t = 0), the firmware's FW_STATUS and HB_FW, and the
+// HOST_CMD (a START, once its HOST_AUTH follows, is the lockstep trigger of t = 0), the firmware's FW_STATUS and HB_FW, and the
 // arrival of each cycle's HIP_CMD / WINCH_CMD (late and missing frames, response time).
 //
 // Cycle accounting: begin_cycle(t_sync_us) at each SYNC the twin sends; end_cycle() closes it:
@@ -28,7 +28,7 @@ class BusObserver {
   void begin_cycle(int64_t t_sync_us);
   void end_cycle();
 
-  // HOST_CMD Start with a valid CRC, seen since the last clear_start().
+  // HOST_CMD Start with a valid CRC and the HOST_AUTH right after it, seen since the last clear_start().
   bool start_seen() const { return start_seen_; }
   const HostStart& start() const { return start_; }
   void clear_start() { start_seen_ = false; status_after_start_ = false; }
@@ -54,6 +54,7 @@ class BusObserver {
 
  private:
   bool start_seen_ = false;
+  bool start_awaits_auth_ = false;  // a START HOST_CMD, its HOST_AUTH not yet seen
   bool status_after_start_ = false;
   HostStart start_{};
   uint8_t fw_state_ = 0, fw_cmd_result_ = 0;

@@ -31,6 +31,24 @@ fw::CanFrame fw_status(uint8_t state, uint8_t result) {
   return f;
 }
 
+fw::CanFrame host_auth() {
+  fw::CanFrame f{};
+  f.id = meta::kHostAuth.frame_id;
+  f.dlc = meta::kHostAuth.dlc;
+  return f;
+}
+
+TEST(BusObserver, AStartWithoutItsAuthenticatorOrWithAnotherCommandBetweenIsNoStart) {
+  BusObserver o;
+  fw::CanFrame start{}, none{};
+  ASSERT_TRUE(make_host_command({HostCommand::Start, 200.0, 0.15, 5000.0}, 0, start));
+  ASSERT_TRUE(make_host_command({HostCommand::None}, 1, none));
+  o.on_frame(start, 0);
+  o.on_frame(none, 0);
+  o.on_frame(host_auth(), 0);  // the None's place: not the START's authenticator
+  EXPECT_FALSE(o.start_seen());
+}
+
 TEST(BusObserver, DecodesTheHostStartAndIgnoresACorruptedOne) {
   BusObserver o;
   fw::CanFrame f{};
@@ -41,6 +59,8 @@ TEST(BusObserver, DecodesTheHostStartAndIgnoresACorruptedOne) {
   EXPECT_FALSE(o.start_seen());
   EXPECT_EQ(o.host_cmd_bad_crc(), 1u);
   o.on_frame(f, 0);
+  EXPECT_FALSE(o.start_seen());  // not before its HOST_AUTH: the firmware applies it only then
+  o.on_frame(host_auth(), 0);
   ASSERT_TRUE(o.start_seen());
   EXPECT_NEAR(o.start().k_low_Nm_rad, 200.0, 1e-3);
   EXPECT_NEAR(o.start().ts_s, 0.15, 1e-6);
@@ -62,6 +82,7 @@ TEST(BusObserver, StatusCountsAsAnswerOnlyAfterTheStart) {
   fw::CanFrame start{};
   ASSERT_TRUE(make_host_command({HostCommand::Start, 200.0, 0.15, 5000.0}, 0, start));
   o.on_frame(start, 1);
+  o.on_frame(host_auth(), 1);
   EXPECT_FALSE(o.status_after_start());
   o.on_frame(fw_status(TRUNK_CAN_FW_STATUS_STATE_RUNNING_CHOICE, TRUNK_CAN_FW_STATUS_CMD_RESULT_ACCEPTED_CHOICE), 2);
   EXPECT_TRUE(o.status_after_start());

@@ -12,8 +12,9 @@
 
 namespace trunk::sim {
 
-SimControlServer::SimControlServer(LcmLink* lcm, int can_fd, HilMode mode, const fw::LinuxClock& clock)
-    : lcm_(lcm), can_fd_(can_fd), mode_(mode), clock_(clock) {}
+SimControlServer::SimControlServer(LcmLink* lcm, int can_fd, HilMode mode, const fw::LinuxClock& clock,
+                                   bool accepts_control)
+    : lcm_(lcm), can_fd_(can_fd), mode_(mode), clock_(clock), accepts_control_(accepts_control) {}
 
 void SimControlServer::publish_status() {
   status_sent_us_ = now();
@@ -40,6 +41,11 @@ void SimControlServer::status(const std::string& state, const std::string& messa
 void SimControlServer::handle_control() {
   if (!lcm_) return;
   for (const trunk_lcm::lcmt_sim_control& c : lcm_->take_control(0)) {
+    if (!accepts_control_) {
+      if (!told_ignored_) status(state_, "sim control ignored: this twin was started without --wait-sim-control");
+      told_ignored_ = true;
+      continue;
+    }
     if (c.command == trunk_lcm::lcmt_sim_control::STOP) {
       if (in_run_) stop_requested_ = true;
     } else if (c.command == trunk_lcm::lcmt_sim_control::RESET) {

@@ -21,8 +21,10 @@ inline constexpr int64_t kStatusPeriod_us = 100000;  // TRUNK_HIL_STATUS while n
 
 class SimControlServer {
  public:
-  // lcm: null without LCM. can_fd: the CAN socket, whose frames also end wait_io().
-  SimControlServer(LcmLink* lcm, int can_fd, HilMode mode, const fw::LinuxClock& clock);
+  // lcm: null without LCM. can_fd: the CAN socket, whose frames also end wait_io(). accepts_control: the
+  // twin was started with --wait-sim-control; without it every sim-control command is ignored (said once
+  // in the status), STOP included: a twin nobody asked to be remote-controlled is not.
+  SimControlServer(LcmLink* lcm, int can_fd, HilMode mode, const fw::LinuxClock& clock, bool accepts_control);
 
   // The session's state ("idle", "settling", "waiting_start", "running", "finished", "stopped",
   // "failed") and a message; printed when either changed, published always.
@@ -54,6 +56,8 @@ class SimControlServer {
   const fw::LinuxClock& clock_;
   const TwinCycle* run_ = nullptr;
   bool in_run_ = false;
+  bool accepts_control_;
+  bool told_ignored_ = false;
   bool stop_requested_ = false;
   std::optional<trunk_lcm::lcmt_sim_control> pending_reset_;
   bool pending_start_ = false;

@@ -84,7 +84,7 @@ struct TwinSession::Impl {
         return 2;
       }
     }
-    server = std::make_unique<SimControlServer>(lcm.get(), can.fd(), opt.mode, clock);
+    server = std::make_unique<SimControlServer>(lcm.get(), can.fd(), opt.mode, clock, opt.wait_sim_control);
     TwinConfig config = opt.twin;
     int exit_code = 0;
     do {
