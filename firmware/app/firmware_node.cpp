@@ -296,9 +296,11 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
   trunk_can_host_cmd_t c;
   trunk_can_host_cmd_unpack(&c, frame.data, frame.dlc);
   ++telemetry_.host_commands;
-  status_due_ = true;
-  auth_status_due_ = true;
-  if (c.command == TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE) return;  // a status request: the last result stands
+  if (c.command == TRUNK_CAN_HOST_CMD_COMMAND_NONE_CHOICE) {  // a status request: the last result stands
+    status_due_ = true;
+    auth_status_due_ = true;
+    return;
+  }
   if (c.command == TRUNK_CAN_HOST_CMD_COMMAND_ABORT_CHOICE) {
     // Never authenticated, always applied: anyone may stop the robot.
     if (pending_cmd_) resolve_pending(CmdResult::AuthMissing);
@@ -340,11 +342,9 @@ void FirmwareNode::handle_host_command(const CanFrame& frame) {
 }
 
 void FirmwareNode::handle_host_auth(const CanFrame& frame) {
-  status_due_ = true;
-  auth_status_due_ = true;
   const uint32_t window = core_.config().auth_pair_window_cycles;
   if (!pending_cmd_ && refused_cmd_waiting_ && telemetry_.cycle - refused_cmd_cycle_ < window) {
-    refused_cmd_waiting_ = false;
+    refused_cmd_waiting_ = false;  // its command's TooFast stands (reported already)
     return;
   }
   refused_cmd_waiting_ = false;
@@ -427,12 +427,13 @@ void FirmwareNode::resolve_pending(CmdResult result) {
   pending_cmd_ = false;
   authenticator_.note_missing();
   ++telemetry_.auth.missing;
-  status_due_ = true;
-  auth_status_due_ = true;
   finish_command(result);
 }
 
 void FirmwareNode::finish_command(CmdResult result) {
+  // FW_STATUS (and FW_AUTH) at the next step: a command waiting for its HOST_AUTH has no result yet.
+  status_due_ = true;
+  auth_status_due_ = true;
   telemetry_.last_cmd_result = result;
   telemetry_.state = core_.state();
   telemetry_.fault_flags = fault_flags_reported();

@@ -39,6 +39,7 @@ import ecosystem_live
 
 START = {"k_low": 200.0, "ts": 0.15, "k_high": 5000.0}
 SHORT = ["--settle", "0.5", "--hold", "1.0"]
+ATTACK_SHORT = ["--settle", "1.0", "--hold", "0.5"]  # the attacks take a few hundred cycles of the settling
 RT_SHORT = ["--settle", "0.5", "--hold", "0.3"]  # real time in the VM runs 60x slower: 2000 cycles, 2 min
 DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
 PERIOD_S = 0.001
@@ -95,6 +96,11 @@ def session(build_dir):
         {"name": "socketcan_tests", "kind": "command",
          "cmd": [str(build_dir / "firmware/hal/trunk_fw_hal_test"), "--gtest_filter=*Vcan0*",
                  "--gtest_output=json:{out}/gtest.json"]},
+        # Issue 20's attacks while the twin settles (hil/attacks.py), then the operator's run, then its own Arm and
+        # Start replayed; an arming window of 50 cycles for the lapsed-arming attack.
+        {"name": "attacks", "mode": "lockstep", "twin_args": ["--model", "A", "--ts", "0.15", *ATTACK_SHORT],
+         "fw_args": [*fw_args, "--arm-window-s", "0.05"], "attacks": True,
+         "sil_args": ["--model", "A", "--kp", "200", "--ts", "0.15", *ATTACK_SHORT]},
         {"name": "sim_control", "kind": "sim_control", "twin_args": ["--model", "A", "--ts", "0.3"],
          "fw_args": fw_args, "bad_reset": {"ts_s": 0.1234}, "reset": SIM_RESET, "stop_at_t_s": 0.05,
          "sil_args": ["--model", "B", "--kp", "200", "--ts", "0.15", "--kd", "10", *SHORT]},
@@ -245,6 +251,23 @@ def test_firmware_stopped_mid_transition_drive_falls_back_to_its_damping_and_run
     assert len(after) > 0 and all(abs(x) <= 1400.0 + 1e-6 for x in after)
     # The run went on to its end (the robot on the drive's damping), it did not hang.
     assert twin["outcome"] != "running"
+
+
+def test_every_attack_is_refused_the_robot_stays_idle_and_the_operators_run_is_sils(session):
+    # A START without Arm, without its authenticator, a forged MAC, a second host's key, a START after the
+    # arming lapsed, a recording of another boot; after the run, the operator's own Arm and Start replayed.
+    from trunk_tools.hil.attacks import ATTACKS, REPLAY_SAME_BOOT
+    r = session["results"]["attacks"]
+    got = [(a["attack"], a["result"]) for a in r["attacks"]]
+    assert got == [*ATTACKS, REPLAY_SAME_BOOT], r["attacks"]
+    for a in r["attacks"][:-1]:
+        assert a["state"] == "Idle" and a["armed"] is False, a  # refused, nothing applied, nothing armed
+    assert r["attacks"][-1]["state"] == "Hold"  # the replay after the run moved nothing either
+    twin, sil = r["twin"], r["sil"]
+    assert twin["hil_ok"], twin["hil_failure"]
+    assert twin["trajectory_sha256"] == sil["trajectory_sha256"] and twin["outcome"] == "success"
+    auth = r["fw"]["auth"]
+    assert auth["failed"] == 3 and auth["stale"] >= 1 and auth["missing"] >= 1 and auth["test_key"] is True
 
 
 def test_twin_stopped_firmware_enters_fault_and_says_so(session):

@@ -13,6 +13,9 @@ namespace {
 // Waits at t = 0 for the host's START (frames are observed, not given to the nodes).
 bool wait_for_start(HilRun& run) {
   HilReport& r = run.report;
+  // Only a START sent to this wait counts: one seen while settling (an attacker's, refused by the firmware)
+  // is no trigger of t = 0.
+  run.observer.clear_start();
   run.server.status("waiting_start", "send HOST_CMD Start on " + run.opt.iface);
   const int64_t t0 = run.now();
   const auto deadline = t0 + static_cast<int64_t>(run.opt.start_timeout_s * 1e6);

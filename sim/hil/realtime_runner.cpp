@@ -52,6 +52,7 @@ void run_realtime(HilRun& run) {
       if (!holding) {
         holding = true;
         hold_since = tb;
+        run.observer.clear_start();  // only a START sent to this wait counts (as in lockstep)
         run.server.status("waiting_start", "send HOST_CMD Start on " + run.opt.iface);
       }
       if (run.observer.start_seen()) {

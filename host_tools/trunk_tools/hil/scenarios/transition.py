@@ -7,7 +7,8 @@ bus load), OUT/candump.log and OUT/lcm.log when recorded, and the nodes' stderr.
 SCENARIO: {"name": str, "out": DIR, "mode": "lockstep"|"realtime", "twin_args": [...], "fw_args": [...],
            "start": {"k_low": .., "ts": .., "k_high": ..}, "record": bool, "sil_args": [...] | null,
            "kill": null | {"node": "fw"|"twin", "at_t_s": t, "after_s": s}, "timeout_s": s,
-           "faults": [SPEC, ...] (optional), "twin_iface": "vcan1" (with faults)}
+           "faults": [SPEC, ...] (optional), "twin_iface": "vcan1" (with faults),
+           "attacks": bool (optional: hil/attacks.py's attacks while the twin settles, a replay after the run)}
 
 With faults (lockstep or real time): the fault gateway (trunk-fault-gateway) joins the firmware's bus
 (iface) to the twin's (twin_iface), where the twin, the host and the recorders are; candump.log records the
@@ -28,6 +29,7 @@ from trunk_can_protocol import dbc as dbc_mod
 from ... import outputs
 from ...protocol.candump_log import CandumpError, measured_load, read_candump
 from ...sim import trunk_sim
+from ..attacks import Attacker, RecordingBus, operator_frames, replay_same_boot
 from ..host_script import HostScript, session_db
 from ..processes import Proc, binaries, fw_key_args, read_json, udp_counters, wait_drained
 from ..progress import StatusReporter, say
@@ -79,6 +81,9 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
         t_host = time.monotonic()
         host = HostScript(twin_iface, build, want_t=kill is not None, time_scale=time_scale_of(sc.get("fw_args", [])))
         result["host_init_s"] = time.monotonic() - t_host
+        attacker = Attacker(host, start) if sc.get("attacks") else None
+        if attacker is not None:
+            host.commander.bus = RecordingBus(host.commander.bus)
         turns = ["--lockstep-turns"] if faults and mode == "lockstep" else []
         twin_turn_args = list(turns)
         wait_ms = lockstep_wait_ms(turns=bool(turns), emulated=bool(os.environ.get(EMULATED_ENV)))
@@ -100,6 +105,7 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                                    str(out / "twin.json"), *fault_args, *sc.get("twin_args", [])], out)
         procs.append(twin)
         started = False
+        attacks_end = 0
         killed_at = None
         reporter = StatusReporter(result["scenario"])
         deadline = time.monotonic() + timeout_s
@@ -110,7 +116,11 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                 break
             host.pump(10)
             host.read_fw_frames()
-            if not started:
+            if not started and attacker is not None and not attacker.done:
+                attacker.step()  # the attacks first, while the twin settles; the operator arms after them
+                if attacker.done:
+                    attacks_end = len(host.commander.bus.sent)
+            elif not started:
                 host.arm_if_ready()  # while the twin settles: the START's time stays the twin's t = 0
             st = host.latest_status
             reporter.update(st)
@@ -138,6 +148,10 @@ def run_transition_scenario(sc: dict, build: Path, iface: str) -> dict:
                 host.read_fw_frames()
                 time.sleep(0.02)
         host.read_fw_frames()
+        if attacker is not None:
+            result["attacks"] = attacker.results
+            if started and fw.alive():  # the operator's own Arm and Start of this boot, replayed
+                result["attacks"].append(replay_same_boot(host, operator_frames(host.commander, attacks_end)))
         result["fw_exit"] = fw.stop(signal.SIGTERM) if fw.alive() else fw.p.returncode
         if not started:
             notes.append("no START was sent: " + ("the firmware never armed (FW_AUTH.Armed after the host's ARM)"
