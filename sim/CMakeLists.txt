@@ -9,6 +9,7 @@ add_library(trunk_sim STATIC
   contact_model.cpp
   implicit_contact_solver.cpp
   robot_multibody.cpp
+  robot_parameters.cpp
   robot_spec.cpp
   run_monitor.cpp
   sha256.cpp

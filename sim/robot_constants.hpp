@@ -74,6 +74,15 @@ inline constexpr double kCalibrationStiffness_Nm_rad[2] = {
     static_cast<double>(fw::kDefaultCalibrationStiffness_Nm_per_rad[1])};
 inline constexpr double kTensionTau_s = 0.0;  // [choice] winch first-order lag; 0 = ideal (the article)
 
+// ---- A physical trunk's deviations from the model (robot_parameters.hpp), model.md's ideal by default -----
+// Each default leaves the twin's floating-point operations as they are: a scale of 1 is never applied, a
+// zero delay or lag is skipped (the invariant runs pin this).
+inline constexpr double kDiscStiffnessScale = 1.0;  // the real discs' Kp = scale * calibration(T)
+inline constexpr double kHipDriveDelay_s = 0.0;     // the drive's dead time, whole control cycles
+inline constexpr double kHipDriveTau_s = 0.0;       // its current loop's first-order lag; 0 = ideal
+inline constexpr double kHipTorqueScale = 1.0;      // its torque constant's error: torque = scale * command
+inline constexpr double kHipEncoderOffset_rad = 0.0;  // the hip encoder reads the angle plus this
+
 // The hip drive's fallback, as a physical drive would be configured (beyond model.md): the damping of its
 // quick stop on its command timeout, in its fault state or when commanded (HIP_CMD QuickStop), and the
 // standstill at which it then turns its power stage off (the dynamic brake goes on damping any motion).

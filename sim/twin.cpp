@@ -99,11 +99,19 @@ void Twin::physics_step(double t_s, double dt_s, double stiffness) {
   // The drive's damping quick stop: its own fast loop on its rate, at every physics step (explicit: D dt
   // stays far below the hip's inertia), saturated at the torque the drive can give.
   double hip_torque_applied_Nm = hip_torque_Nm_;
+  if (!hip_drive_ideal_) {  // hip_drive_response.hpp: the delayed command through the lag, then the scale
+    hip_drive_torque_Nm_ = hip_command_Nm_ + (hip_drive_torque_Nm_ - hip_command_Nm_) * hip_drive_decay_;
+    hip_torque_applied_Nm = hip_drive_torque_Nm_;
+  }
   if (hip_damping_Nms_rad_ > 0.0) {
     const double damping_Nm = std::clamp(-hip_damping_Nms_rad_ * (k.omega[1] - k.omega[0]), -hip_damping_limit_Nm_,
                                          hip_damping_limit_Nm_);
     hip_torque_applied_Nm += damping_Nm;
     hip_damping_torque_sum_Nm_ += damping_Nm;
+  }
+  if (!hip_drive_ideal_) {
+    hip_torque_applied_Nm *= config_.hip_drive.torque_scale;
+    hip_applied_sum_Nm_ += hip_torque_applied_Nm;
   }
   mb_->getLink(1).m_jointTorque[0] = hip_torque_applied_Nm;
   for (size_t i = 0; i + 1 < n_links_; ++i) mb_->getLink(static_cast<int>(i) + 2).m_jointTorque[0] = joint_torque_[i];
@@ -177,6 +185,14 @@ void Twin::step_cycle(const CycleInputs& in) {
   }
   maybe_hash_initial();
   hip_torque_Nm_ = in.hip_torque_Nm;
+  if (!hip_drive_ideal_) {
+    hip_command_Nm_ = in.hip_torque_Nm;
+    if (!hip_delay_line_.empty()) {  // the command of delay_cycles ago comes out, this one goes in
+      std::swap(hip_command_Nm_, hip_delay_line_[hip_delay_head_]);
+      hip_delay_head_ = (hip_delay_head_ + 1) % hip_delay_line_.size();
+    }
+    hip_applied_sum_Nm_ = 0.0;
+  }
   if (!(in.hip_damping_limit_Nm > 0.0)) throw std::invalid_argument("hip damping limit must be > 0");
   hip_damping_Nms_rad_ = in.hip_damping_Nms_rad;
   hip_damping_limit_Nm_ = in.hip_damping_limit_Nm;
@@ -198,18 +214,23 @@ void Twin::step_cycle(const CycleInputs& in) {
   const double dt = config_.control_period_s / n;
   const double t0 = time_s();
   const WinchLag winch(config_.tension_tau_s, dt);
+  hip_drive_decay_ = WinchLag(config_.hip_drive.tau_s, dt).decay();  // the same exact first-order step
   for (int j = 0; j < n; ++j) {
     const double t = t0 + j * dt;
     if (support_active_ && config_.remove_support_at_ts && in.support_release && t >= config_.ts_s - kTimeTolerance_s) {
       support_active_ = false;
     }
     tension_N_ = winch.step(tension_N_, tension_command_N_);
-    stiffness_now_ = config_.calibration.stiffness_Nm_rad(tension_N_);
+    stiffness_now_ = disc_stiffness_Nm_rad(tension_N_);
     physics_step(t, dt, stiffness_now_);
   }
   // What the drive applied over the cycle (the sensors' and the trace's hip torque); without damping the
   // command itself, bit for bit.
-  if (hip_damping_Nms_rad_ > 0.0) hip_torque_Nm_ += hip_damping_torque_sum_Nm_ / n;
+  if (!hip_drive_ideal_) {
+    hip_torque_Nm_ = hip_applied_sum_Nm_ / n;
+  } else if (hip_damping_Nms_rad_ > 0.0) {
+    hip_torque_Nm_ += hip_damping_torque_sum_Nm_ / n;
+  }
   ++cycle_;
   monitor_.count_cycle();
   update_sensors();
@@ -281,8 +302,13 @@ RunResult Twin::result() const {
   return r;
 }
 
+double Twin::disc_stiffness_Nm_rad(double tension_N) const {
+  const double k = config_.calibration.stiffness_Nm_rad(tension_N);
+  return config_.disc_stiffness_scale == 1.0 ? k : config_.disc_stiffness_scale * k;
+}
+
 void Twin::physics_step_for_benchmark() {
-  stiffness_now_ = config_.calibration.stiffness_Nm_rad(tension_N_);
+  stiffness_now_ = disc_stiffness_Nm_rad(tension_N_);
   physics_step(time_s(), support_active_ ? config_.dt_support_s : config_.dt_s, stiffness_now_);
 }
 

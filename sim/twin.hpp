@@ -150,6 +150,9 @@ struct TwinState {
   double tension_command_N = 0.0;
   bool tension_command_saturated = false;
   double hip_torque_Nm = 0.0;
+  std::vector<double> hip_delay_line;  // the drive's dead time: the commands still to come (hip_drive_response.hpp)
+  size_t hip_delay_head = 0;
+  double hip_drive_torque_Nm = 0.0;    // its lag's state
   bool support_active = false;
   int64_t upright_at_rest_since_cycle = -1;  // TwinConfig::decide_success_s: -1 = not holding
   bool decided = false;                      // ended early as a success
@@ -224,6 +227,8 @@ class Twin {
   double mechanical_energy_J(const Kinematics& k, double stiffness_Nm_rad) const;
   void check_decided_success(const Kinematics& k);  // TwinConfig::decide_success_s, at a cycle boundary
   void maybe_hash_initial();
+  // The discs' stiffness at `tension_N`: the calibration, times the real discs' scale when it is not 1.
+  double disc_stiffness_Nm_rad(double tension_N) const;
   MonitorConfig monitor_config() const;
 
   TwinConfig config_;
@@ -250,6 +255,15 @@ class Twin {
   double hip_damping_Nms_rad_ = 0.0;  // the cycle's drive damping
   double hip_damping_limit_Nm_ = 0.0;
   double hip_damping_torque_sum_Nm_ = 0.0;
+  // A drive that is not ideal (TwinConfig::hip_drive): the cycle's command after its dead time, the lag's
+  // torque, and the cycle's sum of what it applied (the sensor's mean).
+  bool hip_drive_ideal_ = true;
+  std::vector<double> hip_delay_line_;
+  size_t hip_delay_head_ = 0;
+  double hip_command_Nm_ = 0.0;
+  double hip_drive_torque_Nm_ = 0.0;
+  double hip_drive_decay_ = 0.0;
+  double hip_applied_sum_Nm_ = 0.0;
   bool support_active_ = false;
   RestClock rest_clock_;  // TwinConfig::decide_success_s
   bool decided_ = false;

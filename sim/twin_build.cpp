@@ -65,6 +65,8 @@ Twin::Twin(TwinConfig config) : config_(std::move(config)) {
   cycle_fx_sum_.assign(points_.size(), 0.0);
   cycle_fy_sum_.assign(points_.size(), 0.0);
   sensors_.link_pitch_rad.assign(n_links_, 0.0);
+  hip_drive_ideal_ = config_.hip_drive.ideal();
+  hip_delay_line_.assign(static_cast<size_t>(config_.hip_drive.delay_cycles(config_.control_period_s)), 0.0);
   sample_.reserve(trajectory_sample_size(n_links_));
   aba_ = std::make_unique<AbaScratch>();
   {

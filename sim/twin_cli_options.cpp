@@ -2,14 +2,19 @@
 
 #include <CLI/CLI.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+
+#include "robot_parameters.hpp"
 
 namespace trunk::sim {
 
@@ -91,36 +96,65 @@ CLI::Option* add_number_option(CLI::App& app, const std::string& name, const std
 }
 
 void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
-  auto number = [&app](const std::string& name, const std::string& value_name, double& target,
-                       const std::string& description) {
+  auto kind = [&st](const std::string& name, TwinOptionKind k) { st.kinds[name.substr(2)] = k; };
+  auto number = [&app, kind](const std::string& name, const std::string& value_name, double& target,
+                             const std::string& description) {
+    kind(name, TwinOptionKind::Number);
     return add_number_option(app, name, value_name, [&target](double v) { target = v; }, description)
         ->default_str(cli_number_text(target));
   };
-  auto text = [&app](const std::string& name, const std::string& value_name,
-                     std::function<void(const std::string&)> set, const std::string& description) {
+  // A physical parameter of robot_parameters.hpp: its help, and its range checked as it is given.
+  auto physical = [&app, kind](const std::string& name, const std::string& value_name, double& target) {
+    const RobotParameter& p = *find_robot_parameter(name.substr(2));
+    kind(name, TwinOptionKind::Number);
+    return add_number_option(app, name, value_name,
+                             [&target, &p](double v) {
+                               check_robot_parameter(p, v);
+                               target = v;
+                             },
+                             p.help)
+        ->default_str(cli_number_text(target));
+  };
+  auto text = [&app, kind](const std::string& name, const std::string& value_name,
+                           std::function<void(const std::string&)> set, const std::string& description) {
+    kind(name, TwinOptionKind::Text);
     return app.add_option_function<std::string>(name, std::move(set), description)->type_name(value_name);
   };
   auto list = [&](const std::string& name, const std::string& value_name, std::vector<double>& target,
                   const std::string& description) {
-    return text(name, value_name, [name, &target](const std::string& s) { target = parse_cli_list(name, s); },
-                description);
+    CLI::Option* o = text(name, value_name, [name, &target](const std::string& s) { target = parse_cli_list(name, s); },
+                          description);
+    kind(name, TwinOptionKind::List);
+    return o;
+  };
+  auto flag = [&app, kind](const std::string& name, std::function<void()> set, const std::string& description) {
+    kind(name, TwinOptionKind::Flag);
+    return app.add_flag_callback(name, std::move(set), description);
   };
 
   const std::string robot = "robot";
+  // Read by with_robot_file before parsing (so that the command line wins); here for the help only.
+  app.add_option_function<std::string>("--robot-file", [](const std::string&) {},
+                                       "a JSON object of these options without dashes, e.g.\n"
+                                       "{\"kd\": 12.5, \"contact-stiffness\": 2e4}; the command line wins")
+      ->type_name("FILE.json")
+      ->group(robot);
   text("--model", "NAME", [&st](const std::string& s) { st.model = s; }, "trunk preset A, B, C or rigid")
       ->default_str(st.model)
       ->group(robot);
   list("--links", "L1,L2,...", st.links_m, "a user trunk: link lengths in m from the hip (replaces --model)")
       ->group(robot);
   list("--masses", "M1,M2,...", st.masses_kg,
-       "its link masses in kg (default: " + cli_number_text(kTrunkMassPerLength_kg_m) + " kg/m times each length)")
+       "link masses in kg from the hip, 0.1..1000 each (default: the preset's,\nor " +
+           cli_number_text(kTrunkMassPerLength_kg_m) + " kg/m times each --links length)")
       ->group(robot);
-  number("--head-mass", "KG", st.head_mass_kg, "head point mass, kg")->group(robot);
-  app.add_flag_callback("--point-mass-links", [&st] { st.point_mass_links = true; },
+  physical("--head-mass", "KG", st.head_mass_kg)->group(robot);
+  flag("--point-mass-links", [&st] { st.point_mass_links = true; },
                         "trunk links without rotational inertia (point masses at their centres)")
       ->group(robot);
 
   const std::string trunk = "trunk and winch";
+  kind("--ts", TwinOptionKind::Number);
   add_number_option(app, "--ts", "TS", [&](double v) {
                       tw.ts_s = v;
                       st.have_ts = true;
@@ -128,15 +162,22 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
                     "transition time Ts in s, required (the support is removed at Ts,\n"
                     "the run ends at 8*Ts + hold)")
       ->group(trunk);
-  number("--kd", "KD", tw.trunk_damping_Nms_rad, "trunk joint damping, N.m.s/rad")->group(trunk);
-  number("--tension-tau", "TAU", tw.tension_tau_s, "winch first-order lag time constant in s (0: ideal)")->group(trunk);
+  physical("--kd", "KD", tw.trunk_damping_Nms_rad)->group(trunk);
+  physical("--tension-tau", "TAU", tw.tension_tau_s)->group(trunk);
+  physical("--disc-stiffness-scale", "S", tw.disc_stiffness_scale)->group(trunk);
+
+  const std::string hip = "hip drive and encoder";
+  physical("--hip-drive-delay", "S", tw.hip_drive.delay_s)->group(hip);
+  physical("--hip-drive-tau", "S", tw.hip_drive.tau_s)->group(hip);
+  physical("--hip-torque-scale", "S", tw.hip_drive.torque_scale)->group(hip);
+  physical("--hip-encoder-offset", "RAD", tw.hip_encoder_offset_rad)->group(hip);
 
   const std::string contacts = "contacts";
   text("--support", "MODE", [&tw](const std::string& s) { tw.support = parse_support_mode(s); },
        "arm+ground, arm, ground, trunk, both or none")
       ->default_str(support_mode_name(tw.support))
       ->group(contacts);
-  app.add_flag_callback("--keep-support", [&tw] { tw.remove_support_at_ts = false; },
+  flag("--keep-support", [&tw] { tw.remove_support_at_ts = false; },
                         "never remove the support (default: removed at t = Ts)")
       ->group(contacts);
   text("--friction", "LAW", [&tw](const std::string& s) { tw.contact.friction_law = parse_friction_law(s); },
@@ -156,6 +197,9 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
        "step's start) or implicit (at its end, with the contacts; stable at any Kd)")
       ->default_str(trunk_damping_name(tw.implicit_trunk_damping))
       ->group(contacts);
+  physical("--contact-stiffness", "N_M", tw.contact.stiffness_N_m)->group(contacts);
+  physical("--contact-damping", "NS_M", tw.contact.damping_Ns_m)->group(contacts);
+  physical("--friction-coefficient", "MU", tw.contact.friction_coefficient)->group(contacts);
 
   const std::string protocol = "run protocol";
   number("--settle", "S", tw.settle_s, "settling time before t = 0, s")->group(protocol);
@@ -165,6 +209,7 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
          "over its foot and at rest (kinetic energy <= 0.01 J) for S s (0: run to t_end;\n"
          "sweeps use 2)")
       ->group(protocol);
+  kind("--pitch-limit-deg", TwinOptionKind::Number);
   add_number_option(app, "--pitch-limit-deg", "DEG",
                     [&tw](double deg) {
                       if (!(deg > 0.0 && deg < 90.0)) {
@@ -177,7 +222,7 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
   number("--upright-fraction", "F", tw.upright_head_fraction,
          "head at least F*trunk length above the hip counts as upright")
       ->group(protocol);
-  app.add_flag_callback("--no-stop-at-failure", [&tw] { tw.stop_at_failure = false; },
+  flag("--no-stop-at-failure", [&tw] { tw.stop_at_failure = false; },
                         "keep simulating after a failure (the outcome stays the first failure's)")
       ->group(protocol);
 
@@ -198,8 +243,21 @@ void finish_twin_options(TwinConfig& tw, TwinCliState& st) {
     tw.robot.trunk.link_length_m = st.links_m;
     tw.robot.trunk.link_mass_kg = st.masses_kg;
   } else {
-    if (!st.masses_kg.empty()) throw std::invalid_argument("--masses goes with --links");
     tw.robot.trunk = TrunkSpec::preset(st.model);  // std::invalid_argument on an unknown name
+    if (!st.masses_kg.empty()) {  // the preset's shape with the real links' masses
+      if (st.masses_kg.size() != tw.robot.trunk.link_count()) {
+        throw std::invalid_argument("--masses: model " + st.model + " has " +
+                                    std::to_string(tw.robot.trunk.link_count()) + " links, got " +
+                                    std::to_string(st.masses_kg.size()) + " masses");
+      }
+      tw.robot.trunk.link_mass_kg = st.masses_kg;
+    }
+  }
+  for (double m : tw.robot.trunk.link_mass_kg) {
+    if (!(m >= kLinkMassMin_kg && m <= kLinkMassMax_kg)) {
+      throw std::invalid_argument("--masses: each link mass must be in [" + cli_number_text(kLinkMassMin_kg) + ", " +
+                                  cli_number_text(kLinkMassMax_kg) + "] kg, got " + cli_number_text(m));
+    }
   }
   tw.robot.head_mass_kg = st.head_mass_kg;
   tw.robot.trunk_links_point_masses = st.point_mass_links;
@@ -218,4 +276,93 @@ void finish_twin_options(TwinConfig& tw, TwinCliState& st) {
   }
 }
 
+namespace {
+
+// A robot file's value for option `key` of `kind` as the option's text ("" for a flag that is false).
+std::string robot_file_value(const std::string& where, const std::string& key, TwinOptionKind kind,
+                             const nlohmann::json& v) {
+  auto bad = [&](const char* want) {
+    return std::invalid_argument(where + "'" + key + "' needs " + want + ", got " + v.dump());
+  };
+  auto number = [&](const nlohmann::json& x) {
+    if (!x.is_number()) throw bad(kind == TwinOptionKind::List ? "a list of numbers" : "a number");
+    const double d = x.get<double>();
+    if (const RobotParameter* p = find_robot_parameter(key)) {
+      try {
+        check_robot_parameter(*p, d);
+      } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(where + e.what());
+      }
+    }
+    return cli_number_text(d);  // the shortest text that reads back as the same double
+  };
+  switch (kind) {
+    case TwinOptionKind::Number: return number(v);
+    case TwinOptionKind::Text:
+      if (!v.is_string()) throw bad("a string");
+      return v.get<std::string>();
+    case TwinOptionKind::List: {
+      if (!v.is_array() || v.empty()) throw bad("a list of numbers");
+      std::string out;
+      for (const nlohmann::json& x : v) out += (out.empty() ? "" : ",") + number(x);
+      return out;
+    }
+    case TwinOptionKind::Flag:
+      if (!v.is_boolean()) throw bad("true or false");
+      return v.get<bool>() ? "true" : "";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::vector<std::string> with_robot_file(const std::vector<std::string>& args, const TwinCliState& st) {
+  std::vector<std::string> rest, from_file;
+  bool seen = false;
+  for (size_t i = 0; i < args.size(); ++i) {
+    std::string path;
+    if (args[i] == "--robot-file") {
+      if (i + 1 >= args.size()) throw std::invalid_argument("--robot-file needs a file (FILE.json)");
+      path = args[++i];
+    } else if (args[i].rfind("--robot-file=", 0) == 0) {
+      path = args[i].substr(13);
+    } else {
+      rest.push_back(args[i]);
+      continue;
+    }
+    if (seen) throw std::invalid_argument("--robot-file is given twice");
+    seen = true;
+    const std::string where = "robot file " + path + ": ";
+    std::ifstream f(path);
+    if (!f) throw std::invalid_argument(where + "cannot be read");
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(f);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw std::invalid_argument(where + "not valid JSON (at byte " + std::to_string(e.byte) + ")");
+    }
+    if (!j.is_object()) throw std::invalid_argument(where + "needs a JSON object of option names without dashes");
+    for (const auto& [key, value] : j.items()) {
+      const auto k = st.kinds.find(key);
+      if (key == "ts" || key == "robot-file") {
+        throw std::invalid_argument(where + "'" + key + "' is not the robot's (give it on the command line)");
+      }
+      if (k == st.kinds.end()) {
+        throw std::invalid_argument(where + "unknown key '" + key +
+                                    "' (the keys are the twin's long options without dashes: trunk-sim run --help)");
+      }
+      const std::string text = robot_file_value(where, key, k->second, value);
+      if (k->second == TwinOptionKind::Flag) {
+        if (!text.empty()) from_file.push_back("--" + key);
+      } else {
+        from_file.push_back("--" + key);
+        from_file.push_back(text);
+      }
+    }
+  }
+  from_file.insert(from_file.end(), rest.begin(), rest.end());
+  return from_file;
+}
+
 }  // namespace trunk::sim
+

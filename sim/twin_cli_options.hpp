@@ -6,6 +6,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,8 +19,12 @@ class Option;
 
 namespace trunk::sim {
 
+// How a twin option takes its value: what a robot file's JSON value for it must be.
+enum class TwinOptionKind { Number, Text, List, Flag };
+
 // What the options collect before the trunk can be built (finish_twin_options).
 struct TwinCliState {
+  std::map<std::string, TwinOptionKind> kinds;  // every twin option by its long name without dashes
   std::string model = "A";  // preset name, or "custom" once --links is given
   std::vector<double> links_m, masses_kg;
   double head_mass_kg = kHeadMass_kg;
@@ -49,7 +54,17 @@ CLI::Option* add_number_option(CLI::App& app, const std::string& name, const std
 // Parsing writes into `config` and `state`, which must outlive the parse.
 void add_twin_options(CLI::App& app, TwinConfig& config, TwinCliState& state);
 
-// After the last option: the trunk (preset, or --links with --masses defaulting to 40 kg/m), the head
+// `args` with a robot file's options in place of `--robot-file FILE.json` (or `--robot-file=FILE`): the
+// JSON object's keys are the twin's long options without their dashes ({"kd": 12.5, "masses": [10, 10],
+// "keep-support": true}), each value of the option's kind (`state.kinds`, filled by add_twin_options), the
+// physical parameters inside their ranges (robot_parameters.hpp). They go first: an option also given on
+// the command line wins (the last of a repeated option wins). std::invalid_argument with one line naming
+// the file for an unreadable file, bad JSON, an unknown key (or "ts", which is the run's, not the
+// robot's), a wrong type or a value out of range.
+std::vector<std::string> with_robot_file(const std::vector<std::string>& args, const TwinCliState& state);
+
+// After the last option: the trunk (preset, its link masses replaced by --masses if given; or --links with
+// --masses defaulting to 40 kg/m), the head
 // mass, the point-mass option and the control period (a whole number of µs).
 void finish_twin_options(TwinConfig& config, TwinCliState& state);
 

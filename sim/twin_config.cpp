@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "robot_parameters.hpp"
+
 namespace trunk::sim {
 namespace {
 
@@ -103,6 +105,21 @@ void TwinConfig::validate() const {
     }
   }
   contact.validate();
+  // The physical parameters' ranges: the table's (robot_parameters.hpp), as the options check them.
+  check_robot_parameter("kd", trunk_damping_Nms_rad);
+  check_robot_parameter("tension-tau", tension_tau_s);
+  check_robot_parameter("head-mass", robot.head_mass_kg);
+  check_robot_parameter("disc-stiffness-scale", disc_stiffness_scale);
+  check_robot_parameter("contact-stiffness", contact.stiffness_N_m);
+  check_robot_parameter("contact-damping", contact.damping_Ns_m);
+  check_robot_parameter("friction-coefficient", contact.friction_coefficient);
+  check_robot_parameter("hip-drive-delay", hip_drive.delay_s);
+  check_robot_parameter("hip-drive-tau", hip_drive.tau_s);
+  check_robot_parameter("hip-torque-scale", hip_drive.torque_scale);
+  check_robot_parameter("hip-encoder-offset", hip_encoder_offset_rad);
+  for (double m : robot.trunk.link_mass_kg) {
+    if (!(m >= kLinkMassMin_kg && m <= kLinkMassMax_kg)) fail("each link mass", "must be in [0.1, 1000] kg", m);
+  }
   require_positive(support_ahead_of_toe_m, "support_ahead_of_toe_m");
   if (support == SupportMode::ArmGround || support == SupportMode::Arm || support == SupportMode::Trunk ||
       support == SupportMode::Both) {
@@ -131,6 +148,7 @@ void TwinConfig::validate() const {
   (void)exact_ratio(control_period_s, dt_support_s, "control_period_s / dt_support_s");
   (void)exact_ratio(control_period_s, dt_s, "control_period_s / dt_s");
   if (settle_s > 0.0) (void)exact_ratio(settle_s, control_period_s, "settle_s / control_period_s");
+  if (hip_drive.delay_s > 0.0) (void)exact_ratio(hip_drive.delay_s, control_period_s, "--hip-drive-delay / control period");
 }
 
 int TwinConfig::substeps_support() const {

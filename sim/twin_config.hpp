@@ -10,6 +10,7 @@
 
 #include "calibration_table.hpp"
 #include "contact_model.hpp"
+#include "hip_drive_response.hpp"
 #include "robot_constants.hpp"
 #include "robot_spec.hpp"
 
@@ -36,6 +37,8 @@ struct TwinConfig {
   CalibrationTable calibration{};
   double tension_tau_s = kTensionTau_s;  // winch first-order lag; 0 = ideal (tension = command)
   double tension_max_N = kTensionMax_N;  // winch range: commands are saturated to [0, tension_max_N]
+  // The real discs' stiffness against the calibration (robot_parameters.hpp): Kp = scale * table(T).
+  double disc_stiffness_scale = kDiscStiffnessScale;
   // Tension at t = -settle; unset = the tension for K_high through the table (the trunk holds horizontal).
   std::optional<double> initial_tension_N{};
 
@@ -46,6 +49,10 @@ struct TwinConfig {
   double support_ahead_of_toe_m = kSupportAheadOfToe_m;  // l_a
   double arm_attach_distance_m = kArmAttachDistance_m;
   bool remove_support_at_ts = true;  // false: the support stays for the whole run
+
+  // The hip's drive and encoder as built (robot_parameters.hpp; defaults: model.md's ideal ones)
+  HipDriveResponse hip_drive{};
+  double hip_encoder_offset_rad = kHipEncoderOffset_rad;  // the hip angle sensor reads angle + offset
 
   // Run protocol (times from the transition start t = 0)
   double ts_s = std::numeric_limits<double>::quiet_NaN();  // transition time Ts: required, > 0

@@ -88,6 +88,7 @@ void Twin::update_sensors() {
   sensors_.cycle = cycle_;
   sensors_.t_s = time_s();
   sensors_.hip_angle_rad = mb_->getLink(1).m_jointPos[0];
+  if (config_.hip_encoder_offset_rad != 0.0) sensors_.hip_angle_rad += config_.hip_encoder_offset_rad;
   sensors_.hip_velocity_rad_s = mb_->getVelocityVector()[6 + 3];
   sensors_.hip_torque_Nm = hip_torque_Nm_;
   sensors_.tension_N = tension_N_;
@@ -181,7 +182,7 @@ GroundTruth Twin::ground_truth() const {
   gt.t_s = time_s();
   gt.joints = joint_state();
   gt.link_pitch_rad = sensors_.link_pitch_rad;
-  gt.stiffness_Nm_rad = config_.calibration.stiffness_Nm_rad(tension_N_);
+  gt.stiffness_Nm_rad = disc_stiffness_Nm_rad(tension_N_);
   gt.tension_N = tension_N_;
   gt.tension_command_N = tension_command_N_;
   gt.tension_command_saturated = tension_command_saturated_;

@@ -29,6 +29,9 @@ TwinState Twin::save_state() const {
   s.tension_command_N = tension_command_N_;
   s.tension_command_saturated = tension_command_saturated_;
   s.hip_torque_Nm = hip_torque_Nm_;
+  s.hip_delay_line = hip_delay_line_;
+  s.hip_delay_head = hip_delay_head_;
+  s.hip_drive_torque_Nm = hip_drive_torque_Nm_;
   s.support_active = support_active_;
   s.upright_at_rest_since_cycle = rest_clock_.since_cycle;
   s.decided = decided_;
@@ -55,10 +58,16 @@ void Twin::restore_state(const TwinState& s) {
   tension_command_N_ = s.tension_command_N;
   tension_command_saturated_ = s.tension_command_saturated;
   hip_torque_Nm_ = s.hip_torque_Nm;
+  if (s.hip_delay_line.size() != hip_delay_line_.size()) {
+    throw std::invalid_argument("twin state: its hip drive's dead time differs from this twin's");
+  }
+  hip_delay_line_ = s.hip_delay_line;
+  hip_delay_head_ = s.hip_delay_head;
+  hip_drive_torque_Nm_ = s.hip_drive_torque_Nm;
   support_active_ = s.support_active;
   rest_clock_.since_cycle = s.upright_at_rest_since_cycle;
   decided_ = s.decided;
-  stiffness_now_ = config_.calibration.stiffness_Nm_rad(tension_N_);
+  stiffness_now_ = disc_stiffness_Nm_rad(tension_N_);
   monitor_ = s.monitor;
   hasher_ = s.hasher;
   update_sensors();

@@ -174,7 +174,8 @@ Options parse(int argc, char** argv) {
   }
   if (args[0] != "run") fail("unknown command '" + args[0] + "' (try: trunk-sim run --help)");
   try {
-    if (!trunk::sim::parse_cli(app, std::vector<std::string>(args.begin() + 1, args.end()))) std::exit(0);
+    const std::vector<std::string> run_args(args.begin() + 1, args.end());
+    if (!trunk::sim::parse_cli(app, trunk::sim::with_robot_file(run_args, twin_args))) std::exit(0);
     trunk::sim::finish_twin_options(tw, twin_args);
   } catch (const std::invalid_argument& e) {
     fail(e.what());

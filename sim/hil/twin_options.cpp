@@ -127,7 +127,7 @@ struct TwinCommandLine {
   TwinCommandLine& operator=(const TwinCommandLine&) = delete;
 
   TwinOptions parse(const std::vector<std::string>& args) {
-    if (!parse_cli(app, args)) std::exit(0);
+    if (!parse_cli(app, with_robot_file(args, twin_args))) std::exit(0);
     if (lockstep == realtime) throw HilOptionError("give exactly one of --lockstep and --realtime");
     o.mode = lockstep ? HilMode::Lockstep : HilMode::Realtime;
     o.mode_given = true;
