@@ -1,5 +1,6 @@
 // trunk-sim: one SIL transition (firmware core + twin over the in-memory CAN bus), from the command line.
-//   trunk-sim run --model A --kp 200 --ts 0.15 [--json] [--trace FILE.csv] [options]
+//   trunk-sim run --model A --kp 200 --ts 0.15 [--json] [--trace FILE.csv] [--can-log FILE.log] [options]
+//   trunk-sim parameters --json    the robot file's physical parameters (robot_parameters.hpp) as JSON
 // Every model.md parameter is an option (trunk-sim run --help). Bad parameters: one error line on
 // stderr, exit status 2. ./trunk sim wraps this program and adds --plot and --animate.
 #include <cmath>
@@ -9,13 +10,18 @@
 #include <functional>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include <nlohmann/json.hpp>
+
+#include "robot_parameters.hpp"
 #include "run_result_json.hpp"
+#include "sil/candump_log.hpp"
 #include "sil/sil_result_json.hpp"
 #include "sil/sil_runner.hpp"
 #include "twin_cli_options.hpp"
@@ -38,6 +44,7 @@ struct Options {
   bool json = false;
   bool check_only = false;
   std::string trace_path;
+  std::string can_log_path;
   bool zero_torque_reaction = false;  // --fault-reaction zero-torque: the drive without its damping too
 };
 
@@ -156,6 +163,23 @@ void add_run_options(CLI::App& app, Options& o, bool& have_kp) {
   app.add_option("--trace", o.trace_path, "write the time series, one row per control cycle")
       ->type_name("FILE.csv")
       ->group(output);
+  app.add_option("--can-log", o.can_log_path,
+                 "write the frames on the bus, candump -L format (python-can's CanutilsLogReader)")
+      ->type_name("FILE.log")
+      ->group(output);
+}
+
+// The physical parameters' table, for the host tools (trunk_tools/robot_file.py): one JSON document.
+void print_parameters() {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const trunk::sim::RobotParameter& p : trunk::sim::kRobotParameters) {
+    list.push_back({{"name", p.name}, {"default", p.default_value}, {"unit", p.unit}, {"min", p.min},
+                    {"max", p.max}, {"help", p.help}});
+  }
+  nlohmann::ordered_json masses = {{"name", "masses"}, {"unit", "kg"}, {"min", trunk::sim::kLinkMassMin_kg},
+                                   {"max", trunk::sim::kLinkMassMax_kg},
+                                   {"help", "per-link masses from the hip (a list; default: the model's)"}};
+  std::cout << nlohmann::ordered_json{{"parameters", list}, {"lists", {masses}}}.dump() << std::endl;
 }
 
 Options parse(int argc, char** argv) {
@@ -170,6 +194,10 @@ Options parse(int argc, char** argv) {
   trunk::sim::add_twin_options(app, tw, twin_args);
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     std::cout << app.help();
+    std::exit(0);
+  }
+  if (args[0] == "parameters") {
+    print_parameters();
     std::exit(0);
   }
   if (args[0] != "run") fail("unknown command '" + args[0] + "' (try: trunk-sim run --help)");
@@ -241,7 +269,14 @@ int main(int argc, char** argv) {
   }
   trunk::sim::SilResult r;
   try {
-    r = trunk::sim::run_sil(o.sil, on_cycle);
+    std::unique_ptr<trunk::sim::CandumpLog> can_log;
+    trunk::sim::SilFrameObserver on_frame;
+    if (!o.can_log_path.empty()) {
+      can_log = std::make_unique<trunk::sim::CandumpLog>(o.can_log_path);
+      on_frame = [&can_log](double t_s, const trunk::fw::CanFrame& f) { can_log->write(t_s, f); };
+    }
+    r = trunk::sim::run_sil(o.sil, on_cycle, on_frame);
+    if (can_log) can_log->commit();
   } catch (const std::invalid_argument& e) {
     fail(e.what());
   } catch (const std::exception& e) {

@@ -70,8 +70,10 @@ void validate_sil_config(const SilConfig& c) {
   }
 }
 
-SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle) {
+SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle,
+                  const SilFrameObserver& on_frame) {
   SilSession session(config);
+  if (on_frame) session.observe_frames(on_frame);
   return session.run(on_cycle);  // its wall_s covers building, settling and the transition
 }
 

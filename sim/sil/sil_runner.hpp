@@ -80,8 +80,12 @@ RobotNodesConfig sil_nodes_config(const SilConfig& config);
 // The one entry check of a SIL configuration: std::invalid_argument with a one-line message.
 void validate_sil_config(const SilConfig& config);
 
+// Every frame put on the bus, with the run's time since t = -settle (candump_log.hpp writes them).
+using SilFrameObserver = std::function<void(double time_s, const fw::CanFrame& frame)>;
+
 // Validates the configuration (std::invalid_argument, one line), runs one transition.
-// on_cycle, if given, sees every cycle (settling included).
-SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle = {});
+// on_cycle, if given, sees every cycle (settling included); on_frame every frame on the bus.
+SilResult run_sil(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle = {},
+                  const SilFrameObserver& on_frame = {});
 
 }  // namespace trunk::sim

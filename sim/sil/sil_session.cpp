@@ -20,7 +20,10 @@ constexpr size_t kFirmwarePort = 0;
 constexpr size_t kRobotPort = 1;
 constexpr size_t kHostPort = 2;
 
-fw::InMemoryBus::Config bus_config() { return fw::InMemoryBus::Config{3, 64, 0}; }
+// The tap keeps one cycle's frames for a frame observer (a few dozen at most; more are counted, not kept).
+constexpr size_t kTapCapacity = 256;
+
+fw::InMemoryBus::Config bus_config() { return fw::InMemoryBus::Config{3, 64, kTapCapacity}; }
 
 }  // namespace
 
@@ -124,9 +127,17 @@ void SilSession::cycle(const std::function<void(const SilCycleView&)>& on_cycle)
   fw::CanFrame discard{};
   while (host.receive(discard) == fw::CanStatus::Ok) {
   }
+  if (on_frame_) {
+    const double boundary_s = static_cast<double>(p.robot.cycle()) * config_.twin.control_period_s;
+    if (p.bus.tap_dropped() != 0) throw std::runtime_error("CAN log: more than 256 frames in one cycle");
+    for (size_t i = 0; i < p.bus.tap_size(); ++i) on_frame_(boundary_s + 1e-6 * static_cast<double>(i), p.bus.tap(i).frame);
+  }
+  p.bus.clear_tap();
   const RobotCommands& applied = p.robot.step();
   if (on_cycle) on_cycle(SilCycleView{p.robot.twin(), p.firmware.telemetry(), applied});
 }
+
+void SilSession::observe_frames(SilFrameObserver on_frame) { on_frame_ = std::move(on_frame); }
 
 void SilSession::settle(const std::function<void(const SilCycleView&)>& on_cycle) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -29,6 +29,10 @@ class SilSession {
   SilSession(const SilSession&) = delete;
   SilSession& operator=(const SilSession&) = delete;
 
+  // From now on, every frame put on the bus goes to `on_frame` after its cycle (the bus's tap: nothing a
+  // node sees changes).
+  void observe_frames(SilFrameObserver on_frame);
+
   // Runs the settling cycles (t < 0). on_cycle sees each.
   void settle(const std::function<void(const SilCycleView&)>& on_cycle = {});
   bool settled() const;
@@ -41,6 +45,7 @@ class SilSession {
 
   SilConfig config_;
   std::unique_ptr<Parts> parts_;
+  SilFrameObserver on_frame_;
   double wall_s_ = 0.0;
 };
 
