@@ -316,6 +316,36 @@ std::string robot_file_value(const std::string& where, const std::string& key, T
 
 }  // namespace
 
+std::vector<std::string> robot_json_args(const std::string& where, const std::string& json_text,
+                                         const TwinCliState& st) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(json_text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::invalid_argument(where + "not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  }
+  if (!j.is_object()) throw std::invalid_argument(where + "needs a JSON object of option names without dashes");
+  std::vector<std::string> out;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "ts" || key == "robot-file") {
+      throw std::invalid_argument(where + "'" + key + "' is not the robot's (give it on the command line)");
+    }
+    const auto k = st.kinds.find(key);
+    if (k == st.kinds.end()) {
+      throw std::invalid_argument(where + "unknown key '" + key +
+                                  "' (the keys are the twin's long options without dashes: trunk-sim run --help)");
+    }
+    const std::string text = robot_file_value(where, key, k->second, value);
+    if (k->second != TwinOptionKind::Flag) {
+      out.push_back("--" + key);
+      out.push_back(text);
+    } else if (!text.empty()) {
+      out.push_back("--" + key);
+    }
+  }
+  return out;
+}
+
 std::vector<std::string> with_robot_file(const std::vector<std::string>& args, const TwinCliState& st) {
   std::vector<std::string> rest, from_file;
   bool seen = false;
@@ -335,30 +365,9 @@ std::vector<std::string> with_robot_file(const std::vector<std::string>& args, c
     const std::string where = "robot file " + path + ": ";
     std::ifstream f(path);
     if (!f) throw std::invalid_argument(where + "cannot be read");
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(f);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw std::invalid_argument(where + "not valid JSON (at byte " + std::to_string(e.byte) + ")");
-    }
-    if (!j.is_object()) throw std::invalid_argument(where + "needs a JSON object of option names without dashes");
-    for (const auto& [key, value] : j.items()) {
-      const auto k = st.kinds.find(key);
-      if (key == "ts" || key == "robot-file") {
-        throw std::invalid_argument(where + "'" + key + "' is not the robot's (give it on the command line)");
-      }
-      if (k == st.kinds.end()) {
-        throw std::invalid_argument(where + "unknown key '" + key +
-                                    "' (the keys are the twin's long options without dashes: trunk-sim run --help)");
-      }
-      const std::string text = robot_file_value(where, key, k->second, value);
-      if (k->second == TwinOptionKind::Flag) {
-        if (!text.empty()) from_file.push_back("--" + key);
-      } else {
-        from_file.push_back("--" + key);
-        from_file.push_back(text);
-      }
-    }
+    std::stringstream text;
+    text << f.rdbuf();
+    from_file = robot_json_args(where, text.str(), st);
   }
   from_file.insert(from_file.end(), rest.begin(), rest.end());
   return from_file;

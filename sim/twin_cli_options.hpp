@@ -62,6 +62,9 @@ void add_twin_options(CLI::App& app, TwinConfig& config, TwinCliState& state);
 // the file for an unreadable file, bad JSON, an unknown key (or "ts", which is the run's, not the
 // robot's), a wrong type or a value out of range.
 std::vector<std::string> with_robot_file(const std::vector<std::string>& args, const TwinCliState& state);
+// A robot file's text (its JSON object) as options, with the same checks; `where` starts its messages.
+std::vector<std::string> robot_json_args(const std::string& where, const std::string& json_text,
+                                         const TwinCliState& state);
 
 // After the last option: the trunk (preset, its link masses replaced by --masses if given; or --links with
 // --masses defaulting to 40 kg/m), the head

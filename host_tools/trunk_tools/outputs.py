@@ -37,6 +37,7 @@ KINDS: dict[str, tuple[str, ...]] = {
     "markdown": (".md",),
     "lcm_log": ("",),
     "sqlite": ("",),
+    "candump": (".log",),  # candump -L text, as trunk-sim run --can-log writes it
     "can_log": CAN_LOG_SUFFIXES + tuple(s + ".gz" for s in (".asc", ".log", ".csv")),
 }
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from .outputs import OutputError
 from .outputs import check as check_outputs
 from .report import cli as report
+from . import robot_file
 from .sweep import cli as sweep
 from .sweep import db as sweep_db
 from .sweep.adaptive import AdaptiveParams, evaluate_map
@@ -43,6 +44,12 @@ BEYOND = [
 # database holds.
 ADAPTIVE_WORK_SHARE = 0.10
 
+
+
+def _without(args: list[str], option: str) -> list[str]:
+    """`args` without `option` and its value."""
+    i = args.index(option)
+    return args[:i] + args[i + 2:]
 
 def adaptive_share_from_db(con, params: AdaptiveParams) -> float | None:
     """Replay the refinement on every complete map in the database: its share of the run time."""
@@ -74,6 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-progress", action="store_true", help="no progress bars")
     ap.add_argument("--decide-success", default=None, metavar="S",
                     help="end a success once upright and at rest for S s (default 2; 0 = every run to 8·Ts + hold)")
+    ap.add_argument("--robot-file", type=Path, default=None, metavar="FILE.json",
+                    help="the studies of a robot that is not the model's (e.g. an identified one) into a database "
+                         "of its own; its kd replaces the main maps' Kd 10, the other studies keep their axes")
     ap.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
     args = ap.parse_args(argv)
     if args.workers is not None and args.workers < 1:
@@ -90,6 +100,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     studies = STUDIES + (BEYOND if args.beyond else [])
+    robot = ""
+    if args.robot_file is not None:
+        try:
+            robot_keys = robot_file.read(args.robot_file)
+            robot = sweep.robot_defaults(sweep.build_parser(), ["--robot-file", str(args.robot_file)]
+                                         + (["--build", str(args.build)] if args.build else []))
+        except (robot_file.RobotFileError, ValueError) as e:
+            print(f"{PROG}: error: {e}", file=sys.stderr)
+            return 2
+        if "kd" in robot_keys:  # the main maps are the robot's, at its own Kd
+            studies = [(name, _without(a, "--kd") if a[a.index("--kd") + 1] == "10" else a) if "--kd" in a
+                       else (name, a) for name, a in studies]
+        studies = [(name, a + ["--robot-file", str(args.robot_file)]) for name, a in studies]
     if args.decide_success is not None:
         studies = [(name, a + ["--decide-success", args.decide_success]) for name, a in studies]
     workers = args.workers or os.cpu_count() or 1
@@ -102,6 +125,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         con = sweep.connect_db(args.db, args.dry_run)
     except (sweep_db.SweepDbError, OSError, sweep_db.sqlite3.Error) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+    try:
+        sweep_db.check_robot(con, robot, args.db)
+    except sweep_db.SweepDbError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
     costs = sweep.cost_model(con)

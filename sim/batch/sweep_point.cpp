@@ -4,8 +4,11 @@
 #include <limits>
 #include <stdexcept>
 
+#include <CLI/CLI.hpp>
+
 #include "sil/host_command.hpp"
 #include "sil/sil_session.hpp"
+#include "twin_cli_options.hpp"
 
 namespace trunk::sim {
 namespace {
@@ -14,6 +17,28 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void require_finite(const char* option, double v) {
   if (!std::isfinite(v)) throw std::invalid_argument(std::string(option) + " must be finite");
+}
+
+// The point's robot file onto `tw` (its model and control period the point's): what trunk-sim run does with
+// --robot-file. A key the point has a field for is refused: it must come as that field, so that a sweep's
+// database key holds it.
+void apply_robot(const SweepPoint& p, TwinConfig& tw) {
+  CLI::App app;
+  configure_cli(app);
+  TwinCliState st;
+  st.model = p.model;
+  st.control_hz = 1e6 / static_cast<double>(p.control_period_us);
+  add_twin_options(app, tw, st);
+  const std::vector<std::string> args = robot_json_args("robot: ", p.robot, st);
+  for (const char* field : {"--model", "--kd", "--tension-tau", "--support", "--friction", "--settle", "--hold",
+                            "--decide-success", "--pitch-limit-deg", "--upright-fraction", "--dt", "--dt-support",
+                            "--control-hz"}) {
+    for (const std::string& a : args) {
+      if (a == field) throw std::invalid_argument(std::string("robot: '") + (field + 2) + "' is a point's own field");
+    }
+  }
+  parse_cli(app, args);
+  finish_twin_options(tw, st);
 }
 
 }  // namespace
@@ -92,6 +117,7 @@ SilConfig make_sil_config(const SweepPoint& p) {
   if (p.control_period_us <= 0) throw std::invalid_argument("control_period_us must be > 0");
   sil.firmware.control_period_us = p.control_period_us;
   tw.control_period_s = static_cast<double>(p.control_period_us) * 1e-6;  // as trunk-sim: round(period_us)*1e-6
+  if (!p.robot.empty()) apply_robot(p, tw);
   return sil;
 }
 
@@ -127,7 +153,7 @@ bool same_settling(const SweepPoint& a, const SweepPoint& b) {
          same(a.hip_torque_limit, b.hip_torque_limit) && a.support == b.support && a.friction == b.friction &&
          same(a.settle, b.settle) && same(a.hold, b.hold) && same(a.pitch_limit_deg, b.pitch_limit_deg) &&
          same(a.upright_fraction, b.upright_fraction) && same(a.dt, b.dt) && same(a.dt_support, b.dt_support) &&
-         a.control_period_us == b.control_period_us;
+         a.control_period_us == b.control_period_us && a.robot == b.robot;
 }
 
 }  // namespace trunk::sim

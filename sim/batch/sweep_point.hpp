@@ -12,6 +12,8 @@
 //   hip_torque_limit [N.m], 0 = none                                   (--hip-torque-limit)
 //   pitch_limit_deg  [deg], 0 = off                                     (--pitch-limit-deg)
 //   control_period_us  the controller period (--control-hz 1e6/period)
+//   robot            a robot file's JSON text (--robot-file) for the twin's options a point has no field
+//                    for (masses, contact-stiffness, hip-drive-tau, ...); "" = the model's robot
 #pragma once
 
 #include <cstdint>
@@ -39,6 +41,7 @@ struct SweepPoint {
   double dt = 0.0;
   double dt_support = 0.0;
   int64_t control_period_us = 0;
+  std::string robot;
 };
 
 // The defaults: those of trunk-sim run (TwinConfig's and FirmwareConfig's), k_low and ts NaN.

@@ -6,6 +6,7 @@
 //       one transition per point, in order, in native code with the GIL released; each result has the
 //       fields of `trunk-sim run --json` under the same names (params included), or {"error": message,
 //       "invalid": bool} for a point that could not run
+//   parameters() -> dict              the robot parameters' table (`trunk-sim parameters --json`)
 //   uses_settle_snapshot() -> bool    whether runs start from a settled snapshot (see settled_start.hpp)
 //
 // A point dict holds any of SweepPoint's fields (sweep_point.hpp); missing ones take the defaults; an
@@ -66,6 +67,7 @@ SweepPoint point_from_dict(const py::dict& d) {
     else if (key == "upright_fraction") p.upright_fraction = number();
     else if (key == "dt") p.dt = number();
     else if (key == "dt_support") p.dt_support = number();
+    else if (key == "robot") p.robot = text();
     else if (key == "control_period_us") {
       if (!py::isinstance<py::int_>(v) || py::isinstance<py::bool_>(v)) {
         throw std::invalid_argument("control_period_us needs an integer");
@@ -97,6 +99,7 @@ py::dict point_to_dict(const SweepPoint& p) {
   d["dt"] = p.dt;
   d["dt_support"] = p.dt_support;
   d["control_period_us"] = p.control_period_us;
+  d["robot"] = p.robot;
   return d;
 }
 

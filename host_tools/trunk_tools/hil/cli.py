@@ -38,12 +38,15 @@ from .link import LinkError, dbc_bitrate_bps, describe, read_link, refusal
 from .vcan import kernel_has_can, vcan_available
 
 # Options forwarded to the twin (and to the SIL comparison run), as `trunk-sim run` names them.
-TWIN_VALUE_OPTIONS = ["--model", "--links", "--masses", "--head-mass", "--kd", "--tension-tau", "--support",
+TWIN_VALUE_OPTIONS = ["--robot-file", "--model", "--links", "--masses", "--head-mass", "--kd", "--tension-tau", "--support",
                       "--friction", "--settle", "--hold", "--pitch-limit-deg", "--upright-fraction", "--dt",
                       "--dt-support"]
 TWIN_FLAG_OPTIONS = ["--point-mass-links", "--keep-support", "--no-stop-at-failure"]
 # What each forwarded option means (the twin's `trunk-twin --help` / `./trunk sim run --help` give the details).
 TWIN_OPTION_HELP = {
+    "--robot-file": "a robot that is not the model's, the twin's side only (a stand-in physical trunk; the "
+                    "firmware keeps its own configuration): JSON of `sim run` options without dashes, the "
+                    "command line wins",
     "--model": "trunk model A, B, C or rigid (default A)",
     "--links": "a user trunk: comma list of link lengths [m]",
     "--masses": "the user trunk's link masses [kg] (default 40 kg/m of length)",
@@ -124,7 +127,7 @@ def scenario_from_args(a: argparse.Namespace, out: Path) -> dict:
     for opt in TWIN_VALUE_OPTIONS:
         v = getattr(a, opt[2:].replace("-", "_"))
         if v is not None:
-            physical += [opt, str(v)]
+            physical += [opt, str(Path(v).resolve()) if opt == "--robot-file" else str(v)]
     for opt in TWIN_FLAG_OPTIONS:
         if getattr(a, opt[2:].replace("-", "_")):
             physical.append(opt)
@@ -357,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--timeout must be 60..86400 s, got {a.timeout:g}")
     try:
         outputs.check([("--plot", a.plot, "plot"), ("--animate", a.animate, "animation"), ("--trace", a.trace, "csv"),
-                       ("--record", a.record, "folder")], inputs=[a.fault_file])
+                       ("--record", a.record, "folder")], inputs=[a.fault_file, a.robot_file])
     except outputs.OutputError as e:
         p.error(str(e))
     if a.kp is None and (a.model or "").lower() != "rigid":

@@ -93,9 +93,10 @@ def cli_args(**params) -> list[str]:
 
 
 def run_args(args: list[str], trace: bool | str | Path = True, build: Path | str | None = None,
-             timeout_s: float | None = None) -> RunResult:
+             timeout_s: float | None = None, can_log: str | Path | None = None) -> RunResult:
     """`trunk-sim run ARGS` (the command line's options as a list). trace: True for the time series in
-    the result, a path to also keep its CSV there, False for none. ValueError with trunk-sim's message
+    the result, a path to also keep its CSV there, False for none. can_log: a path for the run's CAN
+    frames (candump -L, python-can's CanutilsLogReader), there only once the run succeeded. ValueError with trunk-sim's message
     for parameters it refuses; trunk_sim.TrunkSimError (a RuntimeError) when the program is missing or
     the run itself fails."""
     exe = trunk_sim.executable(build)
@@ -106,7 +107,12 @@ def run_args(args: list[str], trace: bool | str | Path = True, build: Path | str
         elif trace:  # the one writer: the trace appears only when the run succeeded and wrote it whole
             check_outputs([("trace", trace, "csv")])
             csv = stack.enter_context(writing(trace))
-        cmd = [str(exe), "run", *args, "--json"] + (["--trace", str(csv)] if csv is not None else [])
+        if can_log is not None:
+            check_outputs([("can_log", can_log, "candump")])
+            cmd_log = ["--can-log", str(stack.enter_context(writing(can_log)))]
+        else:
+            cmd_log = []
+        cmd = [str(exe), "run", *args, "--json"] + (["--trace", str(csv)] if csv is not None else []) + cmd_log
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
         if proc.returncode == 2:
             lines = proc.stderr.strip().splitlines() or [f"trunk-sim refused the parameters: {' '.join(args)}"]
@@ -126,7 +132,12 @@ def run(model: str | None = None, kp: float | None = None, ts: float | None = No
         contact_integration: str | None = None, settle: float | None = None, hold: float | None = None,
         pitch_limit_deg: float | None = None, upright_fraction: float | None = None,
         no_stop_at_failure: bool = False, dt: float | None = None, dt_support: float | None = None,
-        control_hz: float | None = None, trace: bool | str | Path = True, build: Path | str | None = None,
+        control_hz: float | None = None, robot_file: str | Path | None = None,
+        disc_stiffness_scale: float | None = None, contact_stiffness: float | None = None,
+        contact_damping: float | None = None, friction_coefficient: float | None = None,
+        hip_drive_delay: float | None = None, hip_drive_tau: float | None = None,
+        hip_torque_scale: float | None = None, hip_encoder_offset: float | None = None,
+        can_log: str | Path | None = None, trace: bool | str | Path = True, build: Path | str | None = None,
         timeout_s: float | None = None) -> RunResult:
     """One SIL transition: the firmware core and the Bullet twin over the in-memory CAN bus.
 
@@ -134,6 +145,11 @@ def run(model: str | None = None, kp: float | None = None, ts: float | None = No
     same units (s, N·m/rad, N·m·s/rad, N·m, kg, m, Hz); None keeps trunk-sim's default. model: "A", "B",
     "C" or "rigid" (default A), or `links` (lengths in m from the hip) for a trunk of your own. kp: K_low,
     required unless the trunk is rigid. ts: the transition time Ts, required.
+
+    robot_file: a robot that is not the model's (a JSON object of these options' names with dashes,
+    `./trunk sim run --help`); a parameter also given here wins. The physical parameters (disc_stiffness_scale,
+    contact_stiffness, ..., hip_encoder_offset) and their defaults, units and ranges: trunk_tools.robot_parameters().
+    can_log: write the run's CAN frames there (candump -L).
 
     trace: True (default) to return the time series as result.trace, a path to keep its CSV there too,
     False for none (a little quicker). Raises ValueError with trunk-sim's message when it refuses a
@@ -143,8 +159,12 @@ def run(model: str | None = None, kp: float | None = None, ts: float | None = No
                     point_mass_links=point_mass_links, support=support, keep_support=keep_support, friction=friction,
                     contact_integration=contact_integration, settle=settle, hold=hold, pitch_limit_deg=pitch_limit_deg,
                     upright_fraction=upright_fraction, no_stop_at_failure=no_stop_at_failure, dt=dt,
-                    dt_support=dt_support, control_hz=control_hz)
-    return run_args(args, trace=trace, build=build, timeout_s=timeout_s)
+                    dt_support=dt_support, control_hz=control_hz, robot_file=robot_file,
+                    disc_stiffness_scale=disc_stiffness_scale, contact_stiffness=contact_stiffness,
+                    contact_damping=contact_damping, friction_coefficient=friction_coefficient,
+                    hip_drive_delay=hip_drive_delay, hip_drive_tau=hip_drive_tau, hip_torque_scale=hip_torque_scale,
+                    hip_encoder_offset=hip_encoder_offset)
+    return run_args(args, trace=trace, build=build, timeout_s=timeout_s, can_log=can_log)
 
 
 def _trace_of(result: RunResult) -> Trace:

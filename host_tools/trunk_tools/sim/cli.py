@@ -31,6 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     pre.add_argument("--plot", type=Path)
     pre.add_argument("--animate", type=Path)
     pre.add_argument("--trace", type=Path)
+    pre.add_argument("--can-log", type=Path)
     ns, rest = pre.parse_known_args(argv)
     try:
         exe = trunk_sim.executable(ns.build)
@@ -43,16 +44,17 @@ def main(argv: list[str] | None = None) -> int:
     if rest[0] != "run":
         print(f"trunk sim: error: unknown command '{rest[0]}' (try: ./trunk sim run --help)", file=sys.stderr)
         return 2
-    fault_files = [rest[i + 1] for i, x in enumerate(rest[:-1]) if x == "--fault-file"]
+    fault_files = [rest[i + 1] for i, x in enumerate(rest[:-1]) if x in ("--fault-file", "--robot-file")]
     try:
-        check_outputs([("--plot", ns.plot, "plot"), ("--animate", ns.animate, "animation"), ("--trace", ns.trace, "csv")],
-                      inputs=fault_files)
+        check_outputs([("--plot", ns.plot, "plot"), ("--animate", ns.animate, "animation"), ("--trace", ns.trace, "csv"),
+                       ("--can-log", ns.can_log, "candump")], inputs=fault_files)
     except OutputError as e:
         print(f"trunk sim: error: {e}", file=sys.stderr)
         return 2
     # the same call as trunk_tools.run(...): the options as trunk-sim takes them
     try:
-        result = api.run_args([a for a in rest[1:] if a != "--json"], trace=ns.trace or bool(ns.plot or ns.animate), build=ns.build)
+        result = api.run_args([a for a in rest[1:] if a != "--json"], trace=ns.trace or bool(ns.plot or ns.animate),
+                              build=ns.build, can_log=ns.can_log)
     except ValueError as e:
         print(f"trunk-sim: error: {e}", file=sys.stderr)
         return 2

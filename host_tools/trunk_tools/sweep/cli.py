@@ -28,8 +28,10 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from .. import robot_file
 from ..outputs import OutputError
 from ..outputs import check as check_outputs
+from ..sim import trunk_sim
 from . import db as sweep_db
 from .adaptive import AdaptiveParams, refine_many
 from .grid import (KEY_NAMES, MODELS, SweepError, SweepSpec, check_resolution, native_point, parse_range, point_key,
@@ -53,6 +55,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--tension-tau", default="0", help="winch lag tau_T range in s (default 0: ideal)")
     g.add_argument("--hip-torque-limit", default="0", help="hip torque limit range in N·m, 0 = none (default)")
     f = ap.add_argument_group("fixed parameters (as trunk-sim run)")
+    f.add_argument("--robot-file", type=Path, default=None, metavar="FILE.json",
+                   help="a robot that is not the model's (./trunk sim run --help): its values of the options here "
+                        "are their defaults (the command line wins), the rest goes to every run; the database "
+                        "holds one robot")
     f.add_argument("--k-high", default="5000", help="K_high, stiffness before and after [N·m/rad] (default 5000)")
     f.add_argument("--support", default=None,
                    help="what supports the robot until t = Ts: arm+ground, arm, ground, trunk, both or none "
@@ -362,13 +368,37 @@ def run_adaptive(sw: Sweeper, spec: SweepSpec, have: dict[tuple, object], params
     return {"grid": grid, "used": used, "work_grid": work_grid, "work_used": work_used}
 
 
+def robot_defaults(ap: argparse.ArgumentParser, argv: list[str] | None) -> str:
+    """A --robot-file's values of the sweep's own options become their defaults (so the command line wins);
+    returns the rest as the points' `robot` text ("" without a robot file). RobotFileError, ValueError."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--robot-file", type=Path, default=None)
+    pre.add_argument("--build", type=Path, default=None)
+    ns, _ = pre.parse_known_args(argv)
+    if ns.robot_file is None:
+        return ""
+    robot = robot_file.read(ns.robot_file)
+    # trunk-sim's own check of the whole file (keys, types, ranges): the same line as `sim run` gives
+    trunk_sim.check(ns.build, ["--robot-file", str(ns.robot_file), "--ts", "1", "--kp", "1000"])
+    own, rest = robot_file.split_for_sweep(robot)
+    ap.set_defaults(**own)
+    return rest
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
-    args = ap.parse_args(argv)
 
     def fail(msg: str, code: int = 2) -> int:
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return code
+
+    try:
+        robot = robot_defaults(ap, argv if argv is not None else sys.argv[1:])
+    except (robot_file.RobotFileError, ValueError) as e:
+        return fail(str(e))
+    except trunk_sim.TrunkSimError as e:
+        return fail(str(e), 1)
+    args = ap.parse_args(argv)
 
     if args.workers is not None and args.workers < 1:
         return fail("--workers must be >= 1")
@@ -389,12 +419,15 @@ def main(argv: list[str] | None = None) -> int:
         return fail(str(e))
     try:
         spec = build_spec(args, mod.default_point())
+        if robot:
+            spec.fixed["robot"] = robot
         validate_points(mod, spec)
     except SweepError as e:
         return fail(str(e))
 
     try:
         con = connect_db(args.db, args.dry_run)
+        sweep_db.check_robot(con, robot, args.db)
     except sweep_db.SweepDbError as e:
         return fail(str(e))
     except (OSError, RuntimeError, sweep_db.sqlite3.Error) as e:
@@ -432,6 +465,8 @@ def main(argv: list[str] | None = None) -> int:
     params = AdaptiveParams(args.coarse, args.zoom_stride, args.zoom_ts)
     options = {k: v for k, v in vars(args).items() if k not in ("build", "db")}
     options["db"] = str(args.db)
+    if args.robot_file is not None:
+        options["robot_file"] = str(args.robot_file)
     def on_term(signum, frame):
         raise KeyboardInterrupt
     # Installed before the sweep's row exists: a SIGTERM/SIGHUP at any moment ends it as `interrupted`

@@ -190,6 +190,27 @@ def _create(con: sqlite3.Connection) -> None:
         raise RuntimeError(f"the sweep database has schema version {v}, this tool writes {SCHEMA_VERSION}")
 
 
+def check_robot(con: sqlite3.Connection, robot: str, path: Path | str) -> None:
+    """One robot per database: its rows are keyed without the robot file's parameters, so runs of another
+    robot must not mix in. `robot` is the points' robot text ("" = the model's robot), recorded (meta key
+    'robot') while the database has no runs; SweepDbError for another robot's runs."""
+    row = con.execute("SELECT value FROM meta WHERE key = 'robot'").fetchone()
+    held = row[0] if row else ""
+    if held == robot:
+        return
+    if con.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 0:
+        try:
+            with con:
+                con.execute("DELETE FROM meta WHERE key = 'robot'")
+                if robot:
+                    con.execute("INSERT INTO meta VALUES ('robot', ?)", (robot,))
+        except sqlite3.OperationalError:  # a dry run's read-only database: nothing is written
+            pass
+        return
+    what = f"the robot {held}" if held else "the model's robot"
+    raise SweepDbError(f"{path}: holds runs of {what}, not this one; give another --db for this robot")
+
+
 def result_row(point: dict, result: dict, version, sweep_id: int | None, worker: str) -> tuple:
     """One `runs` row from a point and the binding's result for it (trunk-sim's JSON fields)."""
     row = [point[n] for n in KEY_NAMES]

@@ -178,6 +178,8 @@ def settle_key(p: dict) -> tuple:
 def native_point(p: dict) -> dict:
     """The point as the binding takes it: the rigid trunk without K_low (trunk-sim without --kp)."""
     q = {n: p[n] for n in KEY_NAMES}
+    if p.get("robot"):  # a robot file's other options (the database holds one robot: db.check_robot)
+        q["robot"] = p["robot"]
     if q["model"] == "rigid":
         q["k_low"] = None
     return q
