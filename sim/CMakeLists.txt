@@ -51,6 +51,7 @@ add_executable(trunk_sim_tests
   contact_model_test.cpp
   implicit_contact_solver_test.cpp
   rest_clock_test.cpp
+  robot_parameters_test.cpp
   robot_spec_test.cpp
   run_monitor_test.cpp
   run_result_json_test.cpp
