@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import json
 import numbers
+import os
 import subprocess
 import tempfile
 from pathlib import Path
@@ -70,6 +71,8 @@ class RunResult:
 def _value(option: str, v) -> str:
     if isinstance(v, str):
         return v
+    if isinstance(v, os.PathLike):
+        return os.fspath(v)
     if isinstance(v, numbers.Real) and not isinstance(v, bool):
         return repr(float(v)) if not isinstance(v, numbers.Integral) else str(int(v))
     if isinstance(v, Sequence) and not isinstance(v, (str, bytes)):
