@@ -234,6 +234,7 @@ void add_twin_options(CLI::App& app, TwinConfig& tw, TwinCliState& st) {
 }
 
 void finish_twin_options(TwinConfig& tw, TwinCliState& st) {
+  const std::vector<double> masses_given = st.masses_kg;  // (defaults from a bad length: their own message)
   if (!st.links_m.empty()) {
     if (st.masses_kg.empty()) {
       for (double l : st.links_m) st.masses_kg.push_back(l * kTrunkMassPerLength_kg_m);
@@ -253,7 +254,7 @@ void finish_twin_options(TwinConfig& tw, TwinCliState& st) {
       tw.robot.trunk.link_mass_kg = st.masses_kg;
     }
   }
-  for (double m : tw.robot.trunk.link_mass_kg) {
+  for (double m : masses_given) {
     if (!(m >= kLinkMassMin_kg && m <= kLinkMassMax_kg)) {
       throw std::invalid_argument("--masses: each link mass must be in [" + cli_number_text(kLinkMassMin_kg) + ", " +
                                   cli_number_text(kLinkMassMax_kg) + "] kg, got " + cli_number_text(m));

@@ -372,8 +372,8 @@ def robot_defaults(ap: argparse.ArgumentParser, argv: list[str] | None) -> str:
     """A --robot-file's values of the sweep's own options become their defaults (so the command line wins);
     returns the rest as the points' `robot` text ("" without a robot file). RobotFileError, ValueError."""
     pre = argparse.ArgumentParser(add_help=False)
-    pre.add_argument("--robot-file", type=Path, default=None)
-    pre.add_argument("--build", type=Path, default=None)
+    pre.add_argument("--robot-file", type=Path, default=None, help=argparse.SUPPRESS)
+    pre.add_argument("--build", type=Path, default=None, help=argparse.SUPPRESS)
     ns, _ = pre.parse_known_args(argv)
     if ns.robot_file is None:
         return ""
