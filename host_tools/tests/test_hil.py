@@ -44,6 +44,10 @@ DRIVE_TIMEOUT_CYCLES = 5  # trunk-twin's default --drive-timeout-cycles
 PERIOD_S = 0.001
 SILENCE_MS = 3000
 SIM_RESET = {"model": "B", "ts_s": 0.15, "kd_Nms_rad": 10.0, "settle_s": 0.5, "hold_s": 1.0}  # = SHORT
+# A hidden robot (issue 22): link masses, ground, discs, drive lag and encoder offset all off model.md's.
+HIDDEN_ROBOT = {"masses": [25, 25, 20, 15], "contact-stiffness": 15000, "disc-stiffness-scale": 0.9,
+                "hip-drive-tau": 0.002, "hip-encoder-offset": 0.003}
+STAND_IN_NOISE = "noise:hip_encoder:rad=0.002@-0.5"
 RUN_SUBDIR = "run"  # `./trunk hil --record` of a scenario that runs the command itself
 # The HIL fault slice: rows of reactions.json's matrix (the shorter run of SHORT) through the fault gateway.
 FAULT_DOC = {**fault_matrix.load(), "transition": [*fault_matrix.load()["transition"], *SHORT]}
@@ -72,7 +76,13 @@ def session(build_dir):
     scale = hil.VM_TIME_SCALE if transport == "vm" else 1.0
     root = Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
     fw_args = ["--silence-ms", str(SILENCE_MS)]
+    (root / "hidden.json").write_text(json.dumps(HIDDEN_ROBOT))
     scenarios = [
+        # A stand-in physical trunk: the twin plays a robot the firmware does not know, its encoder noisy.
+        {"name": "stand_in", "kind": "command", "timeout_s": 400,
+         "cmd": trunk_hil(build_dir, "--record", f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200",
+                          "--ts", "0.15", *SHORT, "--robot-file", str(root / "hidden.json"),
+                          "--fault", STAND_IN_NOISE)},
         # ./trunk hil as root, the session's vcan0 up: its own vcan0 in a private namespace, SIL compared there.
         {"name": "lockstep", "kind": "command", "timeout_s": 400,
          "cmd": trunk_hil(build_dir, "--record", f"{{out}}/{RUN_SUBDIR}", "--json", "--model", "A", "--kp", "200",
@@ -468,6 +478,17 @@ def test_trunk_hil_as_root_beside_an_existing_vcan0_makes_its_own_and_equals_sil
                                                                                          "vcan0", True)
     assert out["hil_ok"], out.get("hil_failure")
     assert out["equals_sil"] is True and out["trajectory_sha256"] == out["sil_trajectory_sha256"]
+
+
+def test_trunk_hil_plays_a_stand_in_physical_trunk_from_a_robot_file(session):
+    """`./trunk hil --robot-file hidden.json --fault noise:hip_encoder:...`: the twin is the hidden robot (its
+    mass), the firmware only its own configuration, and the run is the SIL run of the same robot and fault."""
+    out = hil_json(session, "stand_in")
+    assert out["hil_ok"], out.get("hil_failure")
+    assert out["total_mass_kg"] == pytest.approx(45 + sum(HIDDEN_ROBOT["masses"]) + 5)
+    assert out["equals_sil"] is True and out["trajectory_sha256"] == out["sil_trajectory_sha256"]
+    assert out["trajectory_sha256"] != hil_json(session, "lockstep")["trajectory_sha256"]
+    assert (out_dir(session, "stand_in") / "candump.log").stat().st_size > 0
 
 
 def test_trunk_hil_where_no_vcan0_exists_runs_real_time_on_its_own(session):
