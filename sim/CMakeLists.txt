@@ -9,6 +9,7 @@ add_library(trunk_sim STATIC
   contact_model.cpp
   implicit_contact_solver.cpp
   robot_multibody.cpp
+  robot_parameters.cpp
   robot_spec.cpp
   run_monitor.cpp
   sha256.cpp
@@ -50,6 +51,7 @@ add_executable(trunk_sim_tests
   contact_model_test.cpp
   implicit_contact_solver_test.cpp
   rest_clock_test.cpp
+  robot_parameters_test.cpp
   robot_spec_test.cpp
   run_monitor_test.cpp
   run_result_json_test.cpp
