@@ -15,6 +15,7 @@ timeout against its configured cycles, the firmware's documented fault bits.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -75,7 +76,11 @@ def session(build_dir):
     except hil.NoBus as e:
         pytest.skip(f"no SocketCAN bus here: {e}")
     scale = hil.VM_TIME_SCALE if transport == "vm" else 1.0
-    root = Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
+    # TRUNK_HIL_SESSION_DIR=DIR keeps the session's outputs in DIR; a session already complete there is not run
+    # again (for changing the assertions without half an hour of the VM).
+    kept = os.environ.get("TRUNK_HIL_SESSION_DIR")
+    root = Path(kept) if kept else Path(tempfile.mkdtemp(prefix="trunk-hil-test-"))
+    root.mkdir(parents=True, exist_ok=True)
     fw_args = ["--silence-ms", str(SILENCE_MS)]
     (root / "hidden.json").write_text(json.dumps(HIDDEN_ROBOT))
     scenarios = [
@@ -127,11 +132,16 @@ def session(build_dir):
     spec = {"build": str(build_dir), "iface": "vcan0", "summary": str(root / "summary.json"), "scenarios": scenarios}
     # The whole boot: generous, since the machine may be shared (each scenario has its own timeout too).
     # With a reaper: a test run killed outright (SIGKILL) takes the VM down too; SIGTERM unwinds (conftest).
-    reaper = vm_mod.Reaper()
-    try:
-        facts = hil.run_session(spec, root / "spec.json", transport, 2700.0, root / "console.log", reaper)
-    finally:
-        reaper.close()
+    if kept and (root / "facts.json").is_file():
+        facts = json.loads((root / "facts.json").read_text())
+    else:
+        reaper = vm_mod.Reaper()
+        try:
+            facts = hil.run_session(spec, root / "spec.json", transport, 2700.0, root / "console.log", reaper)
+        finally:
+            reaper.close()
+        if kept:
+            (root / "facts.json").write_text(json.dumps(facts))
     results = {}
     for sc in scenarios:
         try:
@@ -150,7 +160,8 @@ def session(build_dir):
     if rt:
         print(f"real time at scale {scale:g}: cycle p50 {rt['p50']:.0f} us, p99 {rt['p99']:.0f} us, max {rt['max']:.0f} us")
     yield {"transport": transport, "root": root, "results": results, "facts": facts}
-    shutil.rmtree(root, ignore_errors=True)
+    if not kept:
+        shutil.rmtree(root, ignore_errors=True)
 
 
 def out_dir(session, name) -> Path:
@@ -199,11 +210,15 @@ def test_monitor_decodes_what_candump_recorded(session):
     for name in ("HIP_CMD", "WINCH_CMD"):
         ds = [d for d in (d for _, d in frames) if d.name == name]
         assert len(ds) >= r["twin"]["cycles"] and all(d.e2e.accepted for d in ds)
-    starts = [d for _, d in frames if d.name == "HOST_CMD"]
-    assert len(starts) == 1 and starts[0].signals["Command"] == "Start" and starts[0].e2e.accepted
-    assert starts[0].signals["KLow"] == pytest.approx(200.0) and starts[0].signals["Ts"] == pytest.approx(0.15)
-    # The first FW_STATUS after the START says Running.
-    i = names.index("HOST_CMD")
+    # The host's Arm, then its START, each followed by its HOST_AUTH.
+    cmds = [(k, d) for k, (_, d) in enumerate(frames) if d.name == "HOST_CMD"]
+    assert [d.signals["Command"] for _, d in cmds] == ["Arm", "Start"] and all(d.e2e.accepted for _, d in cmds)
+    host = [(k, d.name) for k, (_, d) in enumerate(frames) if d.name in ("HOST_CMD", "HOST_AUTH")]
+    assert [name for _, name in host] == ["HOST_CMD", "HOST_AUTH"] * 2
+    start = cmds[1][1]
+    assert start.signals["KLow"] == pytest.approx(200.0) and start.signals["Ts"] == pytest.approx(0.15)
+    # The first FW_STATUS after the START's HOST_AUTH (the firmware decides then) says Running.
+    i = host[3][0]
     status = next(d for d in names[i:] if d == "FW_STATUS")
     assert status == "FW_STATUS"
     first = next(d for _, d in frames[i:] if d.name == "FW_STATUS")
@@ -426,7 +441,7 @@ def test_candump_and_can_logger_record_every_frame_of_the_live_run(session):
     names = [dec.decode(i, data).name for i, data in dumped]
     assert names.count("SYNC") == names.count("HIP_FB") == names.count("WINCH_FB") == cycles == 550
     assert names.count("HIP_CMD") >= cycles and names.count("WINCH_CMD") >= cycles
-    assert names.count("HOST_CMD") == 1
+    assert names.count("HOST_CMD") == 2 and names.count("HOST_AUTH") == 2  # the Arm and the START, signed
 
 
 def test_canbusload_counts_the_run_and_its_load_is_within_the_dbcs(session):

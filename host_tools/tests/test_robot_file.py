@@ -102,7 +102,10 @@ def test_the_can_log_holds_the_runs_frames_in_candump_format(trunk_sim, tmp_path
     ids = [m.arbitration_id for m in msgs]
     sync = DB.get_message_by_name("SYNC").frame_id if "SYNC" in [m.name for m in DB.messages] else 0x080
     assert ids.count(sync) == r["cycles"]  # one SYNC per control cycle
-    assert ids.count(DB.get_message_by_name("HOST_CMD").frame_id) == 1  # the START
+    cmds = decoded([m for m in msgs], "HOST_CMD")
+    assert [c["Command"] for c in cmds] == [4, 1]  # the Arm, then the START
+    assert ids.count(DB.get_message_by_name("HOST_AUTH").frame_id) == 2  # each with its authenticator
+    assert ids.count(DB.get_message_by_name("FW_AUTH").frame_id) >= 1  # the nonce the host signed against
     assert all(b.timestamp >= a.timestamp for a, b in zip(msgs, msgs[1:]))
     assert not list(tmp_path.glob("*.tmp-*")), "the temporary file is renamed into place"
 
