@@ -88,7 +88,7 @@ class FakeFirmware(threading.Thread):
             return
         d = HOST_CMD.decode(m.data, decode_choices=False)
         cmd = NAMES.get(d["Command"], "unknown")
-        now = time.monotonic()
+        now = m.timestamp  # when it was sent: a thread that runs late under load must not call a command too fast
         if cmd in ("start", "reset", "arm"):
             if self.last_cmd_t is not None and now - self.last_cmd_t < self.min_interval_s:
                 self.result = "TooFast"

@@ -33,6 +33,7 @@ class Recorder(threading.Thread):
     def __init__(self, chan: str):
         super().__init__(daemon=True)
         self.bus = can.Bus(interface="virtual", channel=chan)
+        self.channel = chan
         self.frames: list[can.Message] = []
         self.stop = threading.Event()
         self.start()
@@ -42,7 +43,19 @@ class Recorder(threading.Thread):
             if (m := self.bus.recv(timeout=0.02)) is not None:
                 self.frames.append(m)
 
+    def sync(self, timeout_s: float = 10.0) -> None:
+        """Wait until every frame sent before this call is recorded: a marker sent after them (the virtual bus
+        queues each sender's frames in order) has arrived."""
+        marker = can.Message(arbitration_id=0x7FF, is_extended_id=False, data=uuid.uuid4().bytes[:8])
+        with can.Bus(interface="virtual", channel=self.channel) as b:
+            b.send(marker)
+        deadline = time.monotonic() + timeout_s
+        while not any(m.arbitration_id == 0x7FF and m.data == marker.data for m in self.frames):
+            assert time.monotonic() < deadline, "the recorder did not hear its marker"
+            time.sleep(0.005)
+
     def host_frames(self) -> list[tuple[str, can.Message]]:
+        self.sync()
         names = {HOST_CMD.frame_id: "HOST_CMD", HOST_AUTH.frame_id: "HOST_AUTH"}
         return [(names[m.arbitration_id], m) for m in self.frames if m.arbitration_id in names]
 

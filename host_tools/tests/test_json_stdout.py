@@ -83,7 +83,7 @@ def test_can_command_json(capsys):
     fw = FakeFirmware(chan)
     fw.start()
     try:
-        assert can_command.main(["-i", "virtual", "-c", chan, "--json", "start", "--kp", "200", "--ts", "0.15"]) == 0
+        assert can_command.main(["-i", "virtual", "-c", chan, "--json", "--test-key", "start", "--kp", "200", "--ts", "0.15"]) == 0
     finally:
         fw.close()
     assert json.loads(capsys.readouterr().out)["cmd_result"] == "Accepted"

@@ -252,17 +252,21 @@ class HostCommander:
         self._counter = (self._counter + 1) % COUNTER_MODULO
         return msg
 
-    def _answer(self, command: str, t_sent: float, rejected_before: int, timeout_s: float) -> FirmwareStatus | None:
+    def _answer(self, command: str, t_sent: float, rejected_before: int, timeout_s: float,
+                result_before: str | None = None) -> FirmwareStatus | None:
         """The firmware's answer to the command just sent. Abort, None: the first FW_STATUS that shows it (a
         refusal, or the state it leads to), else the last FW_STATUS seen within timeout_s. An authenticated
         command: a FW_STATUS with an authentication refusal, a Start's or ResetFaults' FW_STATUS that shows
         its state, or the FW_STATUS of the cycle whose FW_AUTH shows the command handled (its counter
-        accepted, one more refusal counted, a lockout); None if the firmware showed none within timeout_s."""
+        accepted, one more refusal counted, a lockout); None if the firmware showed none within timeout_s.
+        FW_STATUS is periodic too and its CmdResult stays the last command's: a refusal that was already shown
+        before this command was sent (result_before) is not taken for this command's answer."""
         last = None
         for f in self._frames(timeout_s, t_sent):
             if isinstance(f, FirmwareStatus):
                 last = f
-                if f.cmd_result in AUTH_RESULTS or f.cmd_result == "TooFast":
+                if command in AUTHENTICATED and f.cmd_result != result_before and \
+                        (f.cmd_result in AUTH_RESULTS or f.cmd_result == "TooFast"):
                     return f
                 if command not in AUTHENTICATED and answered(command, f):
                     return f
@@ -286,13 +290,16 @@ class HostCommander:
             wait = self.sent_monotonic + self.min_interval_s * self.time_scale * 1.05 - time.monotonic()
             if wait > 0:
                 time.sleep(wait)
+        else:
+            self.drain()
         rejected_before = self.auth.auth_rejected if self.auth is not None else 0
+        result_before = self.last_status.cmd_result if self.last_status is not None else None
         self.answered_command = command
         t_sent = time.time()
         self.send(command, **params)
         if command in AUTHENTICATED:
             self.sent_monotonic = time.monotonic()
-        return self._answer(command, t_sent, rejected_before, timeout_s)
+        return self._answer(command, t_sent, rejected_before, timeout_s, result_before)
 
     def request(self, command: str, timeout_s: float = 1.0, **params: float) -> FirmwareStatus | None:
         """As an operator: a start is Arm, its answer, the minimum interval, then Start; a reset is Arm then
@@ -308,7 +315,10 @@ class HostCommander:
 
 
 def answered(command: str, st: FirmwareStatus) -> bool:
-    """Whether a FW_STATUS is the firmware's answer to `command` (not an earlier periodic one)."""
+    """Whether a FW_STATUS is the firmware's answer to `command` (not an earlier periodic one). An Abort is
+    always applied: its answer is the Fault state, whatever the CmdResult left by an earlier command."""
+    if command == "abort":
+        return st.state == "Fault"
     if st.cmd_result != "Accepted":
         return True
     return {"start": st.state in ("Running", "Hold", "Done"), "abort": st.state == "Fault",

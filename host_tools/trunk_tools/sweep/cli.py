@@ -28,7 +28,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from .. import robot_file
+from ..robot_file import RobotFileError, read as read_robot_file, split_for_sweep
 from ..outputs import OutputError
 from ..outputs import check as check_outputs
 from ..sim import trunk_sim
@@ -377,10 +377,10 @@ def robot_defaults(ap: argparse.ArgumentParser, argv: list[str] | None) -> str:
     ns, _ = pre.parse_known_args(argv)
     if ns.robot_file is None:
         return ""
-    robot = robot_file.read(ns.robot_file)
+    robot = read_robot_file(ns.robot_file)
     # trunk-sim's own check of the whole file (keys, types, ranges): the same line as `sim run` gives
     trunk_sim.check(ns.build, ["--robot-file", str(ns.robot_file), "--ts", "1", "--kp", "1000"])
-    own, rest = robot_file.split_for_sweep(robot)
+    own, rest = split_for_sweep(robot)
     ap.set_defaults(**own)
     return rest
 
@@ -394,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         robot = robot_defaults(ap, argv if argv is not None else sys.argv[1:])
-    except (robot_file.RobotFileError, ValueError) as e:
+    except (RobotFileError, ValueError) as e:
         return fail(str(e))
     except trunk_sim.TrunkSimError as e:
         return fail(str(e), 1)
