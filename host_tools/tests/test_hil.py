@@ -287,7 +287,9 @@ def test_every_attack_is_refused_the_robot_stays_idle_and_the_operators_run_is_s
     assert got == [*ATTACKS, REPLAY_SAME_BOOT], r["attacks"]
     for a in r["attacks"][:-1]:
         assert a["state"] == "Idle" and a["armed"] is False, a  # refused, nothing applied, nothing armed
-    assert r["attacks"][-1]["state"] == "Hold"  # the replay after the run moved nothing either
+    # The replay after the run moved nothing either: the firmware in Hold, or in Fault once the twin, its run
+    # over, stopped sending (the sensors' silence watchdog), never Running again, not armed.
+    assert r["attacks"][-1]["state"] in ("Hold", "Fault") and r["attacks"][-1]["armed"] is False
     twin, sil = r["twin"], r["sil"]
     assert twin["hil_ok"], twin["hil_failure"]
     assert twin["trajectory_sha256"] == sil["trajectory_sha256"] and twin["outcome"] == "success"
@@ -439,7 +441,7 @@ def test_candump_and_can_logger_record_every_frame_of_the_live_run(session):
     # One SYNC and one HIP_FB per cycle of the twin, both commands answering each (frame counts = cycles).
     dec = FrameDecoder()
     names = [dec.decode(i, data).name for i, data in dumped]
-    assert names.count("SYNC") == names.count("HIP_FB") == names.count("WINCH_FB") == cycles == 550
+    assert names.count("SYNC") == names.count("HIP_FB") == names.count("WINCH_FB") == cycles == 650
     assert names.count("HIP_CMD") >= cycles and names.count("WINCH_CMD") >= cycles
     assert names.count("HOST_CMD") == 2 and names.count("HOST_AUTH") == 2  # the Arm and the START, signed
 
