@@ -1,0 +1,194 @@
+"""`./trunk tune` on cases whose answer is known, on a small grid around model A's boundary (K_low 200
+succeeds from Ts 0.11 s) with few robots and a modest --min-success, so the whole file runs in a few minutes on
+2 cores: zero uncertainty gives the deterministic optimum; a growing spread moves the answer away from the
+boundary; the re-measured probability agrees with the search's interval; a killed study resumes without
+repeating its finished trials; the same command gives the same answer; bad input is one line and exit 2."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).resolve().parent / "data" / "tune"
+PY = sys.executable
+
+# A small problem: one K_low row and a neighbour, Ts on the 10 ms grid across the boundary.
+SMALL = ["--model", "A", "--kp", "200,300", "--ts", "0.08:0.22:0.01", "--robots", "20", "--min-success", "0.8",
+         "--verify-robots", "40", "--trials", "5", "--polish", "6", "--workers", "2"]
+
+
+def tune(*args: str, build: Path, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([PY, "-m", "trunk_tools.entry", "trunk_tools.tune", "--build", str(build), *args],
+                          capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
+def answer(*args: str, build: Path) -> dict:
+    r = tune(*args, "--json", build=build)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout)
+
+
+def complete_trials(db: Path) -> list[tuple[int, int, int, str]]:
+    """(number, K_low index, Ts index, phase) of the study file's complete trials."""
+    con = sqlite3.connect(db)
+    try:
+        rows = con.execute("SELECT t.number, t.trial_id FROM trials t WHERE t.state = 'COMPLETE' ORDER BY t.number").fetchall()
+        out = []
+        for number, tid in rows:
+            attrs = {k: json.loads(v) for k, v in con.execute(
+                "SELECT key, value_json FROM trial_user_attributes WHERE trial_id = ?", (tid,))}
+            out.append((number, attrs["k_low_i"], attrs["ts_i"], attrs["phase"], attrs["sil_runs"]))
+        return out
+    finally:
+        con.close()
+
+
+def test_zero_uncertainty_gives_the_deterministic_optimum(build_dir, tmp_path):
+    a = answer(*SMALL, "--spread", "kd=0%,masses=0%", "--study", str(tmp_path / "t.db"), build=build_dir)
+    d = a["deterministic_optimum"]
+    assert a["recommended"]["k_low"] == d["k_low"]
+    assert abs(a["recommended"]["ts"] - d["ts"]) <= 0.01 + 1e-9
+    assert a["margin"]["grid_steps"] == 0 or abs(a["margin"]["ts_margin_s"]) <= 0.01 + 1e-9
+    assert a["verification"]["p"] == 1.0 and d["verification"]["p"] == 1.0  # every robot is the model
+    assert a["sil_runs"] > 0 and a["trials"] >= 5
+
+
+def test_growing_spread_moves_away_from_the_boundary(build_dir, tmp_path):
+    ts = []
+    for i, spread in enumerate(("kd=0%,masses=0%,head-mass=0%", "kd=20%,masses=10%,head-mass=20%",
+                                "kd=40%,masses=20%,head-mass=40%")):
+        a = answer(*SMALL, "--spread", spread, "--study", str(tmp_path / f"s{i}.db"), build=build_dir)
+        assert a["recommended"], a.get("error")
+        ts.append(a["recommended"]["ts"])
+        if i:
+            # the re-measurement on fresh robots agrees with the search's interval (two 95 % intervals of
+            # the same probability overlap)
+            assert a["verification"]["intervals_overlap"], (a["success"], a["verification"])
+    assert ts == sorted(ts), ts
+    assert ts[-1] > ts[0], ts
+
+
+def test_same_command_same_answer(build_dir, tmp_path):
+    args = [*SMALL, "--spread", "kd=30%,masses=15%", "--seed", "7"]
+    a = answer(*args, "--study", str(tmp_path / "a.db"), build=build_dir)
+    b = answer(*args, "--study", str(tmp_path / "b.db"), build=build_dir)
+    assert a["recommended"] == b["recommended"]
+    assert a["verification"] == b["verification"]
+    assert [t[:3] for t in complete_trials(tmp_path / "a.db")] == [t[:3] for t in complete_trials(tmp_path / "b.db")]
+    # the finished study answers again without a search run
+    c = answer(*args, "--study", str(tmp_path / "a.db"), build=build_dir)
+    assert c["recommended"] == a["recommended"] and c["sil_runs_by_phase"]["search"] == 0
+
+
+def test_killed_study_resumes_without_repeating_finished_trials(build_dir, tmp_path):
+    db = tmp_path / "k.db"
+    args = [PY, "-m", "trunk_tools.entry", "trunk_tools.tune", "--build", str(build_dir), *SMALL, "--trials", "8",
+            "--spread", "kd=30%,masses=15%", "--study", str(db)]
+    p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline:
+            time.sleep(0.5)
+            try:
+                if len(complete_trials(db)) >= 3:
+                    break
+            except (sqlite3.Error, KeyError):
+                pass
+        else:
+            pytest.fail("no 3 trials in time")
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    before = complete_trials(db)
+    a = answer(*SMALL, "--trials", "8", "--spread", "kd=30%,masses=15%", "--study", str(db), build=build_dir)
+    after = complete_trials(db)
+    assert after[: len(before)] == before  # the finished trials kept as they were
+    assert sum(1 for t in after if t[3] in ("search", "start")) == 8
+    measured = [(i, j) for _, i, j, _, runs in after if runs > 0]
+    assert len(measured) == len(set(measured))  # no cell measured twice
+    assert a["recommended"]
+
+
+def test_fit_beside_the_robot_file(build_dir, tmp_path):
+    a = answer("--robot-file", str(DATA / "identified.json"), *SMALL, "--trials", "3", "--polish", "2",
+               "--study", str(tmp_path / "f.db"), build=build_dir)
+    assert a["uncertainty"]["source"] == "fit"
+    assert a["uncertainty"]["file"].endswith("identified.fit.json")
+    assert a["uncertainty"]["rejected_draws"] == 0
+
+
+def test_report(build_dir, tmp_path):
+    out = tmp_path / "report"
+    a = answer(*SMALL, "--trials", "3", "--polish", "2", "--spread", "kd=30%", "--study", str(tmp_path / "r.db"),
+               "--report", str(out), "--map-robots", "6", "--map-cells", "4", build=build_dir)
+    for f in ("index.html", "tune_map.png", "tune_history.png", "tune.json"):
+        assert (out / f).stat().st_size > 0, f
+    assert a["sil_runs_by_phase"]["map"] == 2 * 4 * 6
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+BAD = [
+    (["--spread", "kd=20"], "is not NAME=P% or NAME=LO:HI"),
+    (["--spread", "kd=20%,kd=10%"], "given twice"),
+    (["--spread", "wheel-radius=10%"], "unknown parameter 'wheel-radius'"),
+    (["--spread", "tension-tau=0:20"], "outside its physical range"),
+    (["--spread", "hip-encoder-offset=-1:0"], "outside its physical range"),
+    (["--spread", "tension-tau=10%"], "nominal tension-tau is 0"),
+    (["--spread", "kd=0.1:0.05"], "LO <= HI"),
+    (["--uncertainty", "/nonexistent/fit.json"], "cannot be read"),
+    (["--spread", "kd=10%", "--robots", "20", "--min-success", "0.99"], "use at least 381 robots"),
+    (["--spread", "kd=10%", "--min-success", "1.5"], "--min-success must be in (0, 1)"),
+    (["--spread", "kd=10%", "--kp", "200:100:100"], "--kp"),
+    (["--spread", "kd=10%", "--ts", "0.1505"], "not a multiple"),
+    (["--spread", "kd=10%", "--model", "rigid"], "not a jointed trunk"),
+    ([], "give the uncertainty"),
+]
+
+
+@pytest.mark.parametrize("extra,needle", BAD)
+def test_bad_input_is_one_line_and_exit_2(build_dir, tmp_path, extra, needle):
+    r = tune("--study", str(tmp_path / "x.db"), *extra, build=build_dir, timeout=120)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = [l for l in r.stderr.splitlines() if l.strip()]
+    assert len(lines) == 1 and needle in lines[0], r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("content,needle", [
+    ("{not json", "not valid JSON"),
+    ('{"parameters": {"kd": {"estimate": 10}}}', "needs \"covariance\""),
+    ('{"parameters": {"kd": {"estimate": 10}}, "covariance": {"names": ["kd"], "matrix": [[-1]]}}',
+     "not positive semi-definite"),
+    ('{"parameters": {"kd": {"estimate": 10}}, "covariance": {"names": ["kd", "x"], "matrix": [[1]]}}',
+     "covariance names 'x'"),
+    ('{"parameters": {"gear": {"estimate": 10}}, "covariance": {"names": [], "matrix": []}}', "unknown parameter 'gear'"),
+    ('{"model": "B", "parameters": {}, "covariance": {"names": [], "matrix": []}}', "a fit of model B"),
+])
+def test_corrupt_fit_is_one_line_and_exit_2(build_dir, tmp_path, content, needle):
+    fit = write(tmp_path, "bad.fit.json", content)
+    r = tune("--uncertainty", str(fit), "--study", str(tmp_path / "x.db"), build=build_dir, timeout=120)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = [l for l in r.stderr.splitlines() if l.strip()]
+    assert len(lines) == 1 and needle in lines[0], r.stderr
+
+
+def test_robot_file_without_a_fit_beside_it(build_dir, tmp_path):
+    robot = write(tmp_path, "bench.json", '{"kd": 12.0}')
+    r = tune("--robot-file", str(robot), "--study", str(tmp_path / "x.db"), build=build_dir, timeout=120)
+    assert r.returncode == 2
+    assert "bench.fit.json" in r.stderr and len(r.stderr.strip().splitlines()) == 1
