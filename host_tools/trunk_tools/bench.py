@@ -108,6 +108,9 @@ def sweep_figures(build: Path, quick: bool, dask: bool = True) -> dict[str, floa
     out["sweep/dask2_runs_per_s"] = None if not dask else bench_pool(str(mdir), pts, 2, dask_local=True)["runs_per_s"]
     if out["sweep/dask2_runs_per_s"] and out["sweep/pool1_runs_per_s"]:
         out["sweep/dask2_speedup"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
+    # the same work on the Dask scheduler against the local pool of as many workers (chunks of points per task)
+    if out["sweep/dask2_runs_per_s"] and out.get("sweep/pool2_runs_per_s"):
+        out["sweep/dask2_over_pool2"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool2_runs_per_s"]
     return out
 
 
@@ -219,6 +222,8 @@ def main(argv: list[str] | None = None) -> int:
                     "not started: its figure is null)")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
                     "(sweep/bench.py; always part of --json)")
+    ap.add_argument("--tune", action="store_true", help="also the tuner against the full-grid Monte Carlo of the "
+                    "same robots: wall time, SIL runs, the two answers (tune/bench.py; minutes)")
     ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
     ap.add_argument("--quick", action="store_true", help="one short repetition of everything (CI: the command "
                     "works; the figures mean nothing)")
@@ -269,6 +274,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.json or args.sweep:
         figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
+    if args.tune:
+        from .tune.bench import tune_figures
+        figures.update(tune_figures(args.build, args.quick))
     figures.update(bus_figures(hil_realtime))
     figures.update(hil_figures(hil_realtime, hil_lockstep))
     figures.update(pil_figures(pil))
@@ -277,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
     else:
         for k, v in figures.items():
-            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/")):
+            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/", "tune/")):
                 print(f"  {k:50s} {'n/a' if v is None else (f'{v:.4g}' if isinstance(v, float) else v)}")
     return 0
 

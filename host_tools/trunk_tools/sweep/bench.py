@@ -44,19 +44,29 @@ def bench_inprocess(mod, pts: list[dict]) -> dict:
             "mean_run_ms": 1e3 * el / len(pts)}
 
 
-def bench_pool(mod_dir: str, pts: list[dict], workers: int, dask_local: bool = False) -> dict:
+def chunked(points: list[dict], workers: int, per_worker: int = 4) -> list[list[dict]]:
+    """The points in about per_worker chunks per worker, each of consecutive points (as a sweep hands them
+    out: seconds of work per task, so that a Dask worker's per-task cost is small beside it)."""
+    size = max(1, -(-len(points) // (per_worker * workers)))
+    return [points[i:i + size] for i in range(0, len(points), size)]
+
+
+def bench_pool(mod_dir: str, pts: list[dict], workers: int, dask_local: bool = False, chunk: bool = True) -> dict:
     """A process pool's throughput, or with dask_local a Dask LocalCluster's of as many worker processes
-    (its start-up and the workers' first import are not timed)."""
+    (its start-up and the workers' first import are not timed). The work goes in chunks (chunk=False: one
+    point per task, the per-task cost measured with it)."""
     pool = make_pool(mod_dir, workers, dask_local=dask_local)
     try:
-        run_chunks(pool, [[p] for p in pts[:workers]], lambda c, r: None)  # start-up and import, not timed
+        # start-up and every worker's import, not timed (as many warm-up tasks as window slots)
+        run_chunks(pool, [[p] for p in pts[:2] * workers], lambda c, r: None)
         t0 = time.perf_counter()
         n = 0
 
         def done(chunk, payload):
             nonlocal n
             n += len(payload["results"])
-        run_chunks(pool, [[p] for p in pts * workers], done)  # the same work per worker at every pool size
+        work = pts * workers  # the same work per worker at every pool size
+        run_chunks(pool, chunked(work, workers) if chunk else [[p] for p in work], done)
         el = time.perf_counter() - t0
     finally:
         pool.close()

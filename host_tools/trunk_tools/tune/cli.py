@@ -26,6 +26,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from .. import robot_file
 from ..outputs import OutputError, check_database, check_folder, write_text
 from ..sweep.api import _axis
 from ..sweep.native import NativeMissing, binary_sha256, load, module_dir
-from . import search as srch
+from .search import POLISH, Problem, SEARCH, START, best_feasible, completed, measured, run_search, storage, study_name
 from .montecarlo import MonteCarlo, Outcomes, Setting, TuneError, robots_needed, wilson
 from .uncertainty import UncertaintyError, fit_beside, make
 
@@ -167,7 +168,17 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args, log) -> int:
-    t0 = time.monotonic()
+    doc = solve(args, log)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print_text(doc)
+    return 0 if doc.get("recommended") else 1
+
+
+def prepare(args) -> SimpleNamespace:
+    """Everything the tuner needs, checked before anything runs: the problem, the robots (drawn from the seed:
+    the search's and, independent of them, the verification's), the binding."""
     # --- the input, all of it checked before anything runs
     if not (0.0 < args.min_success < 1.0):
         raise Usage(f"--min-success must be in (0, 1), got {args.min_success:g}")
@@ -232,28 +243,33 @@ def run(args, log) -> int:
     problem_doc = {"model": model, "robot": base, "uncertainty": unc.key(), "objective": args.objective,
                    "min_success": args.min_success, "seed": args.seed, "robots": n_robots, "kp": kp, "ts": ts,
                    "k_high": k_high, "binary": version[:16]}
-    name = srch.study_name(problem_doc)
-    problem = srch.Problem(args.objective, args.min_success, kp, ts)
+    name = study_name(problem_doc)
+    problem = Problem(args.objective, args.min_success, kp, ts)
     workers = args.workers or (os.cpu_count() or 1)
     args.study.parent.mkdir(parents=True, exist_ok=True)
 
+    return SimpleNamespace(model=model, base=base, unc=unc, kp=kp, ts=ts, n_robots=n_robots, mdir=mdir, mod=mod, k_high=k_high, base_point=base_point, centre_fields=centre_fields, robots=robots, verify=verify, problem_doc=problem_doc, name=name, problem=problem, workers=workers)
+
+
+def solve(args, log) -> dict:
+    """The answer's document (what --json prints); Usage, UncertaintyError, TuneError, ... for bad input."""
+    t0 = time.monotonic()
+    c = prepare(args)
+    model, base, unc, kp, ts, n_robots, mdir, mod, k_high, base_point, centre_fields, robots, verify, problem_doc, name, problem, workers = (
+        c.model, c.base, c.unc, c.kp, c.ts, c.n_robots, c.mdir, c.mod, c.k_high, c.base_point, c.centre_fields, c.robots, c.verify, c.problem_doc, c.name, c.problem, c.workers)
     import optuna
     from optuna.samplers import TPESampler
     from ..sweep.executors import make_pool
 
-    store = srch.storage(args.study)
+    store = storage(args.study)
 
-    def constraints(trial) -> list[float]:
-        lb = trial.user_attrs.get("lower_bound")
-        return [args.min_success - lb if lb is not None else 1.0]
-
-    sampler = TPESampler(seed=args.seed, constraints_func=constraints, multivariate=True, n_startup_trials=8)
+    sampler = TPESampler(seed=args.seed, multivariate=True, n_startup_trials=8)
     study = optuna.create_study(study_name=name, storage=store, sampler=sampler, direction="minimize",
                                 load_if_exists=True)
     for k, v in (("problem", json.dumps(problem_doc, sort_keys=True)),):
         if k not in study.user_attrs:
             study.set_user_attr(k, v)
-    print(f"{PROG}: study {name} in {args.study} ({len(srch.completed(study))} trials so far); {n_robots} robots per "
+    print(f"{PROG}: study {name} in {args.study} ({len(completed(study))} trials so far); {n_robots} robots per "
           f"trial, grid {len(kp)} K_low x {len(ts)} Ts", file=log, flush=True)
 
     runs = {"deterministic": 0, "search": 0, "verification": 0, "map": 0}
@@ -282,10 +298,10 @@ def run(args, log) -> int:
             a["sil_runs"] = mc.runs - before
             return a
 
-        counts = srch.run_search(study, problem, evaluate, args.trials, args.polish, det_opt, log)
+        counts = run_search(study, problem, evaluate, args.trials, args.polish, det_opt, log)
         runs["search"] = mc.runs
-        best = srch.best_feasible(study, problem)
-        trials_all = srch.completed(study)
+        best = best_feasible(study, problem)
+        trials_all = completed(study)
         sil_study = sum(t.user_attrs.get("sil_runs", 0) for t in trials_all)
 
         doc: dict = {"model": model, "robot_file": str(args.robot_file) if args.robot_file else None,
@@ -349,8 +365,8 @@ def run(args, log) -> int:
             doc["deterministic_optimum"] = None
         doc["trials"] = len(trials_all)
         doc["trials_by_phase"] = {ph: sum(1 for t in trials_all if t.user_attrs.get("phase") == ph)
-                                  for ph in (srch.START, srch.SEARCH, srch.POLISH)}
-        doc["grid_cells_measured"] = len(srch.measured(study))
+                                  for ph in (START, SEARCH, POLISH)}
+        doc["grid_cells_measured"] = len(measured(study))
         doc["sil_runs"] = runs["deterministic"] + runs["search"] + runs["verification"]
         doc["sil_runs_by_phase"] = dict(runs)
         doc["sil_runs_study_search"] = sil_study
@@ -371,11 +387,7 @@ def run(args, log) -> int:
     doc["wall_s"] = time.monotonic() - t0
     if args.report is not None:
         write_text(Path(args.report) / "tune.json", json.dumps(doc, indent=2) + "\n")
-    if args.json:
-        print(json.dumps(doc, indent=2))
-    else:
-        print_text(doc)
-    return 0 if doc.get("recommended") else 1
+    return doc
 
 
 def _p(s: dict) -> str:

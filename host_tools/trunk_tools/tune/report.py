@@ -15,7 +15,7 @@ import numpy as np
 from ..report.figures import DPI, _edges, _set_ticks, save
 from ..outputs import write_text
 from ..sim.run_plots import new_figure
-from . import search as srch
+from .search import Problem, completed, feasible
 from .montecarlo import MonteCarlo, Setting
 
 
@@ -25,7 +25,7 @@ def subsample(n: int, cells: int) -> list[int]:
     return sorted({round(k * (n - 1) / (cells - 1)) for k in range(cells)})
 
 
-def probability_map(study, problem: srch.Problem, mc: MonteCarlo, k_high: float, robots: int, cells: int, log) -> dict:
+def probability_map(study, problem: Problem, mc: MonteCarlo, k_high: float, robots: int, cells: int, log) -> dict:
     """{"kp_i": [...], "ts_i": [...], "p": [[...]]}: the success share of `robots` robots per cell (kept in the
     study: a rerun does not repeat it)."""
     key = f"map:{robots}:{cells}"
@@ -42,7 +42,7 @@ def probability_map(study, problem: srch.Problem, mc: MonteCarlo, k_high: float,
     return m
 
 
-def map_figure(problem: srch.Problem, pmap: dict, det: dict, study, doc: dict, pyplot: bool = False):
+def map_figure(problem: Problem, pmap: dict, det: dict, study, doc: dict, pyplot: bool = False):
     kp = [problem.kp[i] for i in pmap["kp_i"]]
     ts = [problem.ts[j] for j in pmap["ts_i"]]
     p = np.asarray(pmap["p"], dtype=float)
@@ -66,9 +66,9 @@ def map_figure(problem: srch.Problem, pmap: dict, det: dict, study, doc: dict, p
                 lw=2.0, ls="--")
         handles.append(Line2D([], [], color="#7b3294", lw=2.0, ls="--",
                               label="deterministic boundary (nominal robot's quickest success)"))
-    trials = srch.completed(study)
-    ok = [t for t in trials if srch.feasible(t.user_attrs, problem)]
-    bad = [t for t in trials if not srch.feasible(t.user_attrs, problem)]
+    trials = completed(study)
+    ok = [t for t in trials if feasible(t.user_attrs, problem)]
+    bad = [t for t in trials if not feasible(t.user_attrs, problem)]
     if ok:
         ax.plot([t.user_attrs["ts"] for t in ok], [t.user_attrs["k_low"] for t in ok], "o", mfc="none", mec="k", ms=6)
         handles.append(Line2D([], [], marker="o", mfc="none", mec="k", ls="none", label="trial: feasible"))
@@ -111,7 +111,7 @@ def history_figure(study):
     return fig
 
 
-def write_report(out: Path, study, problem: srch.Problem, det: dict, doc: dict, mc: MonteCarlo, robots: int,
+def write_report(out: Path, study, problem: Problem, det: dict, doc: dict, mc: MonteCarlo, robots: int,
                  cells: int, log) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     k_high = doc["grid"]["k_high"]

@@ -36,12 +36,16 @@ def study_name(doc: dict) -> str:
 def storage(path: Path):
     """The study file as Optuna's RDBStorage (SQLite), with a heartbeat so that a killed process's running
     trial is failed (and retried) by the next process that works on the study."""
+    import warnings
+
     import optuna
-    from optuna.storages import RDBStorage, RetryFailedTrialCallback
+    from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    return RDBStorage(url=f"sqlite:///{path}", heartbeat_interval=5, grace_period=15,
-                      failed_trial_callback=RetryFailedTrialCallback(max_retry=2),
-                      engine_kwargs={"connect_args": {"timeout": 60}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # the heartbeat is "experimental"
+        return RDBStorage(url=f"sqlite:///{path}", heartbeat_interval=5, grace_period=15,
+                          heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=2),
+                          engine_kwargs={"connect_args": {"timeout": 60}})
 
 
 def objective_value(problem: Problem, ts: float, attrs: dict) -> float:
@@ -104,6 +108,8 @@ def run_search(study, problem: Problem, evaluate: Callable[[int, int], dict], tr
         attrs["phase"] = trial.user_attrs.get("phase", SEARCH)
         for k, v in attrs.items():
             trial.set_user_attr(k, v)
+        # feasible when <= 0: TPE models the feasible trials apart from the others
+        trial.set_constraint("success", problem.min_success - attrs["lower_bound"])
         print(f"tune: trial {trial.number} ({attrs['phase']}): K_low {attrs['k_low']:g}, Ts {attrs['ts']:g}: "
               f"{attrs['successes']}/{attrs['robots_run']} succeeded, lower bound {attrs['lower_bound']:.3f}"
               f"{'' if feasible(attrs, problem) else ' (infeasible)'}{' [measured before]' if attrs['cached'] else ''}",
