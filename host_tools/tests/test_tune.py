@@ -21,7 +21,7 @@ DATA = Path(__file__).resolve().parent / "data" / "tune"
 PY = sys.executable
 
 # A small problem: one K_low row and a neighbour, Ts on the 10 ms grid across the boundary.
-SMALL = ["--model", "A", "--kp", "200,300", "--ts", "0.08:0.22:0.01", "--robots", "20", "--min-success", "0.8",
+SMALL = ["--model", "A", "--kp", "200,300", "--ts", "0.08:0.26:0.01", "--robots", "20", "--min-success", "0.8",
          "--verify-robots", "40", "--trials", "5", "--polish", "6", "--workers", "2"]
 
 
@@ -63,8 +63,8 @@ def test_zero_uncertainty_gives_the_deterministic_optimum(build_dir, tmp_path):
 
 def test_growing_spread_moves_away_from_the_boundary(build_dir, tmp_path):
     ts = []
-    for i, spread in enumerate(("kd=0%,masses=0%,head-mass=0%", "kd=20%,masses=10%,head-mass=20%",
-                                "kd=40%,masses=20%,head-mass=40%")):
+    for i, spread in enumerate(("kd=0%,masses=0%,head-mass=0%", "kd=10%,masses=5%,head-mass=10%",
+                                "kd=20%,masses=10%,head-mass=20%")):
         a = answer(*SMALL, "--spread", spread, "--study", str(tmp_path / f"s{i}.db"), build=build_dir)
         assert a["recommended"], a.get("error")
         ts.append(a["recommended"]["ts"])

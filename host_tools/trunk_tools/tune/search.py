@@ -117,8 +117,9 @@ def run_search(study, problem: Problem, evaluate: Callable[[int, int], dict], tr
         return objective_value(problem, attrs["ts"], attrs)
 
     def n_phase(phase: str) -> int:
+        wanted = (SEARCH, START) if phase == SEARCH else (phase,)
         return sum(1 for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-                   if t.user_attrs.get("phase") in (phase, START if phase == SEARCH else None))
+                   if t.user_attrs.get("phase") in wanted)
 
     if start is not None and not study.get_trials(deepcopy=False):
         study.enqueue_trial({"k_low_i": start[0], "ts_i": start[1]}, user_attrs={"phase": START})
@@ -126,24 +127,32 @@ def run_search(study, problem: Problem, evaluate: Callable[[int, int], dict], tr
     if left > 0:
         study.optimize(objective, n_trials=left, gc_after_trial=False,
                        callbacks=[MaxTrialsCallback(trials, states=(TrialState.COMPLETE,))])
-    # The polish: the best feasible cell's neighbours not measured yet (quicker Ts first), until none improves.
-    spent = 0
+    # The polish: the best feasible cell's neighbours not measured yet (quicker Ts first), until none improves;
+    # while nothing is feasible, the surest cell's slower neighbours (a slower transition is the usual way to
+    # margin).
+    spent = n_phase(POLISH)  # the study's polish so far counts (a rerun of a finished study adds none)
     while spent < polish:
         best = best_feasible(study, problem)
         if best is None:
-            break
-        i, j = best.user_attrs["k_low_i"], best.user_attrs["ts_i"]
-        if problem.objective == "quickest":
-            around = [(i, j - 1), (i - 1, j - 1), (i + 1, j - 1)]  # the same Ts elsewhere cannot be quicker
+            done = completed(study)
+            if not done:
+                break
+            best = max(done, key=lambda t: (t.user_attrs["lower_bound"], -t.user_attrs["ts"], -t.user_attrs["k_low"]))
+            i, j = best.user_attrs["k_low_i"], best.user_attrs["ts_i"]
+            around = [(i, j + 1), (i - 1, j + 1), (i + 1, j + 1), (i - 1, j), (i + 1, j), (i, j + 2)]
         else:
-            around = [(i + di, j + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
+            i, j = best.user_attrs["k_low_i"], best.user_attrs["ts_i"]
+            if problem.objective == "quickest":
+                around = [(i, j - 1), (i - 1, j - 1), (i + 1, j - 1)]  # the same Ts elsewhere cannot be quicker
+            else:
+                around = [(i + di, j + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
         todo = [(a, b) for a, b in around if 0 <= a < len(problem.kp) and 0 <= b < len(problem.ts)
                 and (a, b) not in cache]
         if not todo:
             break
-        for a, b in todo[: polish - spent]:
-            study.enqueue_trial({"k_low_i": a, "ts_i": b}, user_attrs={"phase": POLISH})
         n = min(len(todo), polish - spent)
+        for a, b in todo[:n]:
+            study.enqueue_trial({"k_low_i": a, "ts_i": b}, user_attrs={"phase": POLISH})
         study.optimize(objective, n_trials=n, gc_after_trial=False)
         spent += n
         again = best_feasible(study, problem)
