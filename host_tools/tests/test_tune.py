@@ -37,7 +37,7 @@ def answer(*args: str, build: Path) -> dict:
 
 
 def complete_trials(db: Path) -> list[tuple[int, int, int, str]]:
-    """(number, K_low index, Ts index, phase) of the study file's complete trials."""
+    """(number, K_low index, Ts index, phase, SIL runs) of the study file's complete trials."""
     con = sqlite3.connect(db)
     try:
         rows = con.execute("SELECT t.number, t.trial_id FROM trials t WHERE t.state = 'COMPLETE' ORDER BY t.number").fetchall()
@@ -160,13 +160,25 @@ BAD = [
 ]
 
 
+def refused(build: Path, capsys, *argv: str) -> str:
+    """The command's main in this process (bad input stops before anything runs): its one stderr line."""
+    from trunk_tools.tune.cli import main
+    code = main(["--build", str(build), *argv])
+    err = capsys.readouterr().err
+    assert code == 2, (code, err)
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
 @pytest.mark.parametrize("extra,needle", BAD)
-def test_bad_input_is_one_line_and_exit_2(build_dir, tmp_path, extra, needle):
-    r = tune("--study", str(tmp_path / "x.db"), *extra, build=build_dir, timeout=120)
-    assert r.returncode == 2, (r.returncode, r.stderr)
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
-    assert len(lines) == 1 and needle in lines[0], r.stderr
-    assert "Traceback" not in r.stderr
+def test_bad_input_is_one_line_and_exit_2(build_dir, tmp_path, capsys, extra, needle):
+    assert needle in refused(build_dir, capsys, "--study", str(tmp_path / "x.db"), *extra)
+
+
+def test_bad_input_through_the_front_door(build_dir, tmp_path):
+    r = tune("--study", str(tmp_path / "x.db"), "--spread", "kd=20", build=build_dir, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
 
 
 @pytest.mark.parametrize("content,needle", [
@@ -179,16 +191,11 @@ def test_bad_input_is_one_line_and_exit_2(build_dir, tmp_path, extra, needle):
     ('{"parameters": {"gear": {"estimate": 10}}, "covariance": {"names": [], "matrix": []}}', "unknown parameter 'gear'"),
     ('{"model": "B", "parameters": {}, "covariance": {"names": [], "matrix": []}}', "a fit of model B"),
 ])
-def test_corrupt_fit_is_one_line_and_exit_2(build_dir, tmp_path, content, needle):
+def test_corrupt_fit_is_one_line_and_exit_2(build_dir, tmp_path, capsys, content, needle):
     fit = write(tmp_path, "bad.fit.json", content)
-    r = tune("--uncertainty", str(fit), "--study", str(tmp_path / "x.db"), build=build_dir, timeout=120)
-    assert r.returncode == 2, (r.returncode, r.stderr)
-    lines = [l for l in r.stderr.splitlines() if l.strip()]
-    assert len(lines) == 1 and needle in lines[0], r.stderr
+    assert needle in refused(build_dir, capsys, "--uncertainty", str(fit), "--study", str(tmp_path / "x.db"))
 
 
-def test_robot_file_without_a_fit_beside_it(build_dir, tmp_path):
+def test_robot_file_without_a_fit_beside_it(build_dir, tmp_path, capsys):
     robot = write(tmp_path, "bench.json", '{"kd": 12.0}')
-    r = tune("--robot-file", str(robot), "--study", str(tmp_path / "x.db"), build=build_dir, timeout=120)
-    assert r.returncode == 2
-    assert "bench.fit.json" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert "bench.fit.json" in refused(build_dir, capsys, "--robot-file", str(robot), "--study", str(tmp_path / "x.db"))
