@@ -108,9 +108,11 @@ def sweep_figures(build: Path, quick: bool, dask: bool = True) -> dict[str, floa
     out["sweep/dask2_runs_per_s"] = None if not dask else bench_pool(str(mdir), pts, 2, dask_local=True)["runs_per_s"]
     if out["sweep/dask2_runs_per_s"] and out["sweep/pool1_runs_per_s"]:
         out["sweep/dask2_speedup"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
-    # the same work on the Dask scheduler against the local pool of as many workers (chunks of points per task)
-    if out["sweep/dask2_runs_per_s"] and out.get("sweep/pool2_runs_per_s"):
-        out["sweep/dask2_over_pool2"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool2_runs_per_s"]
+    # the same chunks on a Dask scheduler of 2 workers and on the local pool of 2, in turns (the aim: >= 0.9)
+    out["sweep/dask2_over_pool2"] = None
+    if dask and not quick:
+        from .sweep.bench import dask_against_pool
+        out["sweep/dask2_over_pool2"] = dask_against_pool(str(mdir), pts, 2)["dask_over_pool"]
     return out
 
 

@@ -44,7 +44,7 @@ def bench_inprocess(mod, pts: list[dict]) -> dict:
             "mean_run_ms": 1e3 * el / len(pts)}
 
 
-def chunked(points: list[dict], workers: int, per_worker: int = 4) -> list[list[dict]]:
+def chunked(points: list[dict], workers: int, per_worker: int = 8) -> list[list[dict]]:
     """The points in about per_worker chunks per worker, each of consecutive points (as a sweep hands them
     out: seconds of work per task, so that a Dask worker's per-task cost is small beside it)."""
     size = max(1, -(-len(points) // (per_worker * workers)))
@@ -71,6 +71,30 @@ def bench_pool(mod_dir: str, pts: list[dict], workers: int, dask_local: bool = F
     finally:
         pool.close()
     return {"workers": workers, "runs": n, "wall_s": el, "runs_per_s": n / el, "runs_per_s_per_worker": n / el / workers}
+
+
+def dask_against_pool(mod_dir: str, pts: list[dict], workers: int, reps: int = 3) -> dict:
+    """The Dask LocalCluster's runs/s against the process pool's, both of `workers` processes, both started and
+    warm, measured in turns (pool, Dask, pool, ...) on the same chunks so that a shared machine's load falls on
+    both alike; medians of `reps` turns each and their ratio."""
+    import statistics
+    pools = {"pool": make_pool(mod_dir, workers), "dask": make_pool(mod_dir, workers, dask_local=True)}
+    rates: dict[str, list[float]] = {"pool": [], "dask": []}
+    try:
+        for p in pools.values():  # start-up and every worker's import, not timed
+            run_chunks(p, [[x] for x in pts[:2] * workers], lambda c, r: None)
+        work = chunked(pts * workers, workers)
+        for _ in range(reps):
+            for name, p in pools.items():
+                t0 = time.perf_counter()
+                run_chunks(p, work, lambda c, r: None)
+                rates[name].append(len(pts) * workers / (time.perf_counter() - t0))
+    finally:
+        for p in pools.values():
+            p.close()
+    pool, dask = statistics.median(rates["pool"]), statistics.median(rates["dask"])
+    return {"pool_runs_per_s": pool, "dask_runs_per_s": dask, "dask_over_pool": dask / pool, "turns": reps,
+            "chunks": len(chunked(pts * workers, workers))}
 
 
 def main(argv: list[str] | None = None) -> int:
