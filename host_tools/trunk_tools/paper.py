@@ -5,7 +5,8 @@ Studies (model.md, "Studies the article makes"):
      Ts 0.05:5.0:0.01 (the rigid trunk: one row over Ts);
   2. the same map of model A at Kd = 1 and Kd = 50.
 With --beyond, also the winch time constant tau_T and the hip torque limit studies (model A, a coarser
-grid). It prints its expected duration first (from the throughput measured in the database, or the
+grid). With --robust, also the tuner's probability-of-success maps of models A, B and C under the issue's
+robot uncertainty (./trunk tune, a cheap setting: few robots, a coarse map), beside the report. It prints its expected duration first (from the throughput measured in the database, or the
 default figures of the project's machine), resumes like any sweep, and ends with `trunk report`.
 """
 from __future__ import annotations
@@ -84,6 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robot-file", type=Path, default=None, metavar="FILE.json",
                     help="the studies of a robot that is not the model's (e.g. an identified one) into a database "
                          "of its own; its kd replaces the main maps' Kd 10, the other studies keep their axes")
+    ap.add_argument("--robust", action="store_true", help="also the tuner's success-probability maps of A, B and C "
+                    "under the robot uncertainty (./trunk tune; minutes per model), in OUT/robust_<model>/")
     ap.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
     args = ap.parse_args(argv)
     if args.workers is not None and args.workers < 1:
@@ -175,7 +178,31 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
             return rc
     rargs = ["--db", str(args.db), "--out", str(args.out)] + (["--build", str(args.build)] if args.build else [])
-    return report.main(rargs)
+    rc = report.main(rargs)
+    if rc != 0 or not args.robust:
+        return rc
+    return robust(args)
+
+
+# The robust maps: the tuner under the issue's robot (each link's mass ±15 %, the head ±30 %, Kd ±30 %, a winch
+# lag of 0-40 ms), cheap: a success probability of 0.9 shown with 60 robots, a map of 8 x 8 cells of 20 robots.
+ROBUST = ["--spread", "masses=15%,head-mass=30%,kd=30%,tension-tau=0:0.04", "--min-success", "0.9", "--robots", "60",
+          "--trials", "20", "--polish", "8", "--verify-robots", "200", "--map-robots", "20", "--map-cells", "8"]
+
+
+def robust(args) -> int:
+    from .tune import cli as tune
+    for model in ("A", "B", "C"):
+        print(f"{PROG}: robust map: model {model}", flush=True)
+        targs = ["--model", model, *ROBUST, "--study", str(args.db.with_name("robust.db")),
+                 "--report", str(args.out / f"robust_{model}")]
+        targs += (["--build", str(args.build)] if args.build else []) + (["--workers", str(args.workers)]
+                                                                         if args.workers else [])
+        targs += ["--scheduler", args.scheduler] if args.scheduler else []
+        rc = tune.main(targs)
+        if rc not in (0, 1):  # 1: no setting reaches the probability (the map is still written)
+            return rc
+    return 0
 
 
 if __name__ == "__main__":

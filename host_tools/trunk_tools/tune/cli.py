@@ -126,10 +126,10 @@ def deterministic_map(mc: MonteCarlo, kp: list[float], ts: list[float], k_high: 
     nxt = {i: 0 for i in range(len(kp))}
     while True:
         todo = []
-        for i in range(len(kp)):
-            if (i in quickest and not full) or nxt[i] >= len(ts):
-                continue
-            block = range(nxt[i], min(len(ts), nxt[i] + (len(ts) if full else DET_BLOCK)))
+        left = [i for i in range(len(kp)) if not ((i in quickest and not full) or nxt[i] >= len(ts))]
+        size = len(ts) if full else max(DET_BLOCK, math.ceil(4 * mc.workers * DET_BLOCK / max(len(left), 1)))
+        for i in left:
+            block = range(nxt[i], min(len(ts), nxt[i] + size))
             todo += [(i, j) for j in block]
             nxt[i] = block.stop
         if not todo:

@@ -17,6 +17,8 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 Z95 = 1.959963984540054  # two-sided 95 % normal quantile
+MAX_RUNS_PER_CHUNK = 48  # ~2 s of work: long beside Dask's per-task cost, short beside a sweep
+EARLY_STOP_CHUNK = 12    # robots per chunk of a trial that may stop early (~0.5 s of work: Dask's cost is ms)
 
 
 class TuneError(ValueError):
@@ -144,6 +146,8 @@ class MonteCarlo:
         n = len(robots)
         got: dict[int, dict] = {}
         size = self.chunk_size(n)
+        if min_success is not None:  # small chunks: an infeasible setting is seen after a few dozen runs
+            size = min(size, EARLY_STOP_CHUNK)
         chunks = [[(0, r) for r in robots[i:i + size]] for i in range(0, n, size)]
         state = {"fail": 0}
 
@@ -162,12 +166,13 @@ class MonteCarlo:
                         [str(got[r].get("outcome")) for r in order], n, stopped_early=len(order) < n)
 
     def many(self, settings: list[Setting], robots: range | list[int]) -> list[Outcomes]:
-        """Every setting over every robot; a chunk holds settings of one robot (one settling per chunk)."""
+        """Every setting over every robot."""
         robots = list(robots)
-        per_chunk = max(1, math.ceil(len(settings) * len(robots) / (3 * self.workers) / len(robots)))
-        per_chunk = max(per_chunk, min(len(settings), 8))
-        chunks = [[(j, r) for j in range(i, min(i + per_chunk, len(settings)))]
-                  for r in robots for i in range(0, len(settings), per_chunk)]
+        # the runs robot by robot (a robot's settings one after the other: the binding settles once for them),
+        # cut into ~3 chunks per worker, at most MAX_RUNS_PER_CHUNK runs each
+        pairs = [(j, r) for r in robots for j in range(len(settings))]
+        size = min(MAX_RUNS_PER_CHUNK, max(1, math.ceil(len(pairs) / (3 * self.workers))))
+        chunks = [pairs[i:i + size] for i in range(0, len(pairs), size)]
         got: dict[tuple[int, int], dict] = {}
 
         def on_chunk(chunk, results) -> None:
