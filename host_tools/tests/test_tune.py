@@ -199,3 +199,25 @@ def test_corrupt_fit_is_one_line_and_exit_2(build_dir, tmp_path, capsys, content
 def test_robot_file_without_a_fit_beside_it(build_dir, tmp_path, capsys):
     robot = write(tmp_path, "bench.json", '{"kd": 12.0}')
     assert "bench.fit.json" in refused(build_dir, capsys, "--robot-file", str(robot), "--study", str(tmp_path / "x.db"))
+
+
+def test_wilson_interval_and_the_robots_a_probability_needs():
+    from trunk_tools.tune.montecarlo import robots_needed, wilson
+    lo, hi = wilson(39, 40)
+    assert abs(lo - 0.8712) < 1e-3 and abs(hi - 0.9956) < 1e-3  # the textbook Wilson score interval
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
+    n = robots_needed(0.99)
+    assert wilson(n, n)[0] >= 0.99 > wilson(n - 1, n - 1)[0]
+
+
+def test_spread_draws_stay_within_their_bounds(build_dir):
+    import numpy as np
+    from trunk_tools.tune.uncertainty import make
+    u = make("A", {}, "kd=20%,masses=15%,tension-tau=0.01:0.05", None, build_dir)
+    robots = u.draw(200, np.random.default_rng(3))
+    assert all(8.0 <= r["kd"] <= 12.0 and 0.01 <= r["tension-tau"] <= 0.05 for r in robots)
+    assert all(len(r["masses"]) == 4 and all(8.5 <= m <= 11.5 for m in r["masses"]) for r in robots)
+    assert len({r["masses"][0] for r in robots}) == 200  # each link drawn independently
+    fields, text = u.point_fields(robots[0])
+    assert fields["kd"] == robots[0]["kd"] and fields["tension_tau"] == robots[0]["tension-tau"]
+    assert json.loads(text) == {"masses": robots[0]["masses"]}

@@ -9,9 +9,11 @@ pools of workers), the bus load computed from the DBC and, when given HIL runs' 
 for a real-time run and once for a lockstep one), the measured one with the real-time cycle jitter, the
 transport and time scale it ran at, and the lockstep cycle rate; the twin's physics step beside
 the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld (CPU µs, one process, and their
-ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes, the firmware's control step
+ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes (and its runs/s against the local
+pool's of 2 on the same chunks, measured in turns: sweep/dask2_over_pool2), the firmware's control step
 on the host (ns); the target's instructions per control step come from a PIL result file (`--pil-json`).
-A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
+`--tune` adds the tuner against the full-grid Monte Carlo of the same robots (tune/bench.py: wall time, SIL runs,
+both answers). A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
 `--quick` (for CI: checks that the command works, no figure is meaningful) runs each program once,
 briefly, and the sweep on two points with one pool worker and the 2-worker Dask cluster.
 """

@@ -77,9 +77,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--report", type=Path, default=None, metavar="DIR",
                     help="write the maps (PNG) and index.html there: the success probability over (K_low, Ts) on a "
                     "coarse grid, the trials, the optimisation history")
-    ap.add_argument("--map-robots", type=int, default=40, help="robots per cell of the report's map (default 40)")
-    ap.add_argument("--map-cells", type=int, default=12, help="at most this many K_low and Ts values on the map's "
-                    "grid (a subsample of the search grid; default 12)")
+    ap.add_argument("--map-robots", type=int, default=30, help="robots per cell of the report's map (default 30)")
+    ap.add_argument("--map-cells", type=int, default=10, help="at most this many K_low and Ts values on the map's "
+                    "grid (a subsample of the search grid; default 10)")
     ap.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
     ap.add_argument("--scheduler", default=None, metavar="ADDR", help="run on the Dask scheduler at ADDR "
                     "(tcp://HOST:PORT or tls://...)")
