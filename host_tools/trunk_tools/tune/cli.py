@@ -66,9 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="robots per trial (default: 1.25 x the fewest that can show --min-success, at least 100)")
     ap.add_argument("--verify-robots", type=int, default=1000,
                     help="fresh robots for the answer's re-measurement (default 1000)")
-    ap.add_argument("--trials", type=int, default=30, help="TPE trials in the study (default 30)")
-    ap.add_argument("--polish", type=int, default=12, help="at most this many trials on the best cell's neighbours "
-                    "after the TPE trials (default 12)")
+    ap.add_argument("--trials", type=int, default=60, help="TPE trials in the study (default 60; a setting that "
+                    "cannot reach --min-success costs a few dozen runs)")
+    ap.add_argument("--polish", type=int, default=24, help="at most this many trials on the best cell's neighbours "
+                    "after the TPE trials (default 24)")
     ap.add_argument("--kp", default=DEFAULT_KP, help=f"the K_low grid, start:stop:step or a list (default {DEFAULT_KP})")
     ap.add_argument("--ts", default=DEFAULT_TS, help=f"the Ts grid (default {DEFAULT_TS})")
     ap.add_argument("--k-high", type=float, default=None, help="K_high (default the model's, 5000 N·m/rad)")

@@ -55,10 +55,11 @@ def map_figure(problem: Problem, pmap: dict, det: dict, study, doc: dict, pyplot
     if len(kp) >= 2 and len(ts) >= 2:
         levels = [lv for lv in (0.5, 0.9, 0.99) if p.min() < lv < p.max() or p.min() < lv <= p.max()]
         if levels:
-            cs = ax.contour(ts, kp, p, levels=levels, colors=["#444", "#1f3b8c", "#000"][-len(levels):],
-                            linewidths=[1.0, 1.4, 2.0][-len(levels):])
+            style = {0.5: ("#444", 1.0), 0.9: ("#1f3b8c", 1.4), 0.99: ("#000", 2.0)}
+            cs = ax.contour(ts, kp, p, levels=levels, colors=[style[lv][0] for lv in levels],
+                            linewidths=[style[lv][1] for lv in levels])
             ax.clabel(cs, fmt=lambda v: f"{v:g}", fontsize=8)
-            handles.append(Line2D([], [], color="#000", lw=1.6, label="contours 0.5 / 0.9 / 0.99 of the map"))
+            handles += [Line2D([], [], color=style[lv][0], lw=style[lv][1], label=f"contour {lv:g}") for lv in levels]
     quick = {int(i): j for i, j in det["quickest"].items()}
     if quick:
         ks = sorted(quick)

@@ -128,24 +128,28 @@ def run_search(study, problem: Problem, evaluate: Callable[[int, int], dict], tr
         study.optimize(objective, n_trials=left, gc_after_trial=False,
                        callbacks=[MaxTrialsCallback(trials, states=(TrialState.COMPLETE,))])
     # The polish: the best feasible cell's neighbours not measured yet (quicker Ts first), until none improves;
-    # while nothing is feasible, the surest cell's slower neighbours (a slower transition is the usual way to
-    # margin).
+    # while nothing is feasible, a climb on the lower bound: the surest cell's neighbours, until none is surer.
     spent = n_phase(POLISH)  # the study's polish so far counts (a rerun of a finished study adds none)
+
+    def surest():
+        done = completed(study)
+        return max(done, key=lambda t: (t.user_attrs["lower_bound"], -t.user_attrs["ts"], -t.user_attrs["k_low"])) \
+            if done else None
+
     while spent < polish:
         best = best_feasible(study, problem)
-        if best is None:
-            done = completed(study)
-            if not done:
+        climbing = best is None
+        if climbing:
+            best = surest()
+            if best is None:
                 break
-            best = max(done, key=lambda t: (t.user_attrs["lower_bound"], -t.user_attrs["ts"], -t.user_attrs["k_low"]))
-            i, j = best.user_attrs["k_low_i"], best.user_attrs["ts_i"]
-            around = [(i, j + 1), (i - 1, j + 1), (i + 1, j + 1), (i - 1, j), (i + 1, j), (i, j + 2)]
+        i, j = best.user_attrs["k_low_i"], best.user_attrs["ts_i"]
+        if climbing:
+            around = [(i + di, j + dj) for dj in (1, 0, -1) for di in (0, -1, 1) if (di, dj) != (0, 0)]
+        elif problem.objective == "quickest":
+            around = [(i, j - 1), (i - 1, j - 1), (i + 1, j - 1)]  # the same Ts elsewhere cannot be quicker
         else:
-            i, j = best.user_attrs["k_low_i"], best.user_attrs["ts_i"]
-            if problem.objective == "quickest":
-                around = [(i, j - 1), (i - 1, j - 1), (i + 1, j - 1)]  # the same Ts elsewhere cannot be quicker
-            else:
-                around = [(i + di, j + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
+            around = [(i + di, j + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
         todo = [(a, b) for a, b in around if 0 <= a < len(problem.kp) and 0 <= b < len(problem.ts)
                 and (a, b) not in cache]
         if not todo:
@@ -155,7 +159,9 @@ def run_search(study, problem: Problem, evaluate: Callable[[int, int], dict], tr
             study.enqueue_trial({"k_low_i": a, "ts_i": b}, user_attrs={"phase": POLISH})
         study.optimize(objective, n_trials=n, gc_after_trial=False)
         spent += n
-        again = best_feasible(study, problem)
-        if again is not None and again.number == best.number:
+        after = best_feasible(study, problem)
+        if climbing and after is None:
+            after = surest()
+        if after is not None and after.number == best.number:
             break
     return counts
