@@ -131,7 +131,7 @@ def test_report(build_dir, tmp_path):
     out = tmp_path / "report"
     a = answer(*SMALL, "--trials", "3", "--polish", "2", "--spread", "kd=30%", "--study", str(tmp_path / "r.db"),
                "--report", str(out), "--map-robots", "6", "--map-cells", "4", build=build_dir)
-    for f in ("index.html", "tune_map.png", "tune_history.png", "tune.json"):
+    for f in ("index.html", "tune_map.png", "tune_bounds.png", "tune_history.png", "tune.json"):
         assert (out / f).stat().st_size > 0, f
     assert a["sil_runs_by_phase"]["map"] == 2 * 4 * 6
 

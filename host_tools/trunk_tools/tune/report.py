@@ -112,6 +112,25 @@ def history_figure(study):
     return fig
 
 
+def bounds_figure(study, problem: Problem, pyplot: bool = False):
+    """Each trial's Wilson lower bound (the constraint) against --min-success, the feasible ones filled."""
+    fig = new_figure((9, 3.6), pyplot)
+    ax = fig.subplots()
+    trials = completed(study)
+    for ok, style in ((True, dict(marker="o", color="#1a9850", ls="none", label="feasible")),
+                      (False, dict(marker="x", color="#d73027", ls="none", label="infeasible"))):
+        sel = [t for t in trials if feasible(t.user_attrs, problem) == ok]
+        if sel:
+            ax.plot([t.number for t in sel], [t.user_attrs["lower_bound"] for t in sel], **style)
+    ax.axhline(problem.min_success, color="k", ls="--", lw=1, label=f"--min-success {problem.min_success:g}")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("success probability, Wilson 95 % lower bound")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    return fig
+
+
 def write_report(out: Path, study, problem: Problem, det: dict, doc: dict, mc: MonteCarlo, robots: int,
                  cells: int, log) -> Path:
     out.mkdir(parents=True, exist_ok=True)
@@ -119,6 +138,7 @@ def write_report(out: Path, study, problem: Problem, det: dict, doc: dict, mc: M
     pmap = probability_map(study, problem, mc, k_high, robots, cells, log)
     doc["map_robots"] = min(robots, len(mc.robots))
     save(map_figure(problem, pmap, det, study, doc), out / "tune_map.png")
+    save(bounds_figure(study, problem), out / "tune_bounds.png")
     hist = history_figure(study)
     save(hist, out / "tune_history.png")
     import matplotlib.pyplot as plt
@@ -171,6 +191,7 @@ process ({html.escape(json.dumps(doc['sil_runs_by_phase']))}); a full-grid Monte
 <h2>Probability of success over (K_low, Ts)</h2>
 {img('tune_map.png', f"Share of {doc['map_robots']} robots (the search's first, the same for every cell) that succeed, on a subgrid of the search grid; contours at 0.5, 0.9 and 0.99; the dashed line: the nominal robot's quickest success per K_low; circles and crosses: the optimiser's trials (feasible or not); the star: the recommendation; the diamond: the deterministic map's optimum.")}
 <h2>The optimisation</h2>
+{img('tune_bounds.png', "Each trial's Wilson 95 % lower bound of the success probability (the constraint), against --min-success; a trial stopped early (it could no longer reach it) shows the bound of the robots it ran.")}
 {img('tune_history.png', "Optuna's optimisation history: each trial's objective value and the best so far (infeasible trials included in the values; the constraint decides the answer).")}
 </body></html>
 """
