@@ -30,7 +30,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from .. import robot_file
+from ..robot_file import RobotFileError, read as read_robot_file
 from ..outputs import OutputError, check_database, check_folder, write_text
 from ..sweep.api import _axis
 from ..sweep.native import NativeMissing, binary_sha256, load, module_dir
@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     log = sys.stderr
     try:
         return run(args, log)
-    except (Usage, UncertaintyError, TuneError, OutputError, NativeMissing, robot_file.RobotFileError) as e:
+    except (Usage, UncertaintyError, TuneError, OutputError, NativeMissing, RobotFileError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
 
@@ -187,7 +187,7 @@ def prepare(args) -> SimpleNamespace:
                        ("--map-robots", args.map_robots, 1), ("--map-cells", args.map_cells, 2)):
         if v < lo:
             raise Usage(f"{opt} must be >= {lo}, got {v}")
-    base: dict = robot_file.read(args.robot_file) if args.robot_file is not None else {}
+    base: dict = read_robot_file(args.robot_file) if args.robot_file is not None else {}
     model = args.model or base.get("model") or "A"
     if isinstance(base.get("model"), str) and args.model and base["model"] != args.model:
         raise Usage(f"--model {args.model}: the robot file {args.robot_file} is of model {base['model']}")

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import robot_file
+from ..robot_file import RobotFileError, parameters as robot_parameters, split_for_sweep
 
 # model.md's link masses of the presets (40 kg/m), from the hip; a user trunk (`links`) the same density.
 PRESET_MASSES = {"A": [10.0] * 4, "B": [16.0, 12.0, 8.0, 4.0], "C": [4.0, 8.0, 12.0, 16.0], "rigid": [40.0]}
@@ -51,8 +51,8 @@ class Range:
 def ranges(build: Path | str | None = None) -> dict[str, Range]:
     """The physical range of every key a spread or a fit may name (masses: each link's)."""
     try:
-        table = robot_file.parameters(build)
-    except robot_file.RobotFileError as e:
+        table = robot_parameters(build)
+    except RobotFileError as e:
         raise UncertaintyError(str(e)) from None
     out = {n: Range(p.min, p.max, p.unit) for n, p in table.items()}
     out.setdefault("masses", Range(*LINK_MASS_RANGE, "kg"))
@@ -61,7 +61,7 @@ def ranges(build: Path | str | None = None) -> dict[str, Range]:
 
 def nominal_robot(model: str, base: dict, build: Path | str | None = None) -> dict[str, Any]:
     """Every uncertain-able key's nominal value: the robot file's where it sets it, else model.md's."""
-    table = robot_file.parameters(build)
+    table = robot_parameters(build)
     nominal: dict[str, Any] = {n: float(p.default) for n, p in table.items()}
     if "links" in base and "masses" not in base:
         nominal["masses"] = [TRUNK_DENSITY_KG_M * float(x) for x in base["links"]]
@@ -293,7 +293,7 @@ class Uncertainty:
                     robot[key] = c[key]
         else:
             robot.update(drawn)
-        own, rest = robot_file.split_for_sweep(robot)
+        own, rest = split_for_sweep(robot)
         fields: dict[str, Any] = {}
         for k, v in robot.items():
             if k in POINT_FIELDS:
