@@ -377,12 +377,8 @@ def solve(args, log) -> dict:
 
         if args.report is not None:
             from .report import write_report
-            map_runs_before = mc.runs
             doc["report"] = str(write_report(args.report, study, problem, det, doc, mc, args.map_robots,
                                              args.map_cells, log))
-            runs["map"] = mc.runs - map_runs_before
-            doc["sil_runs_by_phase"] = dict(runs)
-            doc["sil_runs"] = sum(runs.values())
     finally:
         pool.close(cancel=True)
     doc["wall_s"] = time.monotonic() - t0

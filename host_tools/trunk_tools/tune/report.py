@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import time
 from pathlib import Path
 
@@ -25,13 +26,18 @@ def subsample(n: int, cells: int) -> list[int]:
     return sorted({round(k * (n - 1) / (cells - 1)) for k in range(cells)})
 
 
-def probability_map(study, problem: Problem, mc: MonteCarlo, k_high: float, robots: int, cells: int, log) -> dict:
+def probability_map(study, problem: Problem, det: dict, mc: MonteCarlo, k_high: float, robots: int, cells: int,
+                    log) -> dict:
     """{"kp_i": [...], "ts_i": [...], "p": [[...]]}: the success share of `robots` robots per cell (kept in the
     study: a rerun does not repeat it)."""
     key = f"map:{robots}:{cells}"
     if key in study.user_attrs:
         return study.user_attrs[key]
-    ki, ti = subsample(len(problem.kp), cells), subsample(len(problem.ts), cells)
+    # the Ts axis up to half again beyond the slowest cell where any robot succeeded (the rest is failure)
+    any_ok = [t.user_attrs["ts_i"] for t in completed(study) if t.user_attrs["successes"] > 0]
+    any_ok += [c[1] for c in det["cells"] if c[2]]
+    top = min(len(problem.ts), math.ceil(1.5 * (max(any_ok) + 1)) + 1) if any_ok else len(problem.ts)
+    ki, ti = subsample(len(problem.kp), cells), subsample(top, cells)
     settings = [Setting(problem.kp[i], problem.ts[j], k_high) for i in ki for j in ti]
     print(f"tune: probability map: {len(settings)} cells x {robots} robots = {len(settings) * robots} runs",
           file=log, flush=True)
@@ -135,7 +141,10 @@ def write_report(out: Path, study, problem: Problem, det: dict, doc: dict, mc: M
                  cells: int, log) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     k_high = doc["grid"]["k_high"]
-    pmap = probability_map(study, problem, mc, k_high, robots, cells, log)
+    before = mc.runs
+    pmap = probability_map(study, problem, det, mc, k_high, robots, cells, log)
+    doc["sil_runs_by_phase"]["map"] = mc.runs - before
+    doc["sil_runs"] = sum(doc["sil_runs_by_phase"].values())
     doc["map_robots"] = min(robots, len(mc.robots))
     save(map_figure(problem, pmap, det, study, doc), out / "tune_map.png")
     save(bounds_figure(study, problem), out / "tune_bounds.png")
