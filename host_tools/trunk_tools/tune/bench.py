@@ -16,9 +16,9 @@ from pathlib import Path
 
 # The robot: each link's mass ±15 %, the head ±30 %, Kd ±30 %, a winch lag of 0–40 ms.
 SPREAD = "masses=15%,head-mass=30%,kd=30%,tension-tau=0:0.04"
-PROBLEM = ["--model", "A", "--kp", "100:400:100", "--ts", "0.08:0.30:0.01", "--robots", "60", "--min-success", "0.9",
+PROBLEM = ["--model", "A", "--kp", "100:400:100", "--ts", "0.08:0.30:0.01", "--robots", "60", "--min-success", "0.8",
            "--trials", "15", "--polish", "8", "--verify-robots", "200", "--spread", SPREAD]
-QUICK = ["--model", "A", "--kp", "200", "--ts", "0.1,0.15", "--robots", "40", "--min-success", "0.9",
+QUICK = ["--model", "A", "--kp", "200", "--ts", "0.1,0.15", "--robots", "40", "--min-success", "0.8",
          "--trials", "2", "--polish", "1", "--verify-robots", "10", "--spread", SPREAD]
 
 
@@ -51,7 +51,8 @@ def tune_figures(build: Path | None, quick: bool, log=sys.stderr) -> dict:
     rec = doc.get("recommended")
     return {"tune/tuner_wall_s": tuner_wall, "tune/tuner_sil_runs": doc["sil_runs"],
             "tune/tuner_trials": doc["trials"], "tune/full_grid_wall_s": grid_wall, "tune/full_grid_sil_runs": mc.runs,
-            "tune/same_answer": bool(rec and grid_best and rec["k_low"] == grid_best["k_low"] and rec["ts"] == grid_best["ts"]),
+            "tune/same_answer": (rec is None and grid_best is None) or bool(
+                rec and grid_best and rec["k_low"] == grid_best["k_low"] and rec["ts"] == grid_best["ts"]),
             "tune/recommended": rec, "tune/full_grid_answer": grid_best,
             "tune/recommended_verified_p": doc["verification"]["p"] if rec else None,
             "tune/deterministic_optimum": ({k: doc["deterministic_optimum"][k] for k in ("k_low", "ts")}

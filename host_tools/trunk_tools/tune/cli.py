@@ -33,6 +33,7 @@ import numpy as np
 from ..robot_file import RobotFileError, read as read_robot_file
 from ..outputs import OutputError, check_database, check_folder, write_text
 from ..sweep.api import _axis
+from ..sweep.grid import SweepError
 from ..sweep.native import NativeMissing, binary_sha256, load, module_dir
 from .search import POLISH, Problem, SEARCH, START, best_feasible, completed, measured, run_search, storage, study_name
 from .montecarlo import MonteCarlo, Outcomes, Setting, TuneError, robots_needed, wilson
@@ -163,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     log = sys.stderr
     try:
         return run(args, log)
-    except (Usage, UncertaintyError, TuneError, OutputError, NativeMissing, RobotFileError) as e:
+    except (Usage, UncertaintyError, TuneError, OutputError, NativeMissing, RobotFileError, SweepError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2
 
@@ -256,8 +257,9 @@ def solve(args, log) -> dict:
     """The answer's document (what --json prints); Usage, UncertaintyError, TuneError, ... for bad input."""
     t0 = time.monotonic()
     c = prepare(args)
-    model, base, unc, kp, ts, n_robots, mdir, mod, k_high, base_point, centre_fields, robots, verify, problem_doc, name, problem, workers = (
-        c.model, c.base, c.unc, c.kp, c.ts, c.n_robots, c.mdir, c.mod, c.k_high, c.base_point, c.centre_fields, c.robots, c.verify, c.problem_doc, c.name, c.problem, c.workers)
+    model, base, unc, kp, ts, n_robots = c.model, c.base, c.unc, c.kp, c.ts, c.n_robots
+    mdir, k_high, base_point, centre_fields = c.mdir, c.k_high, c.base_point, c.centre_fields
+    robots, verify, problem_doc, name, problem, workers = c.robots, c.verify, c.problem_doc, c.name, c.problem, c.workers
     import optuna
     from optuna.samplers import TPESampler
     from ..sweep.executors import make_pool

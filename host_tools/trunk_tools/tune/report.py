@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..report.figures import DPI, _edges, _set_ticks, save
+from ..report.figures import _edges, _set_ticks, save
 from ..outputs import write_text
 from ..sim.run_plots import new_figure
 from .search import Problem, completed, feasible
