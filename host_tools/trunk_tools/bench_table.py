@@ -50,6 +50,7 @@ ROWS = [
     ("sweep, pool of 2 workers / pool of 1", "sweep/pool2_speedup", "×", 2),
     ("sweep, local Dask scheduler, 2 worker processes", "sweep/dask2_runs_per_s", "runs/s", 1),
     ("sweep, local Dask scheduler / pool of 1", "sweep/dask2_speedup", "×", 2),
+    ("sweep, local Dask scheduler / pool of 2, the same chunks in turns", "sweep/dask2_over_pool2", "×", 2),
     ("bus load, computed from the DBC (worst case)", "bus/load_computed_percent", "%", 1),
     ("bus load, measured in a HIL real-time run (bits per simulated second)", "bus/load_measured_percent", "%", 1),
     ("HIL real-time run: where (native, or vm: the micro-VM's emulated kernel)", "hil/transport", "", 0),
