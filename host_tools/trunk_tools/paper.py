@@ -185,8 +185,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 # The robust maps: the tuner under the robot (each link's mass ±15 %, the head ±30 %, Kd ±30 %, a winch
-# lag of 0-40 ms), cheap: a success probability of 0.9 shown with 60 robots, a map of 8 x 8 cells of 20 robots.
-ROBUST = ["--spread", "masses=15%,head-mass=30%,kd=30%,tension-tau=0:0.04", "--min-success", "0.9", "--robots", "60",
+# lag of 0-40 ms), cheap: a success probability of 0.8 shown with 60 robots, a map of 8 x 8 cells of 20 robots.
+ROBUST = ["--spread", "masses=15%,head-mass=30%,kd=30%,tension-tau=0:0.04", "--min-success", "0.8", "--robots", "60",
           "--trials", "20", "--polish", "8", "--verify-robots", "200", "--map-robots", "20", "--map-cells", "8"]
 
 
