@@ -25,6 +25,8 @@ SIM = ["run", "--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2", 
 HIL = ["--model", "A", "--kp", "200", "--ts", "0.15", "--transport", "vm"]
 SWEEP = ["--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2", "--hold", "0.1"]
 FAULTS = ["--only", "SYNC", "--onset", "swing", "--no-compare"]
+TUNE = ["--model", "A", "--spread", "kd=10%", "--kp", "200", "--ts", "0.15", "--robots", "20", "--min-success", "0.8",
+        "--trials", "1", "--polish", "0", "--verify-robots", "5", "--map-robots", "5", "--map-cells", "2"]
 
 # Each command's output options: (label, kind, argv with {OUT} for the output and {NAME} for fixtures).
 OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
@@ -43,6 +45,7 @@ OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
     "paper": [("--db", "sqlite", ["--db", "{OUT}", "--dry-run"]), ("--out", "folder", ["--out", "{OUT}", "--dry-run"])],
     "faults": [("--out", "folder", FAULTS + ["--out", "{OUT}"])],
     "keygen": [("--out", "key", ["--out", "{OUT}"])],
+    "tune": [("--study", "sqlite", TUNE + ["--study", "{OUT}"]), ("--report", "folder", TUNE + ["--report", "{OUT}"])],
 }
 # Commands that write no file of the user's (stdout only; the build's own files; mutate its mutants into the
 # checkout's sources, restored after each).
@@ -219,6 +222,8 @@ REFUSED_RUNS = {
     "export-bad-trace": ("export", lambda fx, t: ["--trace", str(t / "bad.csv"), "--mcap", str(t / "e.mcap")]),
     "can-log-bad-log": ("can-log", lambda fx, t: ["convert", str(t / "bad.log"), str(t / "e.asc")]),
     "keygen-onto-an-existing-file": ("keygen", lambda fx, t: ["--out", str(t / "e.csv")]),  # no --force
+    "tune-robots-0": ("tune", lambda fx, t: TUNE + ["--robots", "0", "--study", str(copy(fx["DB"], t / "e.sqlite")),
+                                                    "--report", str(t)]),
 }
 
 
@@ -255,6 +260,8 @@ MODE_RUNS = {
     "report": lambda fx, t: (["--db", str(fx["DB"]), "--out", str(t), "--no-traces"], ["index.html", "map_A_kd10.png"]),
     "sweep": lambda fx, t: (SWEEP + ["--db", str(t / "o.sqlite"), "--no-progress"], ["o.sqlite"]),  # SQLite's own
     "faults": lambda fx, t: (FAULTS + ["--out", str(t)], ["fault_matrix.png", "fault_matrix.json"]),
+    "tune": lambda fx, t: (TUNE + ["--study", str(t / "o.db"), "--report", str(t)],
+                           ["tune.json", "index.html", "tune_map.png", "tune_history.png"]),
 }
 # Commands whose files are another walked command's, or cost a micro-VM boot a run: not run here.
 MODES_ELSEWHERE = {
