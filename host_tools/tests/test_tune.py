@@ -221,3 +221,12 @@ def test_spread_draws_stay_within_their_bounds(build_dir):
     fields, text = u.point_fields(robots[0])
     assert fields["kd"] == robots[0]["kd"] and fields["tension_tau"] == robots[0]["tension-tau"]
     assert json.loads(text) == {"masses": robots[0]["masses"]}
+
+
+def test_python_api(build_dir, tmp_path):
+    import trunk_tools
+    a = trunk_tools.tune(model="A", spread="kd=0%", min_success=0.8, robots=20, verify_robots=5, trials=2, polish=1,
+                         kp="200", ts="0.10,0.11,0.12", study=tmp_path / "api.db", workers=2, build=build_dir)
+    assert a["recommended"] == {"k_low": 200.0, "ts": 0.11, "k_high": 5000.0}
+    with pytest.raises(ValueError, match="unknown parameter"):
+        trunk_tools.tune(model="A", spread="gear=1%", study=tmp_path / "api.db", build=build_dir)
