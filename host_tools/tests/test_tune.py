@@ -230,3 +230,18 @@ def test_python_api(build_dir, tmp_path):
     assert a["recommended"] == {"k_low": 200.0, "ts": 0.11, "k_high": 5000.0}
     with pytest.raises(ValueError, match="unknown parameter"):
         trunk_tools.tune(model="A", spread="gear=1%", study=tmp_path / "api.db", build=build_dir)
+
+
+def test_fit_draws_outside_the_physical_range_are_drawn_again(build_dir, tmp_path):
+    import numpy as np
+    from trunk_tools.tune.uncertainty import make
+    fit = write(tmp_path, "lag.fit.json", json.dumps({
+        "model": "A", "parameters": {"tension-tau": {"estimate": 0.005, "std": 0.01},
+                                     "masses[2]": {"estimate": 11.0, "std": 1.0}},
+        "covariance": {"names": ["tension-tau", "masses[2]"], "matrix": [[1e-4, 0.0], [0.0, 1.0]]}}))
+    u = make("A", {}, None, fit, build_dir)
+    robots = u.draw(300, np.random.default_rng(5))
+    assert u.rejected > 50  # about a third of the normal lies below 0 s
+    assert all(r["tension-tau"] >= 0.0 for r in robots)
+    assert all(r["masses"][:2] == [10.0, 10.0] and r["masses"][3] == 10.0 for r in robots)  # the others nominal
+    assert abs(np.mean([r["masses"][2] for r in robots]) - 11.0) < 0.2
