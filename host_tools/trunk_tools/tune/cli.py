@@ -347,7 +347,14 @@ def solve(args, log) -> dict:
                               "trial": best.number}
             lo_s, hi_s = a["lower_bound"], a["upper_bound"]
             doc["verification"] = dict(v, within_search_interval=bool(lo_s <= v["p"] <= hi_s),
-                                       intervals_overlap=bool(v["wilson95"][0] <= hi_s and lo_s <= v["wilson95"][1]))
+                                       intervals_overlap=bool(v["wilson95"][0] <= hi_s and lo_s <= v["wilson95"][1]),
+                                       meets_min_success=bool(v["wilson95"][0] >= args.min_success))
+            if not doc["verification"]["meets_min_success"]:
+                # the search picks the quickest cell that passed on its robots: near the threshold that is
+                # optimistic (the winner's curse); the fresh robots say so
+                doc["warning"] = (f"on {v['robots']} fresh robots the lower bound is {v['wilson95'][0]:.3f} < "
+                                  f"--min-success {args.min_success:g}: the search's robots flattered this setting; "
+                                  "use more --robots (or a slower Ts)")
             doc["peak_hip_torque_Nm"] = v["peak_hip_torque_Nm"]
             doc["margin"] = {"deterministic_quickest_ts": ts[qi] if qi is not None else None,
                              "ts_margin_s": round(rec.ts - ts[qi], 9) if qi is not None else None,
@@ -401,6 +408,8 @@ def print_text(doc: dict) -> None:
               f"({doc['objective']}, lower bound >= {doc['min_success']:g})")
         print(f"  search Monte Carlo: {_p(doc['success'])}")
         print(f"  re-measured on fresh robots: {_p(doc['verification'])}")
+        if doc.get("warning"):
+            print(f"  warning: {doc['warning']}")
         pk = doc["peak_hip_torque_Nm"]
         print(f"  peak hip torque: median {pk['median']:.1f} N·m, 95th percentile {pk['p95']:.1f} N·m")
         m = doc["margin"]
