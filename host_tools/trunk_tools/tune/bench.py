@@ -49,16 +49,19 @@ def tune_figures(build: Path | None, quick: bool, log=sys.stderr) -> dict:
     ok = [(s, wilson(o.k, o.n)[0]) for s, o in zip(settings, outs) if wilson(o.k, o.n)[0] >= args.min_success]
     grid_best = min(ok, key=lambda x: (x[0].ts, -x[1], x[0].k_low))[0].as_dict() if ok else None
     rec = doc.get("recommended")
+
+    def setting(d: dict | None) -> str | None:  # a figure is a number or a text (bench_table)
+        return None if d is None else f"K_low {d['k_low']:g}, Ts {d['ts']:g}"
+
+    det = doc.get("deterministic_optimum")
     return {"tune/tuner_wall_s": tuner_wall, "tune/tuner_sil_runs": doc["sil_runs"],
             "tune/tuner_trials": doc["trials"], "tune/full_grid_wall_s": grid_wall, "tune/full_grid_sil_runs": mc.runs,
             "tune/same_answer": (rec is None and grid_best is None) or bool(
                 rec and grid_best and rec["k_low"] == grid_best["k_low"] and rec["ts"] == grid_best["ts"]),
-            "tune/recommended": rec, "tune/full_grid_answer": grid_best,
+            "tune/recommended": setting(rec), "tune/full_grid_answer": setting(grid_best),
             "tune/recommended_verified_p": doc["verification"]["p"] if rec else None,
-            "tune/deterministic_optimum": ({k: doc["deterministic_optimum"][k] for k in ("k_low", "ts")}
-                                           if doc.get("deterministic_optimum") else None),
-            "tune/deterministic_optimum_verified_p": (doc["deterministic_optimum"]["verification"]["p"]
-                                                      if doc.get("deterministic_optimum") else None)}
+            "tune/deterministic_optimum": setting(det),
+            "tune/deterministic_optimum_verified_p": det["verification"]["p"] if det else None}
 
 
 def main(argv: list[str] | None = None) -> int:
