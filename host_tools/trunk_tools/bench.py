@@ -9,9 +9,11 @@ pools of workers), the bus load computed from the DBC and, when given HIL runs' 
 for a real-time run and once for a lockstep one), the measured one with the real-time cycle jitter, the
 transport and time scale it ran at, and the lockstep cycle rate; the twin's physics step beside
 the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld (CPU µs, one process, and their
-ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes, the firmware's control step
+ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes (and its runs/s against the local
+pool's of 2 on the same chunks, measured in turns: sweep/dask2_over_pool2), the firmware's control step
 on the host (ns); the target's instructions per control step come from a PIL result file (`--pil-json`).
-A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
+`--tune` adds the tuner against the full-grid Monte Carlo of the same robots (tune/bench.py: wall time, SIL runs,
+both answers). A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
 `--quick` (for CI: checks that the command works, no figure is meaningful) runs each program once,
 briefly, and the sweep on two points with one pool worker and the 2-worker Dask cluster.
 """
@@ -108,6 +110,11 @@ def sweep_figures(build: Path, quick: bool, dask: bool = True) -> dict[str, floa
     out["sweep/dask2_runs_per_s"] = None if not dask else bench_pool(str(mdir), pts, 2, dask_local=True)["runs_per_s"]
     if out["sweep/dask2_runs_per_s"] and out["sweep/pool1_runs_per_s"]:
         out["sweep/dask2_speedup"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
+    # the same chunks on a Dask scheduler of 2 workers and on the local pool of 2, in turns (the issue's aim: >= 0.9)
+    out["sweep/dask2_over_pool2"] = None
+    if dask and not quick:
+        from .sweep.bench import dask_against_pool
+        out["sweep/dask2_over_pool2"] = dask_against_pool(str(mdir), pts, 2)["dask_over_pool"]
     return out
 
 
@@ -219,6 +226,8 @@ def main(argv: list[str] | None = None) -> int:
                     "not started: its figure is null)")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
                     "(sweep/bench.py; always part of --json)")
+    ap.add_argument("--tune", action="store_true", help="also the tuner against the full-grid Monte Carlo of the "
+                    "same robots: wall time, SIL runs, the two answers (tune/bench.py; minutes)")
     ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
     ap.add_argument("--quick", action="store_true", help="one short repetition of everything (CI: the command "
                     "works; the figures mean nothing)")
@@ -269,6 +278,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.json or args.sweep:
         figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
+    if args.tune:
+        from .tune.bench import tune_figures
+        figures.update(tune_figures(args.build, args.quick))
     figures.update(bus_figures(hil_realtime))
     figures.update(hil_figures(hil_realtime, hil_lockstep))
     figures.update(pil_figures(pil))
@@ -277,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
     else:
         for k, v in figures.items():
-            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/")):
+            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/", "tune/")):
                 print(f"  {k:50s} {'n/a' if v is None else (f'{v:.4g}' if isinstance(v, float) else v)}")
     return 0
 
