@@ -28,8 +28,10 @@ class SettledStart {
   static bool uses_snapshot() { return true; }
 
   // One transition from the settled state; throws like run_sil. on_cycle sees the transition's cycles
-  // only (the settling ran once, before).
-  SilResult run(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle = {}) const;
+  // only (the settling ran once, before); on_frame, if given, every frame put on the bus from t = 0 on (the
+  // bus's tap: the run is the same bits with or without it).
+  SilResult run(const SilConfig& config, const std::function<void(const SilCycleView&)>& on_cycle = {},
+                const SilFrameObserver& on_frame = {}) const;
 
  private:
   SweepPoint key_;

@@ -6,11 +6,16 @@
 //       one transition per point, in order, in native code with the GIL released; each result has the
 //       fields of `trunk-sim run --json` under the same names (params included), or {"error": message,
 //       "invalid": bool} for a point that could not run
+//   replay_batch(points: list[dict], ids: list[int]) -> list[dict]
+//       the same runs as run_batch (the same bits), each result also with "frames": the frames the bus carried
+//       from t = 0 on whose identifier is in ids (all if empty), as numpy arrays t_s (float64, the CAN log's
+//       stamps), id (uint32), dlc (uint8), data (uint8, n x 8): what identification compares with a log
 //   parameters() -> dict              the robot parameters' table (`trunk-sim parameters --json`)
 //   uses_settle_snapshot() -> bool    whether runs start from a settled snapshot (see settled_start.hpp)
 //
 // A point dict holds any of SweepPoint's fields (sweep_point.hpp); missing ones take the defaults; an
 // unknown key is a ValueError (a misspelt parameter must not silently run the default).
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
@@ -136,6 +141,35 @@ py::object result_to_python(const PointResult& r) {
   return to_python(trunk::sim::sil_run_json(r.sil, r.config));
 }
 
+std::vector<SweepPoint> points_from_list(const py::list& dicts, const char* function) {
+  std::vector<SweepPoint> points;
+  points.reserve(dicts.size());
+  for (const auto& d : dicts) {
+    if (!py::isinstance<py::dict>(d)) throw std::invalid_argument(std::string(function) + " needs a list of dicts");
+    points.push_back(point_from_dict(py::reinterpret_borrow<py::dict>(d)));
+  }
+  return points;
+}
+
+template <typename T>
+py::array_t<T> to_array(const std::vector<T>& v, std::vector<py::ssize_t> shape) {
+  py::array_t<T> a(shape);
+  if (!v.empty()) std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+py::object replay_to_python(const trunk::sim::ReplayResult& r) {
+  py::object out = result_to_python(r.point);
+  py::dict frames;
+  const auto n = static_cast<py::ssize_t>(r.t_s.size());
+  frames["t_s"] = to_array(r.t_s, {n});
+  frames["id"] = to_array(r.id, {n});
+  frames["dlc"] = to_array(r.dlc, {n});
+  frames["data"] = to_array(r.data, {n, 8});
+  out["frames"] = frames;
+  return out;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(trunk_sil_native, m) {
@@ -168,5 +202,19 @@ PYBIND11_MODULE(trunk_sil_native, m) {
         return out;
       },
       py::arg("points"));
+  m.def(
+      "replay_batch",
+      [](const py::list& dicts, const std::vector<uint32_t>& ids) {
+        const std::vector<SweepPoint> points = points_from_list(dicts, "replay_batch");
+        std::vector<trunk::sim::ReplayResult> results;
+        {
+          py::gil_scoped_release release;
+          results = trunk::sim::replay_batch(points, ids);
+        }
+        py::list out;
+        for (const auto& r : results) out.append(replay_to_python(r));
+        return out;
+      },
+      py::arg("points"), py::arg("ids") = std::vector<uint32_t>{});
   m.def("uses_settle_snapshot", []() { return trunk::sim::SettledStart::uses_snapshot(); });
 }

@@ -82,6 +82,10 @@ class LocalPool:
     def submit(self, points: list[dict]):
         return self._pool.submit(run_chunk, self.mod_dir, points)
 
+    def submit_call(self, fn: Callable, *args):
+        """Another worker entry than run_chunk (identification's replays): fn(*args) in a worker."""
+        return self._pool.submit(fn, *args)
+
     def wait_first(self, futures: set) -> set:
         done, _ = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
         return done
@@ -114,6 +118,10 @@ class DaskPool:
 
     def submit(self, points: list[dict]):
         return self._client.submit(run_chunk, self.mod_dir, points, pure=False)
+
+    def submit_call(self, fn: Callable, *args):
+        """Another worker entry than run_chunk (identification's replays): fn(*args) on a worker."""
+        return self._client.submit(fn, *args, pure=False)
 
     def wait_first(self, futures: set) -> set:
         from distributed import wait

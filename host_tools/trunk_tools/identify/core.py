@@ -1,0 +1,188 @@
+"""identify(): recorded runs in, the identified robot and its uncertainty out (the document `--json` prints).
+
+The document (issue 23's `--uncertainty FILE` reads it):
+    {"parameters": {KEY: {"nominal", "estimate", "ci95": [lo, hi], "std", "identifiable", "unit", ...}},
+     "covariance": {"names": [...], "matrix": [[...]]}, "correlation": {"names": [...], "matrix": [[...]]},
+     "robot_file": path or None, "model": "A", "runs": [...], "cost": {...}, ...}
+KEY is a robot-file key; a link mass is masses[0], masses[1], ... The covariance and correlation are those
+of the fitted identifiable parameters, in their physical units.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .fit import (NOT_FITTED, Analysis, FitParam, Problem, _experiment, analyse, candidate_names, parameter_space,
+                  robot_with, solve)
+from .replay import Replayer, ReplayError
+from .series import RecordedRun
+
+LINKS = {"A": 4, "B": 4, "C": 4, "rigid": 1}
+
+
+@dataclass
+class Options:
+    model: str = "A"
+    fit: Sequence[str] | None = None       # None: every identifiable one
+    bounds: dict | None = None
+    starts: int = 2
+    seed: int = 0
+    max_nfev: int = 12
+
+
+def _phys_std(p: FitParam, x: float, std_x: float) -> float:
+    v = p.from_x(x)
+    return v * std_x if p.log else p.scale * std_x
+
+
+def _ci(p: FitParam, x: float, std_x: float, lo: float | None = None, hi: float | None = None) -> list[float]:
+    lo = p.lo if lo is None else lo
+    hi = p.hi if hi is None else hi
+    if not math.isfinite(std_x) or std_x > 1e6:
+        return [lo, hi]
+    half = 1.96 * std_x
+    if p.log:
+        v = p.nominal * math.exp(x)
+        a, b = v * math.exp(-half), v * math.exp(half)
+    else:
+        a, b = (x - half) * p.scale, (x + half) * p.scale
+    return [max(lo, a), min(hi, b)]
+
+
+def _rms(problem: Problem, sims: list[dict]) -> list[dict]:
+    out = []
+    for i, (r, s) in enumerate(zip(problem.runs, sims)):
+        a = problem.aligned(i, s)
+        d = {}
+        for k in problem.keys:
+            m = problem.masks[i][k]
+            diff = a[k][m] - r.series.values[k][m]
+            d[k] = float(np.sqrt(np.mean(diff ** 2))) if m.any() and np.isfinite(diff).all() else None
+        out.append(d)
+    return out
+
+
+def _outcome(s: dict) -> str | None:
+    return (s.get("result") or {}).get("outcome")
+
+
+def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Replayer, opts: Options,
+             log: Callable[[str], None] = lambda s: None) -> dict:
+    t_start = time.monotonic()
+    model = base.get("model", opts.model)
+    link_count = len(base["masses"]) if "masses" in base else LINKS[model]
+    explicit = opts.fit is not None
+    names = list(opts.fit) if explicit else candidate_names(model, table)
+    bounds = opts.bounds or {}
+    params = parameter_space(model, base, table, names, bounds)
+    problem = Problem(runs, model, base, params, replayer, link_count, log)
+    x_nom = np.array([p.to_x(p.nominal) for p in params])
+    sims_before = problem.sims(x_nom)
+    for r, s in zip(runs, sims_before):
+        if "error" in s:
+            raise ReplayError(f"the twin cannot replay {r.path}: {s['error']}")
+    f_before = problem.fun(x_nom)
+    log(f"{len(runs)} run(s), {problem.m} samples, {len(params)} parameter(s); nominal cost {0.5 * f_before @ f_before:.6g}"
+        f" ({replayer.name})")
+
+    x, cost, info = solve(problem, x_nom, opts.starts, opts.seed, opts.max_nfev, log)
+    J = problem.jac(x)
+    an = analyse(params, x, problem.fun(x), J)
+    rounds = [{"parameters": [p.name for p in params], "cost": cost, **info}]
+    first_an, first_params, first_x = an, params, x
+
+    fitted, fx, fan, fproblem = params, x, an, problem
+    if not explicit and not all(an.identifiable):
+        keep = [j for j, ok in enumerate(an.identifiable) if ok]
+        dropped = [params[j].name for j in range(len(params)) if not an.identifiable[j]]
+        log(f"not identifiable from these runs: {', '.join(dropped)}; fitting the other {len(keep)} again")
+        if keep:
+            sub = [params[j] for j in keep]
+            p2 = Problem(runs, model, base, sub, replayer, link_count, log)
+            x0 = np.array([x[j] for j in keep])
+            x2, cost2, info2 = solve(p2, x0, 1, opts.seed, opts.max_nfev, log)
+            J2 = p2.jac(x2)
+            an2 = analyse(sub, x2, p2.fun(x2), J2)
+            rounds.append({"parameters": [p.name for p in sub], "cost": cost2, **info2})
+            fitted, fx, fan, fproblem = sub, x2, an2, p2
+        else:
+            fitted, fx, fan, fproblem = [], np.zeros(0), None, None
+
+    # the identified robot: the fitted values, the rest at their nominal (the base file's)
+    est = {p.name: p.from_x(float(xi)) for p, xi in zip(fitted, fx)}
+    ident_fitted = [j for j, p in enumerate(fitted) if fan is not None and fan.identifiable[j]]
+    robot = robot_with(base, model, fitted, [est[p.name] for p in fitted])
+    final_problem = Problem(runs, model, base, params, replayer, link_count, log)
+    x_after = np.array([p.to_x(est.get(p.name, p.nominal)) for p in params])
+    sims_after = final_problem.sims(x_after)
+    f_after = final_problem.fun(x_after)
+
+    doc_params: dict[str, dict] = {}
+    for j, p in enumerate(params):
+        if p.name in est:
+            k = [q.name for q in fitted].index(p.name)
+            sx = float(fan.std_x[k])
+            xk = float(fx[k])
+            ident = bool(fan.identifiable[k])
+            why = fan.why[k]
+        else:
+            sx = float(first_an.std_x[j])
+            xk = float(x_nom[j])
+            ident = False
+            why = first_an.why[j]
+        value = est.get(p.name, p.nominal)
+        doc_params[p.name] = {
+            "nominal": p.nominal, "estimate": value, "ci95": _ci(p, xk, sx), "std": _phys_std(p, xk, sx)
+            if math.isfinite(sx) and sx < 1e6 else None,
+            "identifiable": ident, "unit": p.unit, "fitted": p.name in est,
+            "bounds": [p.lo, p.hi],
+            "first_fit_estimate": p.from_x(float(first_x[j])),
+            **({"why": why, "experiment": _experiment(p.name)} if not ident else {}),
+        }
+    for n, why in NOT_FITTED.items():
+        if n in table:
+            doc_params.setdefault(n, {"nominal": float(base.get(n, table[n].default)),
+                                      "estimate": float(base.get(n, table[n].default)), "ci95": None, "std": None,
+                                      "identifiable": False, "unit": table[n].unit, "fitted": False,
+                                      "why": why, "experiment": _experiment(n)})
+
+    cov_names = [fitted[j].name for j in ident_fitted]
+    if fan is not None and cov_names:
+        idx = [[q.name for q in fitted].index(n) for n in cov_names]
+        # physical covariance: J_phys = diag(dv/dx)
+        d = np.array([(fitted[i].from_x(float(fx[i])) if fitted[i].log else fitted[i].scale) for i in idx])
+        cov = fan.cov_x[np.ix_(idx, idx)] * np.outer(d, d)
+        corr = fan.corr[np.ix_(idx, idx)]
+    else:
+        cov = np.zeros((0, 0))
+        corr = np.zeros((0, 0))
+
+    rms_b, rms_a = _rms(final_problem, sims_before), _rms(final_problem, sims_after)
+    doc_runs = []
+    for r, sb, sa, rb, ra in zip(runs, sims_before, sims_after, rms_b, rms_a):
+        doc_runs.append({"file": r.path, "k_low": r.k_low, "ts": r.ts, "k_high": r.k_high, "cycles": r.series.cycles,
+                         "noise": r.noise, "rms_before": rb, "rms_after": ra,
+                         "outcome_before": _outcome(sb), "outcome_after": _outcome(sa)})
+    doc = {
+        "parameters": doc_params,
+        "covariance": {"names": cov_names, "matrix": cov.tolist()},
+        "correlation": {"names": cov_names, "matrix": corr.tolist()},
+        "robot_file": None,
+        "model": model,
+        "runs": doc_runs,
+        "cost": {"before": float(0.5 * f_before @ f_before), "after": float(0.5 * f_after @ f_after),
+                 "samples": int(problem.m), "chi2_reduced": float(fan.s2) if fan is not None else None,
+                 "singular_values": fan.singular_values.tolist() if fan is not None else [],
+                 "rounds": rounds, "replays": replayer.runs, "wall_s": round(time.monotonic() - t_start, 3),
+                 "workers": replayer.workers},
+        "identified_robot": robot,
+        "signals": {"sigma": {r.path: problem.sigma[i] for i, r in enumerate(runs)}},
+        "first_fit": {"names": first_an.names, "identifiable": first_an.identifiable,
+                      "correlation": first_an.corr.tolist()},
+    }
+    doc["_series"] = {"before": sims_before, "after": sims_after}  # for the report; removed before printing
+    return doc
