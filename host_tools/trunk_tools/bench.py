@@ -144,6 +144,42 @@ def _number(d: dict, key: str) -> float | None:
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
 
 
+# `./trunk identify` on five runs of the default robot (with hip encoder noise, as a bench gives them).
+IDENTIFY_RUNS = (("600", "0.3"), ("1000", "0.25"), ("400", "0.4"), ("800", "0.35"), ("1500", "0.2"))
+
+
+def identify_figures(build: Path, run: bool) -> dict[str, Any]:
+    """Wall time of identifying the default robot from five recorded runs (every candidate parameter, 2 workers)."""
+    out: dict[str, Any] = {"identify/five_runs_wall_s": None, "identify/five_runs_replays": None,
+                           "identify/identifiable": None}
+    if not run:
+        return out
+    import tempfile
+    import time
+
+    from .build_tree import child_env
+    from .build_tree import trunk_sim as trunk_sim_path
+    exe = trunk_sim_path(build)
+    with tempfile.TemporaryDirectory() as d:
+        logs = []
+        for i, (kp, ts) in enumerate(IDENTIFY_RUNS):
+            logs.append(str(Path(d) / f"run{i}.log"))
+            subprocess.run([str(exe), "run", "--kp", kp, "--ts", ts, "--can-log", logs[-1], "--fault",
+                            "noise:hip_encoder:rad=0.0005@-0.5"], check=True, capture_output=True, timeout=300)
+        t0 = time.monotonic()
+        proc = subprocess.run([sys.executable, "-m", "trunk_tools.identify", *logs, "--json", "--workers", "2",
+                               "--build", str(build)], capture_output=True, text=True, timeout=3600, env=child_env())
+        wall = time.monotonic() - t0
+    if proc.returncode != 0:
+        print(f"trunk bench: identify failed: {proc.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
+        return out
+    doc = json.loads(proc.stdout)
+    out["identify/five_runs_wall_s"] = wall
+    out["identify/five_runs_replays"] = doc["cost"]["replays"]
+    out["identify/identifiable"] = ",".join(n for n, p in doc["parameters"].items() if p["identifiable"])
+    return out
+
+
 def bus_figures(realtime: dict | None) -> dict[str, Any]:
     """The DBC's worst-case load, and the load a real-time HIL run measured (`bus_load_percent`: the bus's
     bits per simulated second, so that a run paced slower than the wall clock is comparable)."""
@@ -220,6 +256,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
                     "(sweep/bench.py; always part of --json)")
     ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
+    ap.add_argument("--identify", action="store_true", help="also `./trunk identify` on five runs of the default "
+                    "robot: its wall time on 2 workers (a few minutes; with --json unless --quick)")
     ap.add_argument("--quick", action="store_true", help="one short repetition of everything (CI: the command "
                     "works; the figures mean nothing)")
     ap.add_argument("--hil-json", type=Path, action="append", default=[], metavar="FILE",
@@ -269,6 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.json or args.sweep:
         figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
+    figures.update(identify_figures(args.build, args.identify or (args.json and not args.quick)))
     figures.update(bus_figures(hil_realtime))
     figures.update(hil_figures(hil_realtime, hil_lockstep))
     figures.update(pil_figures(pil))
@@ -277,7 +316,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
     else:
         for k, v in figures.items():
-            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/")):
+            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/", "identify/")):
                 print(f"  {k:50s} {'n/a' if v is None else (f'{v:.4g}' if isinstance(v, float) else v)}")
     return 0
 

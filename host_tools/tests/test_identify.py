@@ -1,0 +1,187 @@
+"""`./trunk identify` on known truth: hidden robot files (parameters moved from nominal) play the physical trunk,
+`trunk-sim run --can-log` records their runs (with hip encoder noise), and identification from those logs alone
+must recover each parameter it calls identifiable within its interval and a stated tolerance, predict a run it
+was not given better than the nominal twin, identify the nominal robot as itself; the replay decodes as the log
+does, bit for bit; bad input is one line and exit 2."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from trunk_tools.build_tree import REPO_ROOT, child_env
+from trunk_tools.identify.replay import Replayer, make_point
+from trunk_tools.identify.series import read_run, replay_series
+from trunk_tools.sweep.native import load, module_dir
+
+HOLD = "0.6"       # s after 8 Ts: short runs keep the suite quick
+NOISE = "noise:hip_encoder:rad=0.0005@-0.5"
+# The hidden robot: what a bench trunk differs in (within the ±30 % of the issue; a torque constant 1.3 times
+# the nominal would trip the firmware's torque-tracking fault, so the drive's is moved less).
+HIDDEN = {"kd": 13.0, "disc-stiffness-scale": 0.8, "tension-tau": 0.03, "hip-torque-scale": 1.06,
+          "hip-encoder-offset": 0.004, "head-mass": 6.0}
+FIT = "kd,disc-stiffness-scale,tension-tau,hip-torque-scale,hip-encoder-offset,head-mass,contact-stiffness"
+# Stated tolerances, relative (absolute for the parameters whose nominal is 0)
+TOL = {"kd": 0.10, "disc-stiffness-scale": 0.05, "tension-tau": 0.05, "hip-torque-scale": 0.02,
+       "hip-encoder-offset": 0.0005, "head-mass": 0.10}
+RUNS = [("600", "0.3"), ("1000", "0.25"), ("400", "0.4")]
+HELD_OUT = ("800", "0.35")
+
+
+def record(trunk_sim: Path, out: Path, kp: str, ts: str, robot: Path | None, noise: bool = True) -> dict:
+    cmd = [str(trunk_sim), "run", "--kp", kp, "--ts", ts, "--hold", HOLD, "--can-log", str(out), "--json"]
+    if robot is not None:
+        cmd += ["--robot-file", str(robot)]
+    if noise:
+        cmd += ["--fault", NOISE]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def identify(*args: str, timeout: int = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "trunk_tools.identify", *args], capture_output=True, text=True,
+                          timeout=timeout, env=child_env(), cwd=REPO_ROOT)
+
+
+@pytest.fixture(scope="module")
+def hidden(trunk_sim: Path, tmp_path_factory) -> dict:
+    d = tmp_path_factory.mktemp("hidden")
+    robot = d / "hidden.json"
+    robot.write_text(json.dumps(HIDDEN))
+    logs = [d / f"run{i}.log" for i in range(len(RUNS))]
+    for log, (kp, ts) in zip(logs, RUNS):
+        record(trunk_sim, log, kp, ts, robot)
+    held = d / "held_out.log"
+    truth = record(trunk_sim, held, *HELD_OUT, robot)
+    out = d / "identified.json"
+    proc = identify(*map(str, logs), "--fit", FIT, "--out", str(out), "--json", "--workers", "2",
+                    "--report", str(d / "report"))
+    assert proc.returncode == 0, proc.stderr
+    return {"dir": d, "logs": logs, "held": held, "truth": truth, "doc": json.loads(proc.stdout), "out": out,
+            "stderr": proc.stderr}
+
+
+def test_the_replay_decodes_as_the_log_bit_for_bit(trunk_sim, build_dir, tmp_path):
+    log = tmp_path / "run.log"
+    record(trunk_sim, log, "600", "0.3", None, noise=False)
+    run = read_run(log)
+    mod = load(module_dir(build_dir))
+    r = Replayer(str(module_dir(build_dir)))
+    sim = r.run([make_point({}, "A", run.k_low, run.ts, run.k_high, run.series.cycles, run.series.period_s)], 4,
+                run.series.period_s)[0]
+    from trunk_tools.identify.replay import as_series
+    s = as_series(sim["series"])
+    for k, v in run.series.values.items():
+        w = s.values[k][:len(v)]
+        assert np.array_equal(np.isnan(v), np.isnan(w)), k
+        assert np.array_equal(v[np.isfinite(v)], w[np.isfinite(w)]), k
+    # and the replay's own run is run_batch's, the same bits
+    plain = mod.run_batch([make_point({}, "A", run.k_low, run.ts, run.k_high, run.series.cycles,
+                                      run.series.period_s)])[0]
+    assert plain["trajectory_sha256"] == sim["result"]["trajectory_sha256"]
+
+
+def test_each_identifiable_parameter_is_recovered_within_its_interval_and_tolerance(hidden):
+    doc = hidden["doc"]
+    named = [n for n, p in doc["parameters"].items() if p["identifiable"]]
+    assert set(named) >= {"kd", "disc-stiffness-scale", "tension-tau", "hip-torque-scale", "hip-encoder-offset"}, (
+        doc["parameters"])
+    for n in named:
+        p = doc["parameters"][n]
+        truth = HIDDEN.get(n, p["nominal"])
+        lo, hi = p["ci95"]
+        assert lo <= truth <= hi, (n, truth, p)
+        tol = TOL.get(n, 0.10)
+        err = abs(p["estimate"] - truth) if n in ("tension-tau", "hip-encoder-offset") else abs(p["estimate"] / truth - 1)
+        assert err <= tol, (n, p["estimate"], truth)
+    # the contract issue 23 reads
+    assert set(doc) >= {"parameters", "covariance", "correlation", "robot_file", "model", "runs", "cost"}
+    assert doc["covariance"]["names"] == [n for n in doc["parameters"] if doc["parameters"][n]["identifiable"]
+                                         and doc["parameters"][n]["fitted"]]
+    k = len(doc["covariance"]["names"])
+    assert np.array(doc["covariance"]["matrix"]).shape == (k, k)
+    assert np.allclose(np.diag(doc["correlation"]["matrix"]), 1.0)
+
+
+def test_the_outputs_are_a_robot_file_and_its_fit_document(hidden, trunk_sim):
+    robot = json.loads(hidden["out"].read_text())
+    fit = json.loads((hidden["dir"] / "identified.fit.json").read_text())
+    assert fit["robot_file"] == str(hidden["out"]) and fit["parameters"] == hidden["doc"]["parameters"]
+    for k in robot:
+        assert k in HIDDEN or k in fit["parameters"] or k == "masses"
+    # usable as it is: trunk-sim takes it
+    proc = subprocess.run([str(trunk_sim), "run", "--kp", "600", "--ts", "0.3", "--hold", "0.1", "--robot-file",
+                           str(hidden["out"])], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert (hidden["dir"] / "report" / "index.html").exists()
+    assert (hidden["dir"] / "report" / "correlation.png").exists()
+
+
+def test_a_held_out_run_is_predicted_several_times_better_than_by_the_nominal_twin(hidden, build_dir):
+    run = read_run(hidden["held"])
+    robot = json.loads(hidden["out"].read_text())
+    r = Replayer(str(module_dir(build_dir)))
+    pts = [make_point(rb, "A", run.k_low, run.ts, run.k_high, run.series.cycles, run.series.period_s)
+           for rb in ({}, robot)]
+    nominal, ident = r.run(pts, 4, run.series.period_s)
+    from trunk_tools.identify.replay import as_series
+
+    def err(sim: dict) -> float:
+        s = as_series(sim["series"])
+        total = 0.0
+        for k in ("POSTURE_1.Link1Pitch", "POSTURE_1.Link2Pitch", "POSTURE_1.Link3Pitch", "POSTURE_1.Link4Pitch"):
+            v, w = run.series.values[k], s.values[k][:run.series.cycles]
+            ok = np.isfinite(v) & np.isfinite(w)
+            total += float(np.mean((v[ok] - w[ok]) ** 2))
+        return total ** 0.5
+    e_nom, e_id = err(nominal), err(ident)
+    assert e_id * 3 < e_nom, (e_id, e_nom)
+    assert ident["result"]["outcome"] == hidden["truth"]["outcome"]
+
+
+def test_the_nominal_robot_identifies_to_itself(trunk_sim, tmp_path):
+    logs = []
+    for i, (kp, ts) in enumerate(RUNS[:2]):
+        logs.append(tmp_path / f"n{i}.log")
+        record(trunk_sim, logs[-1], kp, ts, None)
+    proc = identify(*map(str, logs), "--fit", "kd,disc-stiffness-scale,tension-tau,hip-encoder-offset", "--json",
+                    "--workers", "2", "--starts", "1")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    for n, p in doc["parameters"].items():
+        if not p["fitted"]:
+            continue
+        assert p["identifiable"], (n, p)
+        lo, hi = p["ci95"]
+        assert lo <= p["nominal"] <= hi, (n, p)
+        assert abs(p["estimate"] - p["nominal"]) <= (0.0005 if p["nominal"] == 0 else 0.03 * p["nominal"]), (n, p)
+
+
+@pytest.mark.parametrize("make, args, words", [
+    (None, ["--fit", "kd"], "no such file"),
+    ("corrupt", ["--fit", "kd"], "corrupt.log"),
+    ("nostart", ["--fit", "kd"], "no HOST_CMD Start"),
+    ("good", ["--fit", "kdd"], "unknown parameter 'kdd'"),
+    ("good", ["--fit", "hip-drive-delay"], "discrete"),
+    ("good", ["--bounds", "kd=20:5"], "finite LO < HI"),
+    ("good", ["--bounds", "kd=abc"], "not NAME=LO:HI"),
+    ("good", ["--bounds", "kd=2e4:3e4"], "outside its physical range"),
+])
+def test_bad_input_is_one_line_and_exit_2(trunk_sim, tmp_path, make, args, words):
+    log = tmp_path / ("corrupt.log" if make == "corrupt" else "run.log")
+    if make == "corrupt":
+        log.write_text("(0001.000000) can0 080#\nthis is not candump\n")
+    elif make == "nostart":
+        log.write_text("(0001.000000) can0 080#\n(0001.001000) can0 080#\n")
+    elif make == "good":
+        record(trunk_sim, log, "600", "0.3", None, noise=False)
+    proc = identify(str(log), *args)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
