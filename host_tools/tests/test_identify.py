@@ -24,10 +24,10 @@ NOISE = "noise:hip_encoder:rad=0.0005@-0.5"
 # the nominal would trip the firmware's torque-tracking fault, so the drive's is moved less).
 HIDDEN = {"kd": 13.0, "disc-stiffness-scale": 0.8, "tension-tau": 0.03, "hip-torque-scale": 1.06,
           "hip-encoder-offset": 0.004, "head-mass": 6.0}
-FIT = "kd,disc-stiffness-scale,tension-tau,hip-torque-scale,hip-encoder-offset,head-mass,contact-stiffness"
-# Stated tolerances, relative (absolute for the parameters whose nominal is 0)
-TOL = {"kd": 0.10, "disc-stiffness-scale": 0.05, "tension-tau": 0.05, "hip-torque-scale": 0.02,
-       "hip-encoder-offset": 0.0005, "head-mass": 0.10}
+# Stated tolerances: relative, absolute for the parameters whose nominal is 0 (the winch lag's is 5 % of the truth)
+TOL = {"kd": 0.10, "disc-stiffness-scale": 0.05, "tension-tau": 0.0015, "hip-torque-scale": 0.02,
+       "hip-encoder-offset": 0.0005, "hip-drive-tau": 0.001}
+ABSOLUTE = ("tension-tau", "hip-encoder-offset", "hip-drive-tau")
 RUNS = [("600", "0.3"), ("1000", "0.25"), ("400", "0.4")]
 HELD_OUT = ("800", "0.35")
 
@@ -59,7 +59,7 @@ def hidden(trunk_sim: Path, tmp_path_factory) -> dict:
     held = d / "held_out.log"
     truth = record(trunk_sim, held, *HELD_OUT, robot)
     out = d / "identified.json"
-    proc = identify(*map(str, logs), "--fit", FIT, "--out", str(out), "--json", "--workers", "2",
+    proc = identify(*map(str, logs), "--out", str(out), "--json", "--workers", "2", "--starts", "1",
                     "--report", str(d / "report"))
     assert proc.returncode == 0, proc.stderr
     return {"dir": d, "logs": logs, "held": held, "truth": truth, "doc": json.loads(proc.stdout), "out": out,
@@ -93,11 +93,11 @@ def test_each_identifiable_parameter_is_recovered_within_its_interval_and_tolera
         doc["parameters"])
     for n in named:
         p = doc["parameters"][n]
-        truth = HIDDEN.get(n, p["nominal"])
+        truth = HIDDEN.get(n, p["nominal"])  # the rest of the hidden robot is model.md's
         lo, hi = p["ci95"]
         assert lo <= truth <= hi, (n, truth, p)
         tol = TOL.get(n, 0.10)
-        err = abs(p["estimate"] - truth) if n in ("tension-tau", "hip-encoder-offset") else abs(p["estimate"] / truth - 1)
+        err = abs(p["estimate"] - truth) if n in ABSOLUTE else abs(p["estimate"] / truth - 1)
         assert err <= tol, (n, p["estimate"], truth)
     # the contract issue 23 reads
     assert set(doc) >= {"parameters", "covariance", "correlation", "robot_file", "model", "runs", "cost"}

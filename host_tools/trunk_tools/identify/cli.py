@@ -57,8 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--scheduler", default=None, metavar="ADDR", help="replay on the Dask cluster at tcp://HOST:PORT")
     ap.add_argument("--starts", type=int, default=2, help="least-squares starts: the nominal and seeded ones (default 2)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the extra starts (default 0)")
-    ap.add_argument("--max-evaluations", type=int, default=12,
-                    help="least-squares evaluations per start, each one Jacobian of replays (default 12)")
+    ap.add_argument("--max-evaluations", type=int, default=15,
+                    help="least-squares evaluations per start, each one Jacobian of replays (default 15)")
     ap.add_argument("--build", type=Path, default=None, help="CMake build folder (default build/ or $TRUNK_BUILD_DIR)")
     return ap
 

@@ -16,7 +16,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .fit import (NOT_FITTED, Analysis, FitParam, Problem, _experiment, analyse, candidate_names, parameter_space,
+from .fit import (NOT_FITTED, PRIMARY, Analysis, FitParam, Problem, _experiment, analyse, candidate_names, parameter_space,
                   robot_with, solve)
 from .replay import Replayer, ReplayError
 from .series import RecordedRun
@@ -31,7 +31,7 @@ class Options:
     bounds: dict | None = None
     starts: int = 2
     seed: int = 0
-    max_nfev: int = 12
+    max_nfev: int = 15
 
 
 def _phys_std(p: FitParam, x: float, std_x: float) -> float:
@@ -89,10 +89,24 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
     log(f"{len(runs)} run(s), {problem.m} samples, {len(params)} parameter(s); nominal cost {0.5 * f_before @ f_before:.6g}"
         f" ({replayer.name})")
 
-    x, cost, info = solve(problem, x_nom, opts.starts, opts.seed, opts.max_nfev, log)
+    rounds = []
+    x_start = x_nom
+    primary = [j for j, p in enumerate(params) if p.name in PRIMARY]
+    if not explicit and 0 < len(primary) < len(params):
+        sub = [params[j] for j in primary]
+        p0 = Problem(runs, model, base, sub, replayer, link_count, log)
+        log(f"first the main parameters: {', '.join(p.name for p in sub)}")
+        x0, cost0, info0 = solve(p0, x_nom[primary], opts.starts, opts.seed, opts.max_nfev, log)
+        rounds.append({"parameters": [p.name for p in sub], "cost": cost0, **info0})
+        x_start = x_nom.copy()
+        x_start[primary] = x0
+        log(f"then every candidate from there")
+        x, cost, info = solve(problem, x_start, 1, opts.seed, opts.max_nfev, log, horizons=(1.0, None))
+    else:
+        x, cost, info = solve(problem, x_start, opts.starts, opts.seed, opts.max_nfev, log)
     J = problem.jac(x)
-    an = analyse(params, x, problem.fun(x), J)
-    rounds = [{"parameters": [p.name for p in params], "cost": cost, **info}]
+    an = analyse(params, x, problem.fun(x), J, problem.blocks())
+    rounds.append({"parameters": [p.name for p in params], "cost": cost, **info})
     first_an, first_params, first_x = an, params, x
 
     fitted, fx, fan, fproblem = params, x, an, problem
@@ -104,9 +118,9 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
             sub = [params[j] for j in keep]
             p2 = Problem(runs, model, base, sub, replayer, link_count, log)
             x0 = np.array([x[j] for j in keep])
-            x2, cost2, info2 = solve(p2, x0, 1, opts.seed, opts.max_nfev, log)
+            x2, cost2, info2 = solve(p2, x0, 1, opts.seed, opts.max_nfev, log, horizons=(None,))
             J2 = p2.jac(x2)
-            an2 = analyse(sub, x2, p2.fun(x2), J2)
+            an2 = analyse(sub, x2, p2.fun(x2), J2, p2.blocks())
             rounds.append({"parameters": [p.name for p in sub], "cost": cost2, **info2})
             fitted, fx, fan, fproblem = sub, x2, an2, p2
         else:

@@ -35,6 +35,10 @@ PRESET_MASSES = {"A": [10.0, 10.0, 10.0, 10.0], "B": [16.0, 12.0, 8.0, 4.0], "C"
 TYPICAL = {"tension-tau": 0.01, "hip-drive-tau": 0.002, "hip-encoder-offset": 0.002}
 # Discrete (whole control periods): not a least-squares parameter.
 NOT_FITTED = {"hip-drive-delay": "discrete (whole control periods): not fitted by least squares"}
+FD_STEP_LOG, FD_STEP_LINEAR = 0.01, 0.25  # the Jacobian's forward steps in the scaled coordinates
+# Fitted first (the others at their nominal), then every candidate from there: a continuation that keeps the
+# many-parameter fit out of the valleys a start far from the optimum leads it into.
+PRIMARY = ("kd", "tension-tau", "disc-stiffness-scale", "hip-torque-scale", "hip-encoder-offset", "head-mass")
 IDENT_REL = 0.10   # 95 % half-width relative to the estimate
 IDENT_RHO = 0.995  # |correlation| beyond which a pair is not separately identifiable
 
@@ -204,9 +208,23 @@ class Problem:
                 msk[k] = np.isfinite(r.series.values[k])
             self.sigma.append(sig)
             self.masks.append(msk)
+        self._full_masks = [dict(m) for m in self.masks]
+        self.horizon_s: float | None = None
         self.m = sum(int(m.sum()) for msk in self.masks for m in msk.values())
-        self._cache: dict[bytes, tuple[np.ndarray, list]] = {}
+        self._cache: dict[bytes, list] = {}       # x -> its replays (the last few)
+        self._res: dict[bytes, np.ndarray] = {}   # x -> its residuals under the current horizon
         self.evaluations = 0
+
+    def set_horizon(self, horizon_s: float | None) -> None:
+        """Fit the cycles before horizon_s only (None: every cycle): a short horizon first keeps the fit out of
+        the minima that trajectories diverging late (a fall in one and not the other) make."""
+        self.horizon_s = horizon_s
+        self.masks = []
+        for r, full in zip(self.runs, self._full_masks):
+            keep = np.ones(r.series.cycles, dtype=bool) if horizon_s is None else r.series.t_s() < horizon_s
+            self.masks.append({k: m & keep for k, m in full.items()})
+        self.m = sum(int(m.sum()) for msk in self.masks for m in msk.values())
+        self._res = {}  # the replays stay valid; the residuals are recomputed
 
     def values(self, x: np.ndarray) -> list[float]:
         return [p.from_x(float(xi)) for p, xi in zip(self.params, x)]
@@ -248,6 +266,16 @@ class Problem:
             out[k] = v
         return out
 
+    def blocks(self) -> np.ndarray:
+        """Each residual's block (run, BLOCK_S of cycles), in residual_of's order."""
+        parts = []
+        for i, r in enumerate(self.runs):
+            per_block = max(1, int(round(BLOCK_S / r.series.period_s)))
+            cyc = np.arange(r.series.cycles) // per_block
+            for k in self.keys:
+                parts.append(i * 100000 + cyc[self.masks[i][k]])
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=int)
+
     def residual_of(self, sims: list[dict]) -> np.ndarray:
         parts = []
         for i, (r, sim) in enumerate(zip(self.runs, sims)):
@@ -266,20 +294,25 @@ class Problem:
 
     def fun(self, x: np.ndarray) -> np.ndarray:
         key = self._key(x)
-        if key not in self._cache:
-            sims = self.simulate([x])[0]
-            self._cache[key] = (self.residual_of(sims), sims)
-        return self._cache[key][0]
+        if key not in self._res:
+            self._res[key] = self.residual_of(self.sims(x))
+            while len(self._res) > 64:
+                self._res.pop(next(iter(self._res)))
+        return self._res[key]
 
     def sims(self, x: np.ndarray) -> list[dict]:
-        self.fun(x)
-        return self._cache[self._key(x)][1]
+        key = self._key(x)
+        if key not in self._cache:
+            self._cache[key] = self.simulate([x])[0]
+            while len(self._cache) > 16:
+                self._cache.pop(next(iter(self._cache)))
+        return self._cache[key]
 
     def steps(self, x: np.ndarray) -> np.ndarray:
         h = np.empty(len(x))
         for j, p in enumerate(self.params):
             lo, hi = p.x_bounds()
-            step = 0.01 if p.log else 0.05
+            step = FD_STEP_LOG if p.log else FD_STEP_LINEAR
             h[j] = step if x[j] + step <= hi else -step
         return h
 
@@ -312,15 +345,33 @@ class Analysis:
     why: list[str] = field(default_factory=list)
 
 
-def analyse(params: Sequence[FitParam], x: np.ndarray, f: np.ndarray, J: np.ndarray) -> Analysis:
+BLOCK_S = 0.5  # the residuals' blocks for the covariance's robust part: they are correlated over this long
+
+
+def analyse(params: Sequence[FitParam], x: np.ndarray, f: np.ndarray, J: np.ndarray,
+            blocks: np.ndarray | None = None) -> Analysis:
+    """Covariance at the optimum: the classical s^2 (J^T J)^-1 plus the block-robust (sandwich) one,
+    (J^T J)^-1 (sum_b J_b^T r_b r_b^T J_b) (J^T J)^-1 over blocks of consecutive cycles of a run: the residuals
+    are not white (the hip encoder's noise drives the firmware's loop, so a recorded trajectory departs from
+    any replay over many cycles), and the classical interval alone would be many times too narrow."""
     m, p = J.shape
     chi2 = float(f @ f)
     s2 = max(1.0, chi2 / max(1, m - p))
     u, sv, vt = np.linalg.svd(J, full_matrices=False)
     tol = sv.max() * 1e-12 if len(sv) else 0.0
-    inv = np.where(sv > tol, 1.0 / np.where(sv > tol, sv, 1.0) ** 2, np.inf)
-    with np.errstate(invalid="ignore", over="ignore"):
-        cov = s2 * (vt.T * np.where(np.isfinite(inv), inv, 1e30)) @ vt
+    inv = np.where(sv > tol, 1.0 / np.where(sv > tol, sv, 1.0) ** 2, 1e30)
+    a_inv = (vt.T * inv) @ vt
+    cov = s2 * a_inv
+    if blocks is not None and len(blocks) == m:
+        meat = np.zeros((p, p))
+        for b in np.unique(blocks):
+            g = J[blocks == b].T @ f[blocks == b]
+            meat += np.outer(g, g)
+        cov = cov + a_inv @ meat @ a_inv
+    # never narrower than the finite difference the Jacobian was taken over: below its step the fit does not
+    # resolve the cost (the replays' quantised, closed-loop signals make it rippled at small scales)
+    floor = np.array([(FD_STEP_LOG if q.log else FD_STEP_LINEAR) / 1.96 for q in params])
+    cov = cov + np.diag(floor ** 2)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(std, std)
@@ -360,25 +411,38 @@ def _starts(params: Sequence[FitParam], x0: np.ndarray, n: int, seed: int) -> li
     return out
 
 
+# The fit's horizons: the first cycles only, then longer, then every cycle (Problem.set_horizon).
+HORIZONS_S = (0.5, 1.0, None)
+
+
 def solve(problem: Problem, x0: np.ndarray, starts: int, seed: int, max_nfev: int,
-          log: Callable[[str], None]) -> tuple[np.ndarray, float, dict]:
-    """The best of the starts' bounded least squares: (x, cost, info)."""
+          log: Callable[[str], None], horizons: Sequence[float | None] = HORIZONS_S) -> tuple[np.ndarray, float, dict]:
+    """The best of the starts' bounded least squares (scipy's dogbox: the trust region's reflective scaling
+    stalls at a parameter that starts on its bound, as a lag of 0 does), each over the growing horizons:
+    (x, cost over every cycle, info)."""
     from scipy.optimize import least_squares
     lo = np.array([p.x_bounds()[0] for p in problem.params])
     hi = np.array([p.x_bounds()[1] for p in problem.params])
     best = None
     infos = []
     for i, xs in enumerate(_starts(problem.params, x0, starts, seed)):
-        xs = np.clip(xs, lo, hi)
+        x = np.clip(xs, lo, hi)
         t0 = time.monotonic()
-        r = least_squares(problem.fun, xs, jac=problem.jac, bounds=(lo, hi), method="trf", x_scale=1.0,
-                          max_nfev=max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-10)
-        cost = float(r.cost)
-        infos.append({"start": i, "cost": cost, "nfev": int(r.nfev), "status": int(r.status),
-                      "wall_s": round(time.monotonic() - t0, 3)})
-        log(f"start {i + 1}/{starts}: cost {cost:.6g} after {r.nfev} evaluations ({time.monotonic() - t0:.0f} s)")
+        nfev = 0
+        for h in horizons:
+            problem.set_horizon(h)
+            r = least_squares(problem.fun, x, jac=problem.jac, bounds=(lo, hi), method="dogbox", x_scale=1.0,
+                              max_nfev=max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-10)
+            x = np.array(r.x)
+            nfev += int(r.nfev)
+            log(f"start {i + 1}/{starts}, horizon {'all' if h is None else f'{h:g} s'}: cost {float(r.cost):.6g} "
+                f"after {r.nfev} evaluations")
+        problem.set_horizon(None)
+        f = problem.fun(x)
+        cost = float(0.5 * f @ f)
+        infos.append({"start": i, "cost": cost, "nfev": nfev, "wall_s": round(time.monotonic() - t0, 3)})
         if best is None or cost < best[1]:
-            best = (np.array(r.x), cost)
+            best = (x, cost)
     return best[0], best[1], {"starts": infos}
 
 
