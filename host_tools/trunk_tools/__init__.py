@@ -3,6 +3,7 @@
     import trunk_tools
     r = trunk_tools.run(model="A", kp=200, ts=0.15)      # a RunResult: r.outcome, r.peak_hip_torque_Nm, r.trace
     r = trunk_tools.run(kp=200, ts=0.15, robot_file="bench.json", can_log="run.log")  # another robot, its CAN log
+    doc = trunk_tools.identify_runs(["run.log"], fit=["kd"])  # the twin fitted to recorded runs
     fig = trunk_tools.plot_run(r)
     rows = trunk_tools.sweep(model="A", kp="200:1000:200", ts=[0.15, 0.2])
     fig = trunk_tools.feasibility_map("out/sweeps.sqlite", "A")
@@ -23,6 +24,7 @@ build_tree.py is the one module that knows where the checkout and its build keep
 
 __all__ = ["run", "RunResult", "sweep", "plot_run", "animate_run", "RunAnimation", "feasibility_map", "Trace",
            "read_trace", "robot_parameters", "RobotParameter", "RobotFileError"]
+__all__ += ["identify_runs"]  # ./trunk identify (identify/api.py)
 
 
 def __getattr__(name: str):

@@ -6,6 +6,8 @@
     animate_run(result) -> RunAnimation                    the stick figure (`sim run --animate`)
     feasibility_map(db, model) -> Figure                   a map of a sweep database (`./trunk report`)
     read_trace(path) -> Trace                              a `--trace` CSV read back
+    identify_runs(logs, fit=None, ...) -> dict             the twin fitted to recorded runs' CAN logs
+                                                           (`./trunk identify --json`'s document)
     robot_parameters() -> {name: RobotParameter}           a robot file's physical parameters: default,
                                                            unit, range (sim/robot_parameters.hpp)
 
@@ -15,6 +17,7 @@ the command line's message.
 """
 from __future__ import annotations
 
+from .identify.api import identify_runs
 from .report.api import feasibility_map
 from .robot_file import RobotFileError, RobotParameter
 from .robot_file import parameters as robot_parameters
@@ -25,3 +28,4 @@ from .sweep.api import sweep
 
 __all__ = ["run", "RunResult", "sweep", "plot_run", "animate_run", "RunAnimation", "feasibility_map", "Trace",
            "read_trace", "robot_parameters", "RobotParameter", "RobotFileError"]
+__all__ += ["identify_runs"]

@@ -25,7 +25,9 @@ import os
 import sys
 from pathlib import Path
 
-from .. import robot_file
+from ..robot_file import RobotFileError
+from ..robot_file import parameters as robot_parameters
+from ..robot_file import read as read_robot_file
 from ..outputs import OutputError, check as check_outputs, write_text
 from ..sweep.grid import SweepError
 from ..sweep.native import NativeMissing, load, module_dir
@@ -100,11 +102,11 @@ def main(argv: list[str] | None = None) -> int:
         if fit is not None and len(set(fit)) != len(fit):
             raise FitError("--fit: a parameter is named twice")
         bounds = parse_bounds(args.bounds)
-        base = robot_file.read(args.robot_file) if args.robot_file is not None else {}
+        base = read_robot_file(args.robot_file) if args.robot_file is not None else {}
         model = base.get("model", args.model)
         if not isinstance(model, str) or model not in ("A", "B", "C", "rigid"):
             raise FitError(f"robot file {args.robot_file}: unknown model {model!r}")
-        table = robot_file.parameters(args.build)
+        table = robot_parameters(args.build)
         from .fit import parameter_space, candidate_names
         parameter_space(model, base, table, fit if fit is not None else candidate_names(model, table), bounds)
         from .core import LINKS
@@ -124,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
             except ValueError as e:
                 where = f"robot file {args.robot_file}: " if args.robot_file else ""
                 raise ReplayError(f"{where}{r.path}: {e}") from None
-    except (FitError, RunLogError, OutputError, robot_file.RobotFileError, ReplayError, SweepError,
+    except (FitError, RunLogError, OutputError, RobotFileError, ReplayError, SweepError,
             NativeMissing) as e:
         return fail(str(e))
 
