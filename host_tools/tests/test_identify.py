@@ -15,7 +15,7 @@ import pytest
 
 from trunk_tools.build_tree import REPO_ROOT, child_env
 from trunk_tools.identify.replay import Replayer, make_point
-from trunk_tools.identify.series import read_run, replay_series
+from trunk_tools.identify.series import difference, read_run
 from trunk_tools.sweep.native import load, module_dir
 
 HOLD = "0.6"       # s after 8 Ts: short runs keep the suite quick
@@ -137,7 +137,7 @@ def test_a_held_out_run_is_predicted_several_times_better_than_by_the_nominal_tw
         for k in ("POSTURE_1.Link1Pitch", "POSTURE_1.Link2Pitch", "POSTURE_1.Link3Pitch", "POSTURE_1.Link4Pitch"):
             v, w = run.series.values[k], s.values[k][:run.series.cycles]
             ok = np.isfinite(v) & np.isfinite(w)
-            total += float(np.mean((v[ok] - w[ok]) ** 2))
+            total += float(np.mean(difference(k, w[ok], v[ok]) ** 2))
         return total ** 0.5
     e_nom, e_id = err(nominal), err(ident)
     assert e_id * 3 < e_nom, (e_id, e_nom)
@@ -185,3 +185,30 @@ def test_bad_input_is_one_line_and_exit_2(trunk_sim, tmp_path, make, args, words
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and words in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr and proc.stdout == ""
+
+
+def test_the_same_logs_and_seed_give_the_same_estimate_bit_for_bit(hidden):
+    args = [str(hidden["logs"][0]), "--fit", "kd,tension-tau", "--starts", "2", "--seed", "7",
+            "--max-evaluations", "3", "--json", "--workers", "2"]
+    a, b = identify(*args), identify(*args)
+    assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
+    da, db = json.loads(a.stdout), json.loads(b.stdout)
+    assert da["parameters"] == db["parameters"] and da["covariance"] == db["covariance"]
+
+
+def test_a_robot_the_replays_cannot_explain_is_called_identified_in_nothing(trunk_sim, tmp_path):
+    # a drive lag of 4 ms makes the closed loop amplify the encoder's noise: even the truth's replays leave the
+    # runs hundreds of sigma away, so no interval of such a fit means anything and none is claimed
+    robot = tmp_path / "laggy.json"
+    robot.write_text(json.dumps({"hip-drive-tau": 0.004, "kd": 8.0, "masses": [12, 9, 11, 8]}))
+    logs = [tmp_path / "a.log", tmp_path / "b.log"]
+    for log, (kp, ts) in zip(logs, RUNS[:2]):
+        record(trunk_sim, log, kp, ts, robot)
+    proc = identify(*map(str, logs), "--fit", "kd,hip-drive-tau", "--starts", "1", "--max-evaluations", "4",
+                    "--json", "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["cost"]["chi2_reduced"] > 1e4
+    assert not any(p["identifiable"] for p in doc["parameters"].values())
+    assert doc["covariance"]["names"] == []
+    assert "does not explain the runs" in doc["parameters"]["kd"]["why"]

@@ -19,7 +19,7 @@ import numpy as np
 from .fit import (NOT_FITTED, PRIMARY, Analysis, FitParam, Problem, _experiment, analyse, candidate_names, parameter_space,
                   robot_with, solve)
 from .replay import Replayer, ReplayError
-from .series import RecordedRun
+from .series import RecordedRun, difference
 
 LINKS = {"A": 4, "B": 4, "C": 4, "rigid": 1}
 
@@ -60,7 +60,7 @@ def _rms(problem: Problem, sims: list[dict]) -> list[dict]:
         d = {}
         for k in problem.keys:
             m = problem.masks[i][k]
-            diff = a[k][m] - r.series.values[k][m]
+            diff = difference(k, a[k][m], r.series.values[k][m])
             d[k] = float(np.sqrt(np.mean(diff ** 2))) if m.any() and np.isfinite(diff).all() else None
         out.append(d)
     return out
@@ -100,7 +100,7 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
         rounds.append({"parameters": [p.name for p in sub], "cost": cost0, **info0})
         x_start = x_nom.copy()
         x_start[primary] = x0
-        log(f"then every candidate from there")
+        log("then every candidate from there")
         x, cost, info = solve(problem, x_start, 1, opts.seed, opts.max_nfev, log, horizons=(1.0, None))
     else:
         x, cost, info = solve(problem, x_start, opts.starts, opts.seed, opts.max_nfev, log)

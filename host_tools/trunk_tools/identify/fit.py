@@ -26,7 +26,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .replay import Replayer, as_series, make_point
-from .series import RecordedRun, Series, sensor_keys, signal_defs
+from .series import RecordedRun, Series, difference, sensor_keys, signal_defs
 
 # Trunk presets' link masses (model.md: 40 kg/m), from the hip.
 PRESET_MASSES = {"A": [10.0, 10.0, 10.0, 10.0], "B": [16.0, 12.0, 8.0, 4.0], "C": [4.0, 8.0, 12.0, 16.0],
@@ -37,10 +37,15 @@ TYPICAL = {"tension-tau": 0.01, "hip-drive-tau": 0.002, "hip-encoder-offset": 0.
 NOT_FITTED = {"hip-drive-delay": "discrete (whole control periods): not fitted by least squares"}
 FD_STEP_LOG, FD_STEP_LINEAR = 0.01, 0.25  # the Jacobian's forward steps in the scaled coordinates
 # Fitted first (the others at their nominal), then every candidate from there: a continuation that keeps the
-# many-parameter fit out of the valleys a start far from the optimum leads it into.
+# many-parameter fit out of the valleys a start far from the optimum leads it into (measured: fitting every
+# candidate at once, or all but the ground's first, ended 10 to 50 times above the truth's cost).
 PRIMARY = ("kd", "tension-tau", "disc-stiffness-scale", "hip-torque-scale", "hip-encoder-offset", "head-mass")
 IDENT_REL = 0.10   # 95 % half-width relative to the estimate
-IDENT_RHO = 0.995  # |correlation| beyond which a pair is not separately identifiable
+IDENT_RHO = 0.995
+# Reduced chi^2 beyond which the replays do not explain the runs (RMS residual over 100 sigma): no interval
+# from such a fit means anything, and no parameter is called identifiable. Measured: 180 to 260 for a hidden
+# robot recovered to 1 % from runs with 0.5 mrad of encoder noise (the noise acting through the firmware's loop).
+CHI2_POOR = 1.0e4  # |correlation| beyond which a pair is not separately identifiable
 
 # What would identify each parameter when the runs given cannot.
 EXPERIMENTS = {
@@ -284,7 +289,7 @@ class Problem:
                 m = self.masks[i][k]
                 meas = r.series.values[k][m]
                 simv = a[k][m]
-                res = (simv - meas) / self.sigma[i][k]
+                res = difference(k, simv, meas) / self.sigma[i][k]
                 res = np.where(np.isfinite(res), res, 1e6)  # a replay that could not run or blew up
                 parts.append(res)
         return np.concatenate(parts) if parts else np.zeros(0)
@@ -396,6 +401,9 @@ def analyse(params: Sequence[FitParam], x: np.ndarray, f: np.ndarray, J: np.ndar
                     std[j] == std[k] and j < k):
                 ident[j] = False
                 why[j] = f"correlated with {params[k].name} (rho {corr[j, k]:+.3f})"
+    if s2 > CHI2_POOR:
+        ident = [False] * p
+        why = [f"the fit does not explain the runs (reduced chi^2 {s2:.3g} > {CHI2_POOR:g}): no interval holds"] * p
     return Analysis([q.name for q in params], cov, corr, std, sv, s2, ident, why)
 
 

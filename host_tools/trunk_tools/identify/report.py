@@ -12,7 +12,7 @@ import numpy as np
 
 from ..outputs import write_text, write_with
 from .replay import as_series
-from .series import RecordedRun, sensor_keys
+from .series import RecordedRun, difference, sensor_keys
 
 
 def _fig_correlation(doc: dict, path: Path) -> str:
@@ -81,7 +81,7 @@ def _fig_residuals(runs: Sequence[RecordedRun], afters: Sequence[dict], sigma: d
             n = min(len(v), len(meas))
             ok = np.isfinite(meas[:n]) & np.isfinite(v[:n])
             t = np.arange(n)[ok] * r.series.period_s
-            ax.plot(t, (v[:n][ok] - meas[:n][ok]) / sigma[r.path][k], lw=0.6, label=k.split(".")[1])
+            ax.plot(t, difference(k, v[:n][ok], meas[:n][ok]) / sigma[r.path][k], lw=0.6, label=k.split(".")[1])
         ax.set_ylabel(f"{Path(r.path).name}\n(sim - meas) / sigma", fontsize=7)
         ax.tick_params(labelsize=7)
     axes[0, 0].legend(fontsize=6, ncol=4, loc="best")

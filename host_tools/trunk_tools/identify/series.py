@@ -77,6 +77,14 @@ def signal_defs(link_count: int = 4) -> tuple[SignalDef, ...]:
     return tuple(out)
 
 
+def difference(key: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a - b for the signal `key`: a link pitch (wrapped to (-pi, pi] on the bus) the short way round."""
+    d = a - b
+    if key.endswith("Pitch"):
+        d = np.mod(d + np.pi, 2.0 * np.pi) - np.pi
+    return d
+
+
 def sensor_keys(link_count: int = 4) -> list[str]:
     return [d.key for d in signal_defs(link_count) if d.message in SENSOR_SIGNALS]
 
