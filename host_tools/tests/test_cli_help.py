@@ -20,6 +20,7 @@ COMMANDS = ["trunk_tools.hil.cli", "trunk_tools.hil.trace", "trunk_tools.hil.sim
             "trunk_tools.export.__main__", "trunk_tools.fault_campaign", "trunk_tools.hil.lcm_spy",
             "trunk_tools.hil.link", "trunk_tools.bench_table", "trunk_tools.report.adaptive_check",
             "trunk_tools.report.db_diff", "trunk_tools.keys"]
+COMMANDS += ["trunk_tools.identify.cli"]  # ./trunk identify
 
 
 class Captured(Exception):

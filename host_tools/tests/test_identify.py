@@ -212,3 +212,19 @@ def test_a_robot_the_replays_cannot_explain_is_called_identified_in_nothing(trun
     assert not any(p["identifiable"] for p in doc["parameters"].values())
     assert doc["covariance"]["names"] == []
     assert "does not explain the runs" in doc["parameters"]["kd"]["why"]
+
+
+def test_the_front_door_prints_one_json_document_and_keeps_a_users_file_on_failure(hidden, tmp_path):
+    out = tmp_path / "mine.json"
+    out.write_text('{"kd": 11}\n')
+    bad = subprocess.run([str(REPO_ROOT / "trunk"), "identify", str(hidden["logs"][0]), "--fit", "kd",
+                          "--bounds", "kd=1:2:3", "--out", str(out)], capture_output=True, text=True, timeout=300,
+                         env=child_env())
+    assert bad.returncode == 2 and out.read_text() == '{"kd": 11}\n'
+    good = subprocess.run([str(REPO_ROOT / "trunk"), "identify", str(hidden["logs"][0]), "--fit", "kd", "--starts",
+                           "1", "--max-evaluations", "2", "--json", "--out", str(out)], capture_output=True, text=True,
+                          timeout=300, env=child_env())
+    assert good.returncode == 0, good.stderr
+    doc = json.loads(good.stdout)  # the whole of stdout
+    assert doc["robot_file"] == str(out) and set(json.loads(out.read_text())) == {"kd"}
+    assert not [p for p in tmp_path.iterdir() if p.name not in ("mine.json", "mine.fit.json")]
