@@ -106,5 +106,32 @@ TEST(BatchRunner, EqualsIndependentRunsAndIsolatesBadPoints) {
   EXPECT_EQ(got[0].sil.run.trajectory_sha256, got[4].sil.run.trajectory_sha256);
 }
 
+TEST(BatchRunner, AReplayIsTheSameRunWithTheFramesItWasAskedFor) {
+  const std::vector<SweepPoint> pts = {short_point("A", 600.0, 0.1), short_point("A", 200.0, -1.0)};
+  constexpr uint32_t kSyncId = 0x080, kHipFbId = 0x182;
+  const std::vector<ReplayResult> got = replay_batch(pts, {kSyncId, kHipFbId});
+  const std::vector<PointResult> plain = run_batch(pts);
+  ASSERT_EQ(got.size(), 2u);
+  ASSERT_TRUE(got[0].point.error.empty()) << got[0].point.error;
+  EXPECT_EQ(got[0].point.sil.run.trajectory_sha256, plain[0].sil.run.trajectory_sha256);
+  EXPECT_TRUE(got[1].point.invalid);
+  // one SYNC and one HIP_FB per transition cycle, nothing else, from t = 0 on (settle 0.2 s), in time order
+  const auto& r = got[0];
+  ASSERT_EQ(r.id.size(), r.t_s.size());
+  ASSERT_EQ(r.data.size(), 8 * r.id.size());
+  size_t syncs = 0, hip = 0;
+  for (size_t i = 0; i < r.id.size(); ++i) {
+    syncs += r.id[i] == kSyncId;
+    hip += r.id[i] == kHipFbId;
+    EXPECT_GE(r.t_s[i], 0.2 - 1e-9);
+    if (i > 0) {
+      EXPECT_GE(r.t_s[i], r.t_s[i - 1]);
+    }
+  }
+  EXPECT_EQ(syncs + hip, r.id.size());
+  EXPECT_EQ(hip, syncs);
+  EXPECT_EQ(static_cast<int64_t>(syncs), plain[0].sil.cycles - static_cast<int64_t>(std::lround(0.2 / 1e-3)));
+}
+
 }  // namespace
 }  // namespace trunk::sim

@@ -149,9 +149,11 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
             ident = False
             why = first_an.why[j]
         value = est.get(p.name, p.nominal)
+        ci = _ci(p, xk, sx)
+        # an interval without bounds of its own is the physical range: its std that of a uniform spread over it
+        std = _phys_std(p, xk, sx) if math.isfinite(sx) and sx < 1e6 else (ci[1] - ci[0]) / math.sqrt(12.0)
         doc_params[p.name] = {
-            "nominal": p.nominal, "estimate": value, "ci95": _ci(p, xk, sx), "std": _phys_std(p, xk, sx)
-            if math.isfinite(sx) and sx < 1e6 else None,
+            "nominal": p.nominal, "estimate": value, "ci95": ci, "std": std,
             "identifiable": ident, "unit": p.unit, "fitted": p.name in est,
             "bounds": [p.lo, p.hi],
             "first_fit_estimate": p.from_x(float(first_x[j])),
@@ -160,7 +162,9 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
     for n, why in NOT_FITTED.items():
         if n in table:
             doc_params.setdefault(n, {"nominal": float(base.get(n, table[n].default)),
-                                      "estimate": float(base.get(n, table[n].default)), "ci95": None, "std": None,
+                                      "estimate": float(base.get(n, table[n].default)),
+                                      "ci95": [table[n].min, table[n].max],
+                                      "std": (table[n].max - table[n].min) / math.sqrt(12.0),
                                       "identifiable": False, "unit": table[n].unit, "fitted": False,
                                       "why": why, "experiment": _experiment(n)})
 
