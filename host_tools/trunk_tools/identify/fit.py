@@ -375,11 +375,14 @@ def analyse(params: Sequence[FitParam], x: np.ndarray, f: np.ndarray, J: np.ndar
         cov = cov + a_inv @ meat @ a_inv
     # never narrower than the finite difference the Jacobian was taken over: below its step the fit does not
     # resolve the cost (the replays' quantised, closed-loop signals make it rippled at small scales)
+    # The correlation is the information's, (J^T J)^-1's: the floor would hide a collinear pair, and the robust
+    # part, a sum of as many outer products as there are blocks, makes spurious ones when they are few.
+    info_std = np.sqrt(np.maximum(np.diag(a_inv), 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = a_inv / np.outer(info_std, info_std)
     floor = np.array([(FD_STEP_LOG if q.log else FD_STEP_LINEAR) / 1.96 for q in params])
     cov = cov + np.diag(floor ** 2)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(std, std)
     corr = np.nan_to_num(corr, nan=0.0)
     np.fill_diagonal(corr, 1.0)
     corr = np.clip(corr, -1.0, 1.0)
