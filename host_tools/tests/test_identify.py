@@ -228,3 +228,18 @@ def test_the_front_door_prints_one_json_document_and_keeps_a_users_file_on_failu
     doc = json.loads(good.stdout)  # the whole of stdout
     assert doc["robot_file"] == str(out) and set(json.loads(out.read_text())) == {"kd"}
     assert not [p for p in tmp_path.iterdir() if p.name not in ("mine.json", "mine.fit.json")]
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf"])
+def test_an_asc_or_blf_log_reads_as_its_candump_log(hidden, tmp_path, suffix):
+    import can
+    src = hidden["logs"][0]
+    dst = tmp_path / f"run{suffix}"
+    writer = can.ASCWriter(str(dst)) if suffix == ".asc" else can.BLFWriter(str(dst))
+    for m in can.CanutilsLogReader(str(src)):
+        writer.on_message_received(m)
+    writer.stop()
+    a, b = read_run(src), read_run(dst)
+    assert (a.k_low, a.ts, a.k_high, a.series.cycles) == (b.k_low, b.ts, b.k_high, b.series.cycles)
+    for k, v in a.series.values.items():
+        assert np.array_equal(v, b.series.values[k], equal_nan=True), k
