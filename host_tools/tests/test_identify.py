@@ -26,8 +26,8 @@ HIDDEN = {"kd": 13.0, "disc-stiffness-scale": 0.8, "tension-tau": 0.03, "hip-tor
           "hip-encoder-offset": 0.004, "head-mass": 6.0}
 # Stated tolerances: relative, absolute for the parameters whose nominal is 0 (the winch lag's is 5 % of the truth)
 TOL = {"kd": 0.10, "disc-stiffness-scale": 0.05, "tension-tau": 0.0015, "hip-torque-scale": 0.02,
-       "hip-encoder-offset": 0.0005, "hip-drive-tau": 0.001}
-ABSOLUTE = ("tension-tau", "hip-encoder-offset", "hip-drive-tau")
+       "hip-encoder-offset": 0.0005, "hip-drive-tau": 0.001, "hip-drive-delay": 0.0}
+ABSOLUTE = ("tension-tau", "hip-encoder-offset", "hip-drive-tau", "hip-drive-delay")
 RUNS = [("600", "0.3"), ("1000", "0.25"), ("400", "0.4")]
 HELD_OUT = ("800", "0.35")
 
@@ -102,7 +102,7 @@ def test_each_identifiable_parameter_is_recovered_within_its_interval_and_tolera
     # the contract issue 23 reads
     assert set(doc) >= {"parameters", "covariance", "correlation", "robot_file", "model", "runs", "cost"}
     assert doc["covariance"]["names"] == [n for n in doc["parameters"] if doc["parameters"][n]["identifiable"]
-                                         and doc["parameters"][n]["fitted"]]
+                                         and doc["parameters"][n]["fitted"] and n != "hip-drive-delay"]
     k = len(doc["covariance"]["names"])
     assert np.array(doc["covariance"]["matrix"]).shape == (k, k)
     assert np.allclose(np.diag(doc["correlation"]["matrix"]), 1.0)
@@ -167,7 +167,7 @@ def test_the_nominal_robot_identifies_to_itself(trunk_sim, tmp_path):
     ("corrupt", ["--fit", "kd"], "corrupt.log"),
     ("nostart", ["--fit", "kd"], "no HOST_CMD Start"),
     ("good", ["--fit", "kdd"], "unknown parameter 'kdd'"),
-    ("good", ["--fit", "hip-drive-delay"], "discrete"),
+    ("good", ["--bounds", "hip-drive-delay=0:0.002"], "discrete"),
     ("good", ["--bounds", "kd=20:5"], "finite LO < HI"),
     ("good", ["--bounds", "kd=abc"], "not NAME=LO:HI"),
     ("good", ["--bounds", "kd=2e4:3e4"], "outside its physical range"),
@@ -243,3 +243,18 @@ def test_an_asc_or_blf_log_reads_as_its_candump_log(hidden, tmp_path, suffix):
     assert (a.k_low, a.ts, a.k_high, a.series.cycles) == (b.k_low, b.ts, b.k_high, b.series.cycles)
     for k, v in a.series.values.items():
         assert np.array_equal(v, b.series.values[k], equal_nan=True), k
+
+
+def test_the_drives_dead_time_is_found_in_whole_periods_beside_its_lag(trunk_sim, tmp_path):
+    robot = tmp_path / "delayed.json"
+    robot.write_text(json.dumps({"hip-drive-delay": 0.002, "hip-drive-tau": 0.001}))
+    log = tmp_path / "run.log"
+    record(trunk_sim, log, "600", "0.3", robot)
+    proc = identify(str(log), "--fit", "hip-drive-tau,hip-drive-delay,kd", "--starts", "1", "--json",
+                    "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    p = json.loads(proc.stdout)["parameters"]
+    assert p["hip-drive-delay"]["estimate"] == 0.002 and p["hip-drive-delay"]["identifiable"], p["hip-drive-delay"]
+    assert abs(p["hip-drive-tau"]["estimate"] - 0.001) <= 0.0005, p["hip-drive-tau"]
+    lo, hi = p["hip-drive-tau"]["ci95"]
+    assert lo <= 0.001 <= hi

@@ -16,12 +16,58 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .fit import (NOT_FITTED, PRIMARY, Analysis, FitParam, Problem, _experiment, analyse, candidate_names, parameter_space,
+from .fit import (CHI2_POOR, NOT_FITTED, PRIMARY, Analysis, FitParam, Problem, _experiment, analyse, candidate_names, parameter_space,
                   robot_with, solve)
-from .replay import Replayer, ReplayError
+from .replay import Replayer, ReplayError, make_point
 from .series import RecordedRun, difference
 
 LINKS = {"A": 4, "B": 4, "C": 4, "rigid": 1}
+DELAY = "hip-drive-delay"  # whole control periods: profiled, not a least-squares coordinate
+DELAY_CYCLES = 4           # the dead times tried: 0 .. 3 control periods (and the nominal's)
+DELAY_EVALUATIONS = 4      # least-squares evaluations per horizon of each dead time's fit
+
+
+def delay_profile(runs: Sequence[RecordedRun], model: str, base: dict, table: dict, fitted: Sequence[FitParam],
+                  fx: np.ndarray, fan: Analysis | None, replayer: Replayer, link_count: int, opts: "Options",
+                  log: Callable[[str], None]) -> tuple[dict, np.ndarray]:
+    """The drive's dead time by profile: for each whole number of control periods the fitted parameters are
+    fitted again from their estimate (a dead time and the drive's lag trade against each other: a profile at
+    fixed values picks the one the fit was made at); the lowest cost wins, and the interval holds every dead
+    time whose cost is within the 95 % likelihood-ratio margin (0.5 * 3.84 * s^2) of it: identifiable when that
+    is the winner alone. Returns (its document entry, the fitted values at the winner)."""
+    period = runs[0].series.period_s
+    nominal = float(base.get(DELAY, table[DELAY].default))
+    cands = sorted({round(i * period, 9) for i in range(DELAY_CYCLES)} | {nominal})
+    costs, xs = [], []
+    for d in cands:
+        base_d = dict(base, **{DELAY: d})
+        p_d = Problem(runs, model, base_d, fitted, replayer, link_count)
+        if fitted and d != nominal:  # (at the nominal the fit is made)
+            x0 = np.array(fx, dtype=np.float64)
+            for j, q in enumerate(fitted):  # the drive's lag starts where lag + dead time is the fitted one's
+                if q.name == "hip-drive-tau":
+                    x0[j] = q.to_x(min(max(q.from_x(float(fx[j])) - (d - nominal), q.lo), q.hi))
+            x_d, c_d, _ = solve(p_d, x0, 1, opts.seed, DELAY_EVALUATIONS, lambda m: None, horizons=(1.0, None))
+        else:
+            x_d = fx
+            f = p_d.fun(fx)
+            c_d = float(0.5 * f @ f)
+        costs.append(c_d)
+        xs.append(x_d)
+        log(f"{DELAY} {d * 1e3:g} ms: cost {c_d:.6g}")
+    best = int(np.argmin(costs))
+    m = Problem(runs, model, base, [], replayer, link_count).m
+    s2 = max(1.0, 2.0 * costs[best] / max(1, m - len(fitted)))
+    within = [d for d, c in zip(cands, costs) if c <= costs[best] + 0.5 * 3.84 * s2]
+    ident = len(within) == 1 and s2 <= CHI2_POOR
+    out = {"nominal": nominal, "estimate": cands[best], "ci95": [min(within), max(within)],
+           "std": (max(within) - min(within) + period) / math.sqrt(12.0), "identifiable": bool(ident),
+           "unit": table[DELAY].unit, "fitted": True, "profile": {"delay_s": cands, "cost": costs}}
+    if not ident:
+        out["why"] = ("the fit does not explain the runs" if s2 > CHI2_POOR
+                      else f"{len(within)} dead times within the 95 % margin of the best")
+        out["experiment"] = _experiment(DELAY)
+    return out, xs[best]
 
 
 @dataclass
@@ -76,7 +122,8 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
     model = base.get("model", opts.model)
     link_count = len(base["masses"]) if "masses" in base else LINKS[model]
     explicit = opts.fit is not None
-    names = list(opts.fit) if explicit else candidate_names(model, table)
+    names = [n for n in opts.fit if n != DELAY] if explicit else candidate_names(model, table)
+    profile_delay = DELAY in table and (not explicit or DELAY in opts.fit)
     bounds = opts.bounds or {}
     params = parameter_space(model, base, table, names, bounds)
     problem = Problem(runs, model, base, params, replayer, link_count, log)
@@ -90,41 +137,56 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
         f" ({replayer.name})")
 
     rounds = []
-    x_start = x_nom
-    primary = [j for j, p in enumerate(params) if p.name in PRIMARY]
-    if not explicit and 0 < len(primary) < len(params):
-        sub = [params[j] for j in primary]
-        p0 = Problem(runs, model, base, sub, replayer, link_count, log)
-        log(f"first the main parameters: {', '.join(p.name for p in sub)}")
-        x0, cost0, info0 = solve(p0, x_nom[primary], opts.starts, opts.seed, opts.max_nfev, log)
-        rounds.append({"parameters": [p.name for p in sub], "cost": cost0, **info0})
-        x_start = x_nom.copy()
-        x_start[primary] = x0
-        log("then every candidate from there")
-        x, cost, info = solve(problem, x_start, 1, opts.seed, opts.max_nfev, log, horizons=(1.0, None))
-    else:
-        x, cost, info = solve(problem, x_start, opts.starts, opts.seed, opts.max_nfev, log)
-    J = problem.jac(x)
-    an = analyse(params, x, problem.fun(x), J, problem.blocks())
-    rounds.append({"parameters": [p.name for p in params], "cost": cost, **info})
-    first_an, first_params, first_x = an, params, x
-
-    fitted, fx, fan, fproblem = params, x, an, problem
-    if not explicit and not all(an.identifiable):
-        keep = [j for j, ok in enumerate(an.identifiable) if ok]
-        dropped = [params[j].name for j in range(len(params)) if not an.identifiable[j]]
-        log(f"not identifiable from these runs: {', '.join(dropped)}; fitting the other {len(keep)} again")
-        if keep:
-            sub = [params[j] for j in keep]
-            p2 = Problem(runs, model, base, sub, replayer, link_count, log)
-            x0 = np.array([x[j] for j in keep])
-            x2, cost2, info2 = solve(p2, x0, 1, opts.seed, opts.max_nfev, log, horizons=(None,))
-            J2 = p2.jac(x2)
-            an2 = analyse(sub, x2, p2.fun(x2), J2, p2.blocks())
-            rounds.append({"parameters": [p.name for p in sub], "cost": cost2, **info2})
-            fitted, fx, fan, fproblem = sub, x2, an2, p2
+    first_an = None
+    fitted, fx, fan = [], np.zeros(0), None
+    if params:
+        x_start = x_nom
+        primary = [j for j, p in enumerate(params) if p.name in PRIMARY]
+        if not explicit and 0 < len(primary) < len(params):
+            sub = [params[j] for j in primary]
+            p0 = Problem(runs, model, base, sub, replayer, link_count, log)
+            log(f"first the main parameters: {', '.join(p.name for p in sub)}")
+            x0, cost0, info0 = solve(p0, x_nom[primary], opts.starts, opts.seed, opts.max_nfev, log)
+            rounds.append({"parameters": [p.name for p in sub], "cost": cost0, **info0})
+            x_start = x_nom.copy()
+            x_start[primary] = x0
+            log("then every candidate from there")
+            x, cost, info = solve(problem, x_start, 1, opts.seed, opts.max_nfev, log, horizons=(1.0, None))
         else:
-            fitted, fx, fan, fproblem = [], np.zeros(0), None, None
+            x, cost, info = solve(problem, x_start, opts.starts, opts.seed, opts.max_nfev, log)
+        J = problem.jac(x)
+        an = analyse(params, x, problem.fun(x), J, problem.blocks())
+        rounds.append({"parameters": [p.name for p in params], "cost": cost, **info})
+        first_an, first_params, first_x = an, params, x
+
+        fitted, fx, fan, fproblem = params, x, an, problem
+        if not explicit and not all(an.identifiable):
+            keep = [j for j, ok in enumerate(an.identifiable) if ok]
+            dropped = [params[j].name for j in range(len(params)) if not an.identifiable[j]]
+            log(f"not identifiable from these runs: {', '.join(dropped)}; fitting the other {len(keep)} again")
+            if keep:
+                sub = [params[j] for j in keep]
+                p2 = Problem(runs, model, base, sub, replayer, link_count, log)
+                x0 = np.array([x[j] for j in keep])
+                x2, cost2, info2 = solve(p2, x0, 1, opts.seed, opts.max_nfev, log, horizons=(None,))
+                J2 = p2.jac(x2)
+                an2 = analyse(sub, x2, p2.fun(x2), J2, p2.blocks())
+                rounds.append({"parameters": [p.name for p in sub], "cost": cost2, **info2})
+                fitted, fx, fan, fproblem = sub, x2, an2, p2
+            else:
+                fitted, fx, fan, fproblem = [], np.zeros(0), None, None
+
+    delay_doc = None
+    if profile_delay:
+        delay_doc, x_d = delay_profile(runs, model, base, table, fitted, fx, fan, replayer, link_count, opts, log)
+        if delay_doc["estimate"] != delay_doc["nominal"]:
+            base = dict(base, **{DELAY: delay_doc["estimate"]})
+            if fitted:
+                log(f"with the drive's dead time {delay_doc['estimate'] * 1e3:g} ms: fitting again")
+                p3 = Problem(runs, model, base, fitted, replayer, link_count, log)
+                fx, cost3, info3 = solve(p3, x_d, 1, opts.seed, opts.max_nfev, log, horizons=(None,))
+                fan = analyse(fitted, fx, p3.fun(fx), p3.jac(fx), p3.blocks())
+                rounds.append({"parameters": [p.name for p in fitted], "cost": cost3, **info3})
 
     # the identified robot: the fitted values, the rest at their nominal (the base file's)
     est = {p.name: p.from_x(float(xi)) for p, xi in zip(fitted, fx)}
@@ -159,8 +221,10 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
             "first_fit_estimate": p.from_x(float(first_x[j])),
             **({"why": why, "experiment": _experiment(p.name)} if not ident else {}),
         }
+    if delay_doc is not None:
+        doc_params[DELAY] = {k: v for k, v in delay_doc.items()}
     for n, why in NOT_FITTED.items():
-        if n in table:
+        if n in table and n not in doc_params:
             doc_params.setdefault(n, {"nominal": float(base.get(n, table[n].default)),
                                       "estimate": float(base.get(n, table[n].default)),
                                       "ci95": [table[n].min, table[n].max],
@@ -199,8 +263,9 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
                  "workers": replayer.workers},
         "identified_robot": robot,
         "signals": {"sigma": {r.path: problem.sigma[i] for i, r in enumerate(runs)}},
-        "first_fit": {"names": first_an.names, "identifiable": first_an.identifiable,
-                      "correlation": first_an.corr.tolist()},
+        "first_fit": {"names": first_an.names if first_an else [],
+                      "identifiable": first_an.identifiable if first_an else [],
+                      "correlation": first_an.corr.tolist() if first_an else []},
     }
     doc["_series"] = {"before": sims_before, "after": sims_after}  # for the report; removed before printing
     return doc

@@ -34,7 +34,8 @@ PRESET_MASSES = {"A": [10.0, 10.0, 10.0, 10.0], "B": [16.0, 12.0, 8.0, 4.0], "C"
 # A parameter whose nominal is 0 is fitted linearly in units of this size (and judged against it).
 TYPICAL = {"tension-tau": 0.01, "hip-drive-tau": 0.002, "hip-encoder-offset": 0.002}
 # Discrete (whole control periods): not a least-squares parameter.
-NOT_FITTED = {"hip-drive-delay": "discrete (whole control periods): not fitted by least squares"}
+NOT_FITTED = {"hip-drive-delay": "discrete (whole control periods): profiled over 0..3 periods after the fit, "
+                                  "not a least-squares parameter (no --bounds)"}
 FD_STEP_LOG, FD_STEP_LINEAR = 0.01, 0.25  # the Jacobian's forward steps in the scaled coordinates
 # Fitted first (the others at their nominal), then every candidate from there: a continuation that keeps the
 # many-parameter fit out of the valleys a start far from the optimum leads it into (measured: fitting every
@@ -140,6 +141,7 @@ def parameter_space(model: str, base: dict, table: dict, names: Sequence[str],
                     bounds: dict[str, tuple[float, float]]) -> list[FitParam]:
     """The fitted parameters with their coordinates and bounds; FitError for an unknown name or empty bounds."""
     known = candidate_names(model, table)
+    names = [n for n in names if n not in NOT_FITTED]  # profiled (core.delay_profile)
     for n in list(names) + list(bounds):
         if n not in known:
             why = f" ({NOT_FITTED[n]})" if n in NOT_FITTED else ""

@@ -24,6 +24,8 @@ def _fig_correlation(doc: dict, path: Path) -> str:
         names = doc["first_fit"]["names"]
         m = np.array(doc["first_fit"]["correlation"])
         title = "correlation at the first fit (all candidates)"
+    if not names:
+        names, m, title = ["(none)"], np.ones((1, 1)), "no parameter was fitted"
     fig, ax = plt.subplots(figsize=(1.2 + 0.45 * len(names), 1.0 + 0.45 * len(names)))
     im = ax.imshow(m, vmin=-1, vmax=1, cmap="RdBu_r")
     ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=8)
