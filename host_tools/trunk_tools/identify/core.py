@@ -157,7 +157,7 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
         J = problem.jac(x)
         an = analyse(params, x, problem.fun(x), J, problem.blocks())
         rounds.append({"parameters": [p.name for p in params], "cost": cost, **info})
-        first_an, first_params, first_x = an, params, x
+        first_an, first_x = an, x
 
         fitted, fx, fan, fproblem = params, x, an, problem
         if not explicit and not all(an.identifiable):

@@ -186,11 +186,6 @@ def robot_with(base: dict, model: str, params: Sequence[FitParam], values: Seque
     return robot
 
 
-@dataclass
-class Weights:
-    sigma: dict[str, float]  # per (run index, signal key) flattened as "i:key"
-
-
 class Problem:
     """The residuals of a set of recorded runs against the twin with parameters x, and their Jacobian."""
 
