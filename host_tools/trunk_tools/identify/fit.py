@@ -44,8 +44,8 @@ PRIMARY = ("kd", "tension-tau", "disc-stiffness-scale", "hip-torque-scale", "hip
 IDENT_REL = 0.10   # 95 % half-width relative to the estimate
 IDENT_RHO = 0.995
 # Reduced chi^2 beyond which the replays do not explain the runs (RMS residual over 100 sigma): no interval
-# from such a fit means anything, and no parameter is called identifiable. Measured: 180 to 260 for a hidden
-# robot recovered to 1 % from runs with 0.5 mrad of encoder noise (the noise acting through the firmware's loop).
+# from such a fit means anything, and no parameter is called identifiable. Measured: 9 for a hidden robot
+# recovered to 1 % from runs with 0.5 mrad of encoder noise; above 1e5 for one whose drive lags 4 ms.
 CHI2_POOR = 1.0e4  # |correlation| beyond which a pair is not separately identifiable
 
 # What would identify each parameter when the runs given cannot.

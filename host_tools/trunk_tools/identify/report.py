@@ -141,8 +141,10 @@ figcaption{{font-size:0.9em;color:#555}}.note{{color:#a50}}</style></head><body>
 {c['replays']} replays in {c['wall_s']:.1f} s on {c['workers']} worker(s); made {time.strftime('%Y-%m-%d %H:%M')}.
 Identified robot file: <code>{html.escape(str(doc['robot_file']))}</code>.</p>
 <h2>Parameters</h2>
-<p>95 % intervals from the Jacobian at the optimum (covariance s²(JᵀJ)⁻¹, s² ≥ 1). A parameter the runs cannot
-identify keeps its nominal value; the last column says why and which experiment would identify it.</p>
+<p>95 % intervals from the Jacobian at the optimum: covariance s²(JᵀJ)⁻¹ (s² ≥ 1) plus its block-robust part,
+never narrower than the Jacobian's step; the drive's dead time by profile. A parameter the runs cannot identify
+keeps its nominal value; the last column says why and which experiment would identify it. The heat map is the
+correlation of (JᵀJ)⁻¹.</p>
 <table><tr><th>parameter</th><th>nominal</th><th>estimate</th><th>95 % interval</th><th>unit</th>
 <th>identifiable</th><th>note</th></tr>{''.join(rows)}</table>
 <h2>Correlation</h2><figure><img src="correlation.png" alt="correlation"><figcaption>{html.escape(corr_title)}</figcaption></figure>
