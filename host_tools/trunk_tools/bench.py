@@ -9,9 +9,11 @@ pools of workers), the bus load computed from the DBC and, when given HIL runs' 
 for a real-time run and once for a lockstep one), the measured one with the real-time cycle jitter, the
 transport and time scale it ran at, and the lockstep cycle rate; the twin's physics step beside
 the same robot in MuJoCo and in Bullet's stock btMultiBodyDynamicsWorld (CPU µs, one process, and their
-ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes, the firmware's control step
+ratios: compare/*), the sweep over a Dask LocalCluster of 2 worker processes (and its runs/s against the local
+pool's of 2 on the same chunks, measured in turns: sweep/dask2_over_pool2), the firmware's control step
 on the host (ns); the target's instructions per control step come from a PIL result file (`--pil-json`).
-A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
+`--tune` adds the tuner against the full-grid Monte Carlo of the same robots (tune/bench.py: wall time, SIL runs,
+both answers). A figure that was not measured is null (MuJoCo's where the build has no MuJoCo).
 `--quick` (for CI: checks that the command works, no figure is meaningful) runs each program once,
 briefly, and the sweep on two points with one pool worker and the 2-worker Dask cluster.
 """
@@ -108,6 +110,11 @@ def sweep_figures(build: Path, quick: bool, dask: bool = True) -> dict[str, floa
     out["sweep/dask2_runs_per_s"] = None if not dask else bench_pool(str(mdir), pts, 2, dask_local=True)["runs_per_s"]
     if out["sweep/dask2_runs_per_s"] and out["sweep/pool1_runs_per_s"]:
         out["sweep/dask2_speedup"] = out["sweep/dask2_runs_per_s"] / out["sweep/pool1_runs_per_s"]
+    # the same chunks on a Dask scheduler of 2 workers and on the local pool of 2, in turns (the issue's aim: >= 0.9)
+    out["sweep/dask2_over_pool2"] = None
+    if dask and not quick:
+        from .sweep.bench import dask_against_pool
+        out["sweep/dask2_over_pool2"] = dask_against_pool(str(mdir), pts, 2)["dask_over_pool"]
     return out
 
 
@@ -142,6 +149,42 @@ def compare_figures(figures: dict[str, Any]) -> dict[str, float | None]:
 def _number(d: dict, key: str) -> float | None:
     v = d.get(key)
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+# `./trunk identify` on five runs of the default robot (with hip encoder noise, as a bench gives them).
+IDENTIFY_RUNS = (("600", "0.3"), ("1000", "0.25"), ("400", "0.4"), ("800", "0.35"), ("1500", "0.2"))
+
+
+def identify_figures(build: Path, run: bool) -> dict[str, Any]:
+    """Wall time of identifying the default robot from five recorded runs (every candidate parameter, 2 workers)."""
+    out: dict[str, Any] = {"identify/five_runs_wall_s": None, "identify/five_runs_replays": None,
+                           "identify/identifiable": None}
+    if not run:
+        return out
+    import tempfile
+    import time
+
+    from .build_tree import child_env
+    from .build_tree import trunk_sim as trunk_sim_path
+    exe = trunk_sim_path(build)
+    with tempfile.TemporaryDirectory() as d:
+        logs = []
+        for i, (kp, ts) in enumerate(IDENTIFY_RUNS):
+            logs.append(str(Path(d) / f"run{i}.log"))
+            subprocess.run([str(exe), "run", "--kp", kp, "--ts", ts, "--can-log", logs[-1], "--fault",
+                            "noise:hip_encoder:rad=0.0005@-0.5"], check=True, capture_output=True, timeout=300)
+        t0 = time.monotonic()
+        proc = subprocess.run([sys.executable, "-m", "trunk_tools.identify", *logs, "--json", "--workers", "2",
+                               "--build", str(build)], capture_output=True, text=True, timeout=3600, env=child_env())
+        wall = time.monotonic() - t0
+    if proc.returncode != 0:
+        print(f"trunk bench: identify failed: {proc.stderr.strip().splitlines()[-1:]}", file=sys.stderr)
+        return out
+    doc = json.loads(proc.stdout)
+    out["identify/five_runs_wall_s"] = wall
+    out["identify/five_runs_replays"] = doc["cost"]["replays"]
+    out["identify/identifiable"] = ",".join(n for n, p in doc["parameters"].items() if p["identifiable"])
+    return out
 
 
 def bus_figures(realtime: dict | None) -> dict[str, Any]:
@@ -219,7 +262,11 @@ def main(argv: list[str] | None = None) -> int:
                     "not started: its figure is null)")
     ap.add_argument("--sweep", action="store_true", help="also sweep throughput and its scaling over workers "
                     "(sweep/bench.py; always part of --json)")
+    ap.add_argument("--tune", action="store_true", help="also the tuner against the full-grid Monte Carlo of the "
+                    "same robots: wall time, SIL runs, the two answers (tune/bench.py; minutes)")
     ap.add_argument("--json", action="store_true", help="print every figure as one JSON document")
+    ap.add_argument("--identify", action="store_true", help="also `./trunk identify` on five runs of the default "
+                    "robot: its wall time on 2 workers (a few minutes; with --json unless --quick)")
     ap.add_argument("--quick", action="store_true", help="one short repetition of everything (CI: the command "
                     "works; the figures mean nothing)")
     ap.add_argument("--hil-json", type=Path, action="append", default=[], metavar="FILE",
@@ -269,6 +316,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.json or args.sweep:
         figures.update(sweep_figures(args.build, args.quick, dask=args.filter is None))
+    if args.tune:
+        from .tune.bench import tune_figures
+        figures.update(tune_figures(args.build, args.quick))
+    figures.update(identify_figures(args.build, args.identify or (args.json and not args.quick)))
     figures.update(bus_figures(hil_realtime))
     figures.update(hil_figures(hil_realtime, hil_lockstep))
     figures.update(pil_figures(pil))
@@ -277,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"figures": figures, "machine": machine, "quick": args.quick}))
     else:
         for k, v in figures.items():
-            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/")):
+            if k.startswith(("sweep/", "bus/", "hil/", "pil/", "compare/", "firmware/", "tune/", "identify/")):
                 print(f"  {k:50s} {'n/a' if v is None else (f'{v:.4g}' if isinstance(v, float) else v)}")
     return 0
 
