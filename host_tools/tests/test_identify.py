@@ -28,6 +28,17 @@ HIDDEN = {"kd": 13.0, "disc-stiffness-scale": 0.8, "tension-tau": 0.03, "hip-tor
 TOL = {"kd": 0.10, "disc-stiffness-scale": 0.05, "tension-tau": 0.0015, "hip-torque-scale": 0.02,
        "hip-encoder-offset": 0.0005, "hip-drive-tau": 0.001, "hip-drive-delay": 0.0}
 ABSOLUTE = ("tension-tau", "hip-encoder-offset", "hip-drive-tau", "hip-drive-delay")
+# Two more hidden robots, the moves in other directions: their runs (the same three) fall in other ways.
+# "softer": Kd -20 %, discs +20 %, a 20 ms winch lag, torque constant -5 %, encoder offset -3 mrad, head -20 %,
+# contact damping -20 %. "heavier-tip": Kd +15 %, discs -10 %, a 40 ms winch lag, torque constant +4 %, offset
+# +2 mrad, head +10 %, link masses +5 % / -5 % / 0 / +5 %, friction -25 %.
+OTHERS = {
+    "softer": {"kd": 8.0, "disc-stiffness-scale": 1.2, "tension-tau": 0.02, "hip-torque-scale": 0.95,
+               "hip-encoder-offset": -0.003, "head-mass": 4.0, "contact-damping": 800.0},
+    "heavier-tip": {"kd": 11.5, "disc-stiffness-scale": 0.9, "tension-tau": 0.04, "hip-torque-scale": 1.04,
+                    "hip-encoder-offset": 0.002, "head-mass": 5.5, "masses": [10.5, 9.5, 10.0, 10.5],
+                    "friction-coefficient": 0.3},
+}
 RUNS = [("600", "0.3"), ("1000", "0.25"), ("400", "0.4")]
 HELD_OUT = ("800", "0.35")
 
@@ -66,6 +77,61 @@ def hidden(trunk_sim: Path, tmp_path_factory) -> dict:
             "stderr": proc.stderr}
 
 
+def truth_of(robot: dict, name: str, nominal: float) -> float:
+    if name.startswith("masses["):
+        return robot["masses"][int(name[7:-1])] if "masses" in robot else nominal
+    return robot.get(name, nominal)  # the rest of a hidden robot is model.md's
+
+
+def check_identified(robot: dict, doc: dict) -> list[str]:
+    """Every parameter called identifiable: the truth inside its interval and within the stated tolerance
+    (relative; absolute for those whose nominal is 0). Returns the names called identifiable."""
+    named = [n for n, p in doc["parameters"].items() if p["identifiable"]]
+    for n in named:
+        p = doc["parameters"][n]
+        truth = truth_of(robot, n, p["nominal"])
+        lo, hi = p["ci95"]
+        assert lo <= truth <= hi, (n, truth, p)
+        tol = TOL.get(n, 0.10)
+        err = abs(p["estimate"] - truth) if n in ABSOLUTE else abs(p["estimate"] / truth - 1)
+        assert err <= tol, (n, p["estimate"], truth)
+    return named
+
+
+@pytest.fixture(scope="module", params=sorted(OTHERS))
+def other(request, trunk_sim: Path, tmp_path_factory) -> dict:
+    robot = OTHERS[request.param]
+    d = tmp_path_factory.mktemp(request.param)
+    (d / "hidden.json").write_text(json.dumps(robot))
+    logs = [d / f"run{i}.log" for i in range(len(RUNS))]
+    for log, (kp, ts) in zip(logs, RUNS):
+        record(trunk_sim, log, kp, ts, d / "hidden.json")
+    out = d / "identified.json"
+    proc = identify(*map(str, logs), "--out", str(out), "--json", "--workers", "2", "--starts", "1")
+    assert proc.returncode == 0, proc.stderr
+    return {"name": request.param, "robot": robot, "doc": json.loads(proc.stdout), "out": out}
+
+
+def test_the_other_hidden_robots_are_never_called_identified_with_a_wrong_narrow_interval(other):
+    # measured: the fit ends in a false minimum for both (reduced chi^2 900 with estimates narrow and wrong:
+    # head mass 5.88 [5.81, 5.94] kg for 5.5, or its main parameters stalled): the command must say so, not
+    # report the wrong values as identified
+    doc = other["doc"]
+    check_identified(other["robot"], doc)
+    if not any(p["identifiable"] for p in doc["parameters"].values()):
+        assert doc["cost"]["chi2_reduced"] is None or doc["cost"]["chi2_reduced"] > 300, doc["cost"]
+        assert all(p["why"] for p in doc["parameters"].values())
+        # and what it writes is the nominal robot, not a false minimum's (nor a dead time it cannot tell)
+        robot = json.loads(other["out"].read_text())
+        assert robot == {}, robot
+
+
+@pytest.mark.xfail(strict=True, reason="the fit ends in a false minimum for these robots (see README: not solved)")
+def test_the_other_hidden_robots_are_recovered(other):
+    named = check_identified(other["robot"], other["doc"])
+    assert set(named) >= {"kd", "disc-stiffness-scale", "tension-tau", "hip-torque-scale", "hip-encoder-offset"}
+
+
 def test_the_replay_decodes_as_the_log_bit_for_bit(trunk_sim, build_dir, tmp_path):
     log = tmp_path / "run.log"
     record(trunk_sim, log, "600", "0.3", None, noise=False)
@@ -88,17 +154,9 @@ def test_the_replay_decodes_as_the_log_bit_for_bit(trunk_sim, build_dir, tmp_pat
 
 def test_each_identifiable_parameter_is_recovered_within_its_interval_and_tolerance(hidden):
     doc = hidden["doc"]
-    named = [n for n, p in doc["parameters"].items() if p["identifiable"]]
+    named = check_identified(HIDDEN, doc)
     assert set(named) >= {"kd", "disc-stiffness-scale", "tension-tau", "hip-torque-scale", "hip-encoder-offset"}, (
         doc["parameters"])
-    for n in named:
-        p = doc["parameters"][n]
-        truth = HIDDEN.get(n, p["nominal"])  # the rest of the hidden robot is model.md's
-        lo, hi = p["ci95"]
-        assert lo <= truth <= hi, (n, truth, p)
-        tol = TOL.get(n, 0.10)
-        err = abs(p["estimate"] - truth) if n in ABSOLUTE else abs(p["estimate"] / truth - 1)
-        assert err <= tol, (n, p["estimate"], truth)
     # the contract issue 23 reads
     assert set(doc) >= {"parameters", "covariance", "correlation", "robot_file", "model", "runs", "cost"}
     assert doc["covariance"]["names"] == [n for n in doc["parameters"] if doc["parameters"][n]["identifiable"]
@@ -258,3 +316,34 @@ def test_the_drives_dead_time_is_found_in_whole_periods_beside_its_lag(trunk_sim
     assert abs(p["hip-drive-tau"]["estimate"] - 0.001) <= 0.0005, p["hip-drive-tau"]
     lo, hi = p["hip-drive-tau"]["ci95"]
     assert lo <= 0.001 <= hi
+
+
+def test_the_identified_robots_maps_differ_from_the_nominal_where_the_hidden_robots_do(hidden, tmp_path):
+    # the workflow: identify -> sweep (as paper does) with --robot-file -> report.db_diff --maps; on a grid
+    # where the hidden robot's outcome differs from the nominal's (K_low 1000, Ts 0.25 falls), the identified
+    # robot's map must differ from the nominal map at the same points and in the same way as the truth's
+    grid = ["--model", "A", "--kp", "600:1000:400", "--ts", "0.25:0.3:0.05", "--workers", "2", "--no-progress"]
+    truth = tmp_path / "truth.json"
+    truth.write_text(json.dumps(HIDDEN))
+    dbs = {}
+    for name, robot in (("nominal", None), ("identified", hidden["out"]), ("truth", truth)):
+        dbs[name] = tmp_path / f"{name}.sqlite"
+        cmd = [str(REPO_ROOT / "trunk"), "sweep", *grid, "--db", str(dbs[name])]
+        if robot is not None:
+            cmd += ["--robot-file", str(robot)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=child_env())
+        assert proc.returncode == 0, proc.stderr
+
+    def maps_diff(new: str) -> tuple[int, list]:
+        # kd and the winch lag are the sweep's own key columns: a robot that moves them is compared over them
+        proc = subprocess.run([sys.executable, "-m", "trunk_tools.report.db_diff", str(dbs["nominal"]), str(dbs[new]),
+                               "--maps", "--ignore", "kd", "--ignore", "tension_tau", "--json"],
+                              capture_output=True, text=True, timeout=120, env=child_env(), cwd=REPO_ROOT)
+        assert proc.returncode in (0, 1), proc.stderr
+        doc = json.loads(proc.stdout)
+        return proc.returncode, sorted((c["k_low"], c["ts"], c["old"], c["new"]) for m in doc["maps"]
+                                       for c in m["changed"])
+    rc_truth, truth_changed = maps_diff("truth")
+    rc_ident, ident_changed = maps_diff("identified")
+    assert rc_truth == 1 and truth_changed, truth_changed
+    assert rc_ident == 1 and ident_changed == truth_changed, (ident_changed, truth_changed)

@@ -63,7 +63,9 @@ def delay_profile(runs: Sequence[RecordedRun], model: str, base: dict, table: di
     out = {"nominal": nominal, "estimate": cands[best], "ci95": [min(within), max(within)],
            "std": (max(within) - min(within) + period) / math.sqrt(12.0), "identifiable": bool(ident),
            "unit": table[DELAY].unit, "fitted": True, "profile": {"delay_s": cands, "cost": costs}}
-    if not ident:
+    if not ident:  # kept at its nominal, as every unidentifiable parameter is (the profile's best in "best_s")
+        out["estimate"] = nominal
+        out["profile"]["best_s"] = cands[best]
         out["why"] = ("the fit does not explain the runs" if s2 > CHI2_POOR
                       else f"{len(within)} dead times within the 95 % margin of the best")
         out["experiment"] = _experiment(DELAY)
@@ -179,7 +181,8 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
     delay_doc = None
     if profile_delay:
         delay_doc, x_d = delay_profile(runs, model, base, table, fitted, fx, fan, replayer, link_count, opts, log)
-        if delay_doc["estimate"] != delay_doc["nominal"]:
+        # an unidentifiable dead time stays at its nominal, as every unidentifiable parameter does
+        if delay_doc["identifiable"] and delay_doc["estimate"] != delay_doc["nominal"]:
             base = dict(base, **{DELAY: delay_doc["estimate"]})
             if fitted:
                 log(f"with the drive's dead time {delay_doc['estimate'] * 1e3:g} ms: fitting again")

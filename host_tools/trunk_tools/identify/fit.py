@@ -42,11 +42,15 @@ FD_STEP_LOG, FD_STEP_LINEAR = 0.01, 0.25  # the Jacobian's forward steps in the 
 # candidate at once, or all but the ground's first, ended 10 to 50 times above the truth's cost).
 PRIMARY = ("kd", "tension-tau", "disc-stiffness-scale", "hip-torque-scale", "hip-encoder-offset", "head-mass")
 IDENT_REL = 0.10   # 95 % half-width relative to the estimate
-IDENT_RHO = 0.995
-# Reduced chi^2 beyond which the replays do not explain the runs (RMS residual over 100 sigma): no interval
-# from such a fit means anything, and no parameter is called identifiable. Measured: 9 for a hidden robot
-# recovered to 1 % from runs with 0.5 mrad of encoder noise; above 1e5 for one whose drive lags 4 ms.
-CHI2_POOR = 1.0e4  # |correlation| beyond which a pair is not separately identifiable
+IDENT_RHO = 0.995  # |correlation| beyond which a pair is not separately identifiable
+# Reduced chi^2 beyond which the replays do not explain the runs: no interval from such a fit means anything,
+# and no parameter is called identifiable. Measured (two or three runs, 0.5 mrad of encoder noise): fits that
+# recovered the truth 9 (a hidden robot) and 160 (the nominal robot; the truth's own replays of that hidden
+# robot's runs: 260, the noise drives the firmware's loop); fits that ended in false minima with narrow
+# intervals excluding the truth 590 and 900; a stalled fit 1.1e4; a drive lagging 4 ms above 1e5. The margin
+# between the good and the false is less than 2: a guard, not a proof (a good fit above it is called
+# unidentifiable, the safe side).
+CHI2_POOR = 300.0
 
 # What would identify each parameter when the runs given cannot.
 EXPERIMENTS = {
