@@ -229,10 +229,19 @@ def test_the_nominal_robot_identifies_to_itself(trunk_sim, tmp_path):
     ("good", ["--bounds", "kd=20:5"], "finite LO < HI"),
     ("good", ["--bounds", "kd=abc"], "not NAME=LO:HI"),
     ("good", ["--bounds", "kd=2e4:3e4"], "outside its physical range"),
+    ("junk.blf", ["--fit", "kd"], "not a BLF file"),
+    ("empty", ["--fit", "kd"], "empty file"),
+    ("good", ["--workers", "0"], "--workers must be >= 1"),
+    ("good", ["--fit", "kd", "--out", "identified.txt"], "a json is .json"),
 ])
 def test_bad_input_is_one_line_and_exit_2(trunk_sim, tmp_path, make, args, words):
-    log = tmp_path / ("corrupt.log" if make == "corrupt" else "run.log")
-    if make == "corrupt":
+    log = tmp_path / ("corrupt.log" if make == "corrupt" else "junk.blf" if make == "junk.blf" else "run.log")
+    args = [str(tmp_path / a) if a.endswith(".txt") else a for a in args]
+    if make == "junk.blf":
+        log.write_bytes(bytes(range(256)) * 8)
+    elif make == "empty":
+        log.write_text("")
+    elif make == "corrupt":
         log.write_text("(0001.000000) can0 080#\nthis is not candump\n")
     elif make == "nostart":
         log.write_text("(0001.000000) can0 080#\n(0001.001000) can0 080#\n")
@@ -243,6 +252,11 @@ def test_bad_input_is_one_line_and_exit_2(trunk_sim, tmp_path, make, args, words
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and words in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr and proc.stdout == ""
+    # with --json the same failure is one JSON document on stdout, the same line on stderr
+    proc = identify(str(log), *args, "--json")
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert list(doc) == ["error"] and words in doc["error"], proc.stdout
 
 
 def test_the_same_logs_and_seed_give_the_same_estimate_bit_for_bit(hidden):

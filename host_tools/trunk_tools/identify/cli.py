@@ -28,7 +28,7 @@ from pathlib import Path
 from ..robot_file import RobotFileError
 from ..robot_file import parameters as robot_parameters
 from ..robot_file import read as read_robot_file
-from ..outputs import OutputError, check as check_outputs, write_text
+from ..outputs import OutputError, check as check_outputs, open_writing
 from ..sweep.grid import SweepError
 from ..sweep.native import NativeMissing, load, module_dir
 from .core import Options, identify
@@ -145,14 +145,17 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.out is not None:
         doc["robot_file"] = str(args.out)
-        text = json.dumps(public(doc), indent=1, allow_nan=False)
-        write_text(args.out, json.dumps(doc["identified_robot"], indent=1, sort_keys=True) + "\n")
-        write_text(fit_path(args.out), text + "\n")
-        say(f"wrote {args.out} and {fit_path(args.out)}")
     if args.report is not None:
         from .report import write_report
         page = write_report(args.report, doc, runs)
         say(f"report: {page}")
+    if args.out is not None:
+        # both written in full beside their destinations before either is renamed over its own
+        with open_writing(args.out, "w", encoding="utf-8") as robot_f, \
+                open_writing(fit_path(args.out), "w", encoding="utf-8") as fit_f:
+            robot_f.write(json.dumps(doc["identified_robot"], indent=1, sort_keys=True) + "\n")
+            fit_f.write(json.dumps(public(doc), indent=1, allow_nan=False) + "\n")
+        say(f"wrote {args.out} and {fit_path(args.out)}")
     for name, p in doc["parameters"].items():
         if p.get("fitted") or p["identifiable"]:
             lo, hi = p["ci95"]
