@@ -124,6 +124,8 @@ def test_the_other_hidden_robots_are_never_called_identified_with_a_wrong_narrow
         # and what it writes is the nominal robot, not a false minimum's (nor a dead time it cannot tell)
         robot = json.loads(other["out"].read_text())
         assert robot == {}, robot
+        d = doc["parameters"]["hip-drive-delay"]
+        assert d["estimate"] == d["nominal"] and d["ci95"][0] <= d["nominal"] <= d["ci95"][1], d
 
 
 @pytest.mark.xfail(strict=True, reason="the fit ends in a false minimum for these robots (see README: not solved)")

@@ -65,6 +65,8 @@ def delay_profile(runs: Sequence[RecordedRun], model: str, base: dict, table: di
            "unit": table[DELAY].unit, "fitted": True, "profile": {"delay_s": cands, "cost": costs}}
     if not ident:  # kept at its nominal, as every unidentifiable parameter is (the profile's best in "best_s")
         out["estimate"] = nominal
+        out["ci95"] = [min(cands), max(cands)]  # every dead time profiled: the runs cannot tell them apart
+        out["std"] = (max(cands) - min(cands) + period) / math.sqrt(12.0)
         out["profile"]["best_s"] = cands[best]
         out["why"] = ("the fit does not explain the runs" if s2 > CHI2_POOR
                       else f"{len(within)} dead times within the 95 % margin of the best")
