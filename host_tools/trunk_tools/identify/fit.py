@@ -44,9 +44,10 @@ PRIMARY = ("kd", "tension-tau", "disc-stiffness-scale", "hip-torque-scale", "hip
 IDENT_REL = 0.10   # 95 % half-width relative to the estimate
 IDENT_RHO = 0.995  # |correlation| beyond which a pair is not separately identifiable
 # Reduced chi^2 beyond which the replays do not explain the runs: no interval from such a fit means anything,
-# and no parameter is called identifiable. Measured (two or three runs, 0.5 mrad of encoder noise): fits that
-# recovered the truth 9 (a hidden robot), 160 and 164 (the nominal robot, two runs and five full ones; the truth's own replays of that hidden
-# robot's runs: 260, the noise drives the firmware's loop); fits that ended in false minima with narrow
+# and no parameter is called identifiable. Measured (two to five runs, 0.5 mrad of encoder noise): fits that
+# recovered the truth 9 (a hidden robot), 160 and 164 (the nominal robot, two runs and five full ones; the
+# truth's own replays of that hidden robot's runs: 260, the noise drives the firmware's loop); fits that ended
+# in false minima with narrow
 # intervals excluding the truth 590 and 900; a stalled fit 1.1e4; a drive lagging 4 ms above 1e5. The margin
 # between the good and the false is less than 2: a guard, not a proof (a good fit above it is called
 # unidentifiable, the safe side).
