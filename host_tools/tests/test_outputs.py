@@ -27,6 +27,7 @@ SWEEP = ["--model", "A", "--kp", "200", "--ts", "0.15", "--settle", "0.2", "--ho
 FAULTS = ["--only", "SYNC", "--onset", "swing", "--no-compare"]
 TUNE = ["--model", "A", "--spread", "kd=10%", "--kp", "200", "--ts", "0.15", "--robots", "20", "--min-success", "0.8",
         "--trials", "1", "--polish", "0", "--verify-robots", "5", "--map-robots", "5", "--map-cells", "2"]
+IDENTIFY = ["{SILLOG}", "--fit", "kd", "--starts", "1", "--max-evaluations", "2"]
 
 # Each command's output options: (label, kind, argv with {OUT} for the output and {NAME} for fixtures).
 OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
@@ -46,15 +47,17 @@ OUTPUTS: dict[str, list[tuple[str, str, list[str]]]] = {
     "faults": [("--out", "folder", FAULTS + ["--out", "{OUT}"])],
     "keygen": [("--out", "key", ["--out", "{OUT}"])],
     "tune": [("--study", "sqlite", TUNE + ["--study", "{OUT}"]), ("--report", "folder", TUNE + ["--report", "{OUT}"])],
+    "identify": [("--out", "json", IDENTIFY + ["--out", "{OUT}"]),
+                 ("--report", "folder", IDENTIFY + ["--report", "{OUT}"])],
 }
 # Commands that write no file of the user's (stdout only; the build's own files; mutate its mutants into the
 # checkout's sources, restored after each).
 NO_FILES = {"setup", "test", "fuzz", "bus-load", "firmware-size", "pil", "bench", "can-link", "can-monitor",
             "can-command", "sim-control", "lcm-spy", "mutate"}
 SUFFIX = {"plot": ".png", "animation": ".gif", "csv": ".csv", "mcap": ".mcap", "can_log": ".asc", "sqlite": ".sqlite",
-          "folder": "", "key": ".key"}
+          "folder": "", "key": ".key", "json": ".json"}
 MAKES_ITS_FOLDERS = {"folder", "sqlite"}  # an output folder, a database: missing folders are made (out/)
-FIXTURES = ("{LCMLOG}", "{TYPES}", "{CSV}", "{CANLOG}", "{DB}", "{FAULTS}")
+FIXTURES = ("{LCMLOG}", "{TYPES}", "{CSV}", "{CANLOG}", "{DB}", "{FAULTS}", "{SILLOG}")
 
 
 def test_every_command_of_the_cli_is_walked():
@@ -82,8 +85,12 @@ def fx(tmp_path_factory, build_dir):
     r = cli_walk.run(cli_walk.commands()["sweep"], SWEEP + ["--db", str(d / "db.sqlite"), "--no-progress"], build_dir)
     assert r.returncode == 0, r.stderr
     (d / "faults.json").write_text('{"faults": []}')
+    # A SIL run's CAN log, as identify reads a bench's (the robot at rest before the Start: the default settle)
+    r = cli_walk.run(cli_walk.commands()["sim"], ["run", "--model", "A", "--kp", "200", "--ts", "0.15", "--hold", "0.1",
+                                                  "--can-log", str(d / "sil.log")], build_dir)
+    assert r.returncode == 0, r.stderr
     return {"LCMLOG": d / "run.lcmlog", "TYPES": types, "CSV": d / "trace.csv", "CANLOG": d / "candump.log",
-            "DB": d / "db.sqlite", "FAULTS": d / "faults.json"}
+            "DB": d / "db.sqlite", "FAULTS": d / "faults.json", "SILLOG": d / "sil.log"}
 
 
 def argv_of(template: list[str], out: Path | str, fx: dict) -> list[str]:
@@ -175,6 +182,8 @@ ONTO_INPUTS = {
     "faults": lambda fx, t: FAULTS + ["--reactions", str(copy(REACTIONS, t / "fault_matrix.json")), "--out", str(t)],
     "sim-two-outputs": lambda fx, t: SIM + ["--trace", str(t / "a.csv"), "--plot", str(t / "a.png"),
                                             "--animate", str(hardlink(t / "a.png", t / "a.gif"))],
+    "identify": lambda fx, t: [*argv_of(IDENTIFY, "", fx), "--robot-file", str(copy(fx["FAULTS"], t / "r.json")),
+                               "--out", str(t / "r.json")],
     "hil-trace-two-outputs": lambda fx, t: [str(fx["LCMLOG"]), "--lcm-types", str(fx["TYPES"]), "--plot",
                                             str(t / "p.png"), "--animate", str(hardlink(t / "p.png", t / "p.gif"))],
 }
@@ -222,6 +231,8 @@ REFUSED_RUNS = {
     "export-bad-trace": ("export", lambda fx, t: ["--trace", str(t / "bad.csv"), "--mcap", str(t / "e.mcap")]),
     "can-log-bad-log": ("can-log", lambda fx, t: ["convert", str(t / "bad.log"), str(t / "e.asc")]),
     "keygen-onto-an-existing-file": ("keygen", lambda fx, t: ["--out", str(t / "e.csv")]),  # no --force
+    "identify-workers-0": ("identify", lambda fx, t: [*argv_of(IDENTIFY, "", fx), "--workers", "0",
+                                                      "--out", str(t / "e.json"), "--report", str(t)]),
     "tune-robots-0": ("tune", lambda fx, t: TUNE + ["--robots", "0", "--study", str(copy(fx["DB"], t / "e.sqlite")),
                                                     "--report", str(t)]),
 }
@@ -233,7 +244,7 @@ def test_every_command_is_walked_through_a_refused_run():
 
 @pytest.mark.parametrize("case", sorted(REFUSED_RUNS))
 def test_a_refused_run_leaves_existing_files_as_they_were(case, tmp_path, fx, build_dir):
-    for name in ("e.csv", "e.png", "e.gif", "e.mcap", "e.asc", "index.html", "sil_plot.png", "fault_matrix.png"):
+    for name in ("e.csv", "e.png", "e.gif", "e.mcap", "e.asc", "e.json", "index.html", "sil_plot.png", "fault_matrix.png"):
         (tmp_path / name).write_bytes(b"an earlier recording " + name.encode())
     (tmp_path / "bad.lcmlog").write_bytes(os.urandom(3000))
     (tmp_path / "bad.csv").write_text("not,a\ntrace\n")
@@ -262,6 +273,8 @@ MODE_RUNS = {
     "faults": lambda fx, t: (FAULTS + ["--out", str(t)], ["fault_matrix.png", "fault_matrix.json"]),
     "tune": lambda fx, t: (TUNE + ["--study", str(t / "o.db"), "--report", str(t)],
                            ["tune.json", "index.html", "tune_map.png", "tune_history.png"]),
+    "identify": lambda fx, t: ([*argv_of(IDENTIFY, "", fx), "--out", str(t / "o.json"), "--report", str(t)],
+                               ["o.json", "o.fit.json", "index.html", "overlay_1.png"]),
 }
 # Commands whose files are another walked command's, or cost a micro-VM boot a run: not run here.
 MODES_ELSEWHERE = {
