@@ -128,8 +128,9 @@ def test_the_other_hidden_robots_are_never_called_identified_with_a_wrong_narrow
         assert d["estimate"] == d["nominal"] and d["ci95"][0] <= d["nominal"] <= d["ci95"][1], d
 
 
-@pytest.mark.xfail(strict=True, reason="the fit ends in a false minimum for these robots (see README: not solved)")
 def test_the_other_hidden_robots_are_recovered(other):
+    # measured: the main parameters' fit ends in a false minimum for both (reduced chi^2 1.1e4 and 900); the fit
+    # of every candidate from the nominal with coarse Jacobian steps in the mass valley finds the truth (4.5, 6.7)
     named = check_identified(other["robot"], other["doc"])
     assert set(named) >= {"kd", "disc-stiffness-scale", "tension-tau", "hip-torque-scale", "hip-encoder-offset"}
 

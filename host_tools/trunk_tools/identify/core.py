@@ -24,6 +24,8 @@ from .series import RecordedRun, difference
 LINKS = {"A": 4, "B": 4, "C": 4, "rigid": 1}
 DELAY = "hip-drive-delay"  # whole control periods: profiled, not a least-squares coordinate
 DELAY_CYCLES = 4           # the dead times tried: 0 .. 3 control periods (and the nominal's)
+FALLBACK_NFEV = 4        # its evaluations per horizon, times --max-evaluations (the valley is long)
+COARSE_STEP = 10.0       # the fallback fit's Jacobian steps, times the usual (see identify)
 DELAY_EVALUATIONS = 4      # least-squares evaluations per horizon of each dead time's fit
 
 
@@ -156,6 +158,31 @@ def identify(runs: Sequence[RecordedRun], base: dict, table: dict, replayer: Rep
             x_start[primary] = x0
             log("then every candidate from there")
             x, cost, info = solve(problem, x_start, 1, opts.seed, opts.max_nfev, log, horizons=(1.0, None))
+            # Measured on hidden robots whose other parameters moved too (a softer ground's damping, other link
+            # masses): the main parameters' fit then ends far from the truth (they absorb what the others
+            # explain: at their truth the cost is higher, even on 0.5 s), and a fit of every candidate from the
+            # nominal stalls in the head-mass / link-mass valley, where the cost falls all the way to the truth
+            # but a Jacobian over the usual steps sees only its ripples. A fit the guard would reject is made
+            # again: every candidate from the nominal on 0.5 s, then there with COARSE_STEP times the Jacobian's
+            # steps, then the usual steps over 1 s and every cycle; the lower cost over every cycle wins.
+            if 2.0 * cost / max(1, problem.m - len(params)) > CHI2_POOR:
+                log(f"reduced chi^2 {2.0 * cost / max(1, problem.m - len(params)):.3g} > {CHI2_POOR:g}: every "
+                    "candidate again from the nominal, with coarse Jacobian steps")
+                n = FALLBACK_NFEV * opts.max_nfev
+                xa, _, info_a = solve(problem, x_nom, opts.starts, opts.seed, n, log, horizons=(0.5,))
+                problem.fd_scale = COARSE_STEP
+                try:
+                    xa, _, info_c = solve(problem, xa, 1, opts.seed, n // 2, log, horizons=(0.5,))
+                finally:
+                    problem.fd_scale = 1.0
+                info_a["starts"] += info_c["starts"]
+                xa, cost_a, info_b = solve(problem, xa, 1, opts.seed, n, log, horizons=(1.0, None))
+                info_a = {"starts": info_a["starts"] + info_b["starts"]}
+                if cost_a < cost:
+                    rounds.append({"parameters": [p.name for p in params], "cost": cost, **info})
+                    x, cost, info = xa, cost_a, info_a
+                else:
+                    rounds.append({"parameters": [p.name for p in params], "cost": cost_a, **info_a})
         else:
             x, cost, info = solve(problem, x_start, opts.starts, opts.seed, opts.max_nfev, log)
         J = problem.jac(x)

@@ -221,6 +221,7 @@ class Problem:
         self._cache: dict[bytes, list] = {}       # x -> its replays (the last few)
         self._res: dict[bytes, np.ndarray] = {}   # x -> its residuals under the current horizon
         self.evaluations = 0
+        self.fd_scale = 1.0  # the Jacobian's steps, times FD_STEP_*: coarse steps see past the cost's ripples
 
     def set_horizon(self, horizon_s: float | None) -> None:
         """Fit the cycles before horizon_s only (None: every cycle): a short horizon first keeps the fit out of
@@ -319,7 +320,7 @@ class Problem:
         h = np.empty(len(x))
         for j, p in enumerate(self.params):
             lo, hi = p.x_bounds()
-            step = FD_STEP_LOG if p.log else FD_STEP_LINEAR
+            step = (FD_STEP_LOG if p.log else FD_STEP_LINEAR) * self.fd_scale
             h[j] = step if x[j] + step <= hi else -step
         return h
 
