@@ -11,6 +11,7 @@ from typing import Sequence
 import numpy as np
 
 from ..outputs import write_text, write_with
+from ..report.html_page import page_head
 from .replay import as_series
 from .series import RecordedRun, difference, sensor_keys
 
@@ -129,13 +130,7 @@ def write_report(folder: Path, doc: dict, runs: Sequence[RecordedRun]) -> Path:
                         f"<td style='text-align:left;font-size:0.8em'>{html.escape(tot(r['rms_before']))}<br>"
                         f"{html.escape(tot(r['rms_after']))}</td></tr>")
     c = doc["cost"]
-    page = f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>Trunk transition: identification report</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}
-table{{border-collapse:collapse;font-size:0.9em}}td,th{{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}}
-td:first-child,th:first-child{{text-align:left}}figure{{margin:1em 0}}img{{max-width:100%}}
-figcaption{{font-size:0.9em;color:#555}}.note{{color:#a50}}</style></head><body>
-<h1>Trunk transition: identification report</h1>
+    page = page_head("Trunk transition: identification report") + f"""\
 <p>Model {html.escape(doc['model'])}, {len(doc['runs'])} recorded run(s), {c['samples']} samples; cost
 {c['before']:.6g} → {c['after']:.6g} (reduced χ² {c['chi2_reduced'] if c['chi2_reduced'] is None else f"{c['chi2_reduced']:.3g}"}),
 {c['replays']} replays in {c['wall_s']:.1f} s on {c['workers']} worker(s); made {time.strftime('%Y-%m-%d %H:%M')}.

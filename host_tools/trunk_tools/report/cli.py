@@ -35,6 +35,7 @@ from ..sweep import db as sweep_db
 from ..sweep.grid import KEY_NAMES
 from ..sweep.labels import LABEL_TEXT, LABELS
 from . import figures as figs
+from .html_page import page_head
 from .data import Map, is_base, load_maps, reference_fixed
 
 PROG = "trunk report"
@@ -244,13 +245,7 @@ def build(db: Path, out: Path, build_dir: Path, traces: list[str], with_traces: 
         f"<td>{_fmt(r['peak_hip_min'], '', 4)} … {_fmt(r['peak_hip_max'], 'N·m', 4)}</td></tr>" for r in rows)
     legend = ", ".join(f"<span style='background:{figs.COLOURS[l]};padding:0 0.6em'>&nbsp;</span> "
                        f"{html.escape(LABEL_TEXT[l])}" for l in LABELS)
-    page = f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>Trunk transition: feasibility report</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}
-table{{border-collapse:collapse;font-size:0.9em}}td,th{{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}}
-td:first-child,th:first-child{{text-align:left}}figure{{margin:1em 0}}img{{max-width:100%}}
-figcaption{{font-size:0.9em;color:#555}}.note{{color:#a50}}</style></head><body>
-<h1>Trunk transition: feasibility report</h1>
+    page = page_head("Trunk transition: feasibility report") + f"""\
 <p>From <code>{html.escape(str(db))}</code>, {sum(len(m.rows) for m in maps)} stored runs in {len(maps)} map(s);
 made {time.strftime('%Y-%m-%d %H:%M')}. Colours: {legend}. <em>Static</em>: the centre of mass stayed over
 the foot whenever the support carried no load.</p>

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..report.figures import _edges, _set_ticks, save
 from ..outputs import write_text
+from ..report.html_page import page_head
 from ..sim.run_plots import new_figure
 from .search import Problem, completed, feasible
 from .montecarlo import MonteCarlo, Setting
@@ -178,13 +179,7 @@ def write_report(out: Path, study, problem: Problem, det: dict, doc: dict, mc: M
               f"success at K_low {r['k_low']:g} ({m['deterministic_quickest_ts']:g} s).</p>"
               if r and m.get("deterministic_quickest_ts") is not None else "")
     unc = html.escape(json.dumps(doc["uncertainty"]))
-    page = f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>Trunk transition: tuning for the robot you have</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}
-table{{border-collapse:collapse;font-size:0.9em}}td,th{{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}}
-td:first-child,th:first-child{{text-align:left}}figure{{margin:1em 0}}img{{max-width:100%}}
-figcaption{{font-size:0.9em;color:#555}}.note{{color:#a50}}</style></head><body>
-<h1>Trunk transition: tuning for the robot you have</h1>
+    page = page_head("Trunk transition: tuning for the robot you have") + f"""\
 <p>Model {html.escape(doc['model'])}{', robot file ' + html.escape(doc['robot_file']) if doc.get('robot_file') else ''};
 objective <em>{html.escape(doc['objective'])}</em> with the Wilson 95 % lower bound of the success probability
 &ge; {doc['min_success']:g}; {doc['robots']} robots per trial, {doc['verify_robots']} fresh robots for the
